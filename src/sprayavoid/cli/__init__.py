@@ -1,0 +1,1 @@
+"""Command-line interface: ``sprayavoid <group> <command>``; one module per command group."""

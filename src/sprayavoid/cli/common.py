@@ -1,0 +1,49 @@
+"""Helpers shared by the command modules: user-error handling and output."""
+
+from __future__ import annotations
+
+import functools
+import json
+import sys
+from collections.abc import Callable
+from typing import Any
+
+import click
+
+from ..errors import UserError
+
+
+def user_errors(func: Callable[..., Any]) -> Callable[..., Any]:
+    """Print a :class:`UserError` as one clear message (no traceback) and exit with its code."""
+
+    @functools.wraps(func)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        try:
+            return func(*args, **kwargs)
+        except UserError as exc:
+            click.echo(f"error: {exc.format()}", err=True)
+            sys.exit(exc.exit_code)
+
+    return wrapper
+
+
+def print_json(obj: Any) -> None:
+    """Print ``obj`` as indented JSON on stdout."""
+    click.echo(json.dumps(obj, indent=2, sort_keys=False))
+
+
+def print_table(rows: list[tuple[str, str]], title: str | None = None) -> None:
+    """Print two-column rows aligned, with an optional title."""
+    if title:
+        click.echo(title)
+    width = max((len(k) for k, _ in rows), default=0)
+    for k, v in rows:
+        click.echo(f"  {k:<{width}}  {v}")
+
+
+def level_option(func: Callable[..., Any]) -> Callable[..., Any]:
+    """``--liquid P``: liquid level in [0, 1] (checked by the command, with a clear message)."""
+    return click.option(
+        "--liquid", "liquid", type=float, default=0.1, show_default=True,
+        help="liquid level P_LQ in [0, 1]",
+    )(func)

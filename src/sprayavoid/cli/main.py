@@ -1,0 +1,25 @@
+"""Entry point of the ``sprayavoid`` command."""
+
+from __future__ import annotations
+
+import click
+
+from .. import __version__
+from .vehicle import vehicle_group
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(__version__, prog_name="sprayavoid")
+def cli() -> None:
+    """sprayavoid: data-driven obstacle avoidance for sprayer quadrotors."""
+
+
+cli.add_command(vehicle_group)
+
+
+def main() -> None:
+    cli()
+
+
+if __name__ == "__main__":
+    main()

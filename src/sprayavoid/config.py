@@ -1,0 +1,116 @@
+"""Loading TOML files and validating them with pydantic models, with clear error messages.
+
+Every file the user gives is validated before any work starts (SPEC §11). Validation errors
+become a single :class:`~sprayavoid.errors.ConfigError` whose message names the file, the
+dotted field and the allowed values or range.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+from typing import Any, TypeVar
+
+from pydantic import BaseModel, ConfigDict, ValidationError
+
+from .errors import ConfigError
+
+M = TypeVar("M", bound=BaseModel)
+
+
+class StrictModel(BaseModel):
+    """Base for every file model: unknown keys are errors, models are immutable."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True)
+
+
+def read_toml(path: str | Path) -> dict[str, Any]:
+    """Read a TOML file, turning I/O and syntax problems into :class:`ConfigError`."""
+    p = Path(path)
+    if not p.is_file():
+        raise ConfigError("file not found", file=p)
+    try:
+        with p.open("rb") as fh:
+            return tomllib.load(fh)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"not valid TOML: {exc}", file=p) from None
+    except OSError as exc:
+        raise ConfigError(f"cannot read file: {exc.strerror}", file=p) from None
+
+
+def _allowed_keys(model: type[BaseModel], loc: tuple[Any, ...]) -> list[str] | None:
+    """Allowed keys of the (sub)model that contains the field at ``loc``."""
+    current: Any = model
+    for part in loc[:-1]:
+        if isinstance(part, int):
+            continue
+        fields = getattr(current, "model_fields", None)
+        if fields is None or part not in fields:
+            return None
+        ann = fields[part].annotation
+        current = _model_in(ann)
+        if current is None:
+            return None
+    fields = getattr(current, "model_fields", None)
+    return sorted(fields) if fields else None
+
+
+def _model_in(annotation: Any) -> type[BaseModel] | None:
+    """Find a BaseModel class inside an annotation like ``Model``, ``list[Model]`` or ``A | None``."""
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return annotation
+    for arg in getattr(annotation, "__args__", ()) or ():
+        found = _model_in(arg)
+        if found is not None:
+            return found
+    return None
+
+
+def format_validation_error(
+    exc: ValidationError, model: type[BaseModel], file: str | Path | None
+) -> ConfigError:
+    """Turn a pydantic ``ValidationError`` into one :class:`ConfigError`.
+
+    The first error is the headline (file, field, message); further errors, if any, are listed
+    on following lines so that the user can fix them all at once.
+    """
+    lines: list[str] = []
+    first_field: str | None = None
+    for err in exc.errors(include_url=False):
+        loc = tuple(err.get("loc", ()))
+        field = ".".join(str(p) if not isinstance(p, int) else f"[{p}]" for p in loc)
+        field = field.replace(".[", "[")
+        etype = err.get("type", "")
+        msg = err.get("msg", "invalid value")
+        if etype == "extra_forbidden":
+            allowed = _allowed_keys(model, loc)
+            msg = "unknown key"
+            if allowed:
+                msg += f" (allowed keys here: {', '.join(allowed)})"
+        elif etype == "missing":
+            msg = "missing required field"
+        elif msg.startswith("Value error, "):
+            msg = msg[len("Value error, ") :]
+        else:
+            inp = err.get("input")
+            if etype not in ("missing",) and not isinstance(inp, dict):
+                msg = f"{msg} (got {inp!r})"
+        if first_field is None:
+            first_field = field or None
+            lines.append(msg)
+        else:
+            lines.append(f"also field '{field}': {msg}")
+    return ConfigError("\n  ".join(lines), file=file, field=first_field)
+
+
+def validate(model: type[M], data: dict[str, Any], file: str | Path | None = None) -> M:
+    """Validate ``data`` against ``model``; raise :class:`ConfigError` naming file and field."""
+    try:
+        return model.model_validate(data)
+    except ValidationError as exc:
+        raise format_validation_error(exc, model, file) from None
+
+
+def load_model(model: type[M], path: str | Path) -> M:
+    """Read a TOML file and validate it against ``model``."""
+    return validate(model, read_toml(path), file=path)

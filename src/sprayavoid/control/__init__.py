@@ -1,0 +1,1 @@
+"""Cascaded flight control (SPEC §3): velocity → acceleration → attitude → rates → mixer."""

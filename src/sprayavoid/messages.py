@@ -1,0 +1,126 @@
+"""Per-step messages between the parts of the system (STYLE: frozen dataclasses, SI units).
+
+Frames follow SPEC §1: world ENU, body FLU, heading frame = x along the heading, y to the
+left. Azimuths and lateral offsets are positive to the left. These are the boundary between
+parts; the compiled physics loop works on flat arrays.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+
+@dataclass(frozen=True)
+class RadarTarget:
+    """One obstacle seen by the radar S0: its nearest return (Eqs 20–21).
+
+    Attributes
+    ----------
+    range_m: d0, distance of the nearest return from the radar, m
+    azimuth_rad: φ of that return in the sensor frame, positive to the left, rad
+    lateral_m: d_b = d0 sin φ, positive when the obstacle is on the left, m
+    forward_m: d_c = d0 cos φ, m
+    min_abs_lateral_m: smallest |lateral offset| over all of this obstacle's returns, measured
+        from the vehicle's centre line (for the threat corridor, SPEC §6.2), m
+    obstacle_id: index of the obstacle in the world (simulation bookkeeping and logs only;
+        the avoidance machine must not rely on it)
+    """
+
+    range_m: float
+    azimuth_rad: float
+    lateral_m: float
+    forward_m: float
+    min_abs_lateral_m: float
+    obstacle_id: int = -1
+
+
+@dataclass(frozen=True)
+class RadarFrame:
+    """One radar scan. ``valid`` is False when the sensor delivered no data (dropout/fault)."""
+
+    t_s: float
+    targets: tuple[RadarTarget, ...] = ()
+    valid: bool = True
+
+    @property
+    def nothing_seen(self) -> bool:
+        return len(self.targets) == 0
+
+    def nearest(self) -> RadarTarget | None:
+        return min(self.targets, key=lambda tg: tg.range_m) if self.targets else None
+
+
+@dataclass(frozen=True)
+class LaserFrame:
+    """Readings of the four lasers S1..S4, m. A laser with no return reads exactly ``max_range_m``.
+
+    S1 front-left facing forward, S2 back-left facing left, S3 front-right facing forward,
+    S4 back-right facing right (SPEC §4).
+    """
+
+    t_s: float
+    d1_m: float
+    d2_m: float
+    d3_m: float
+    d4_m: float
+    max_range_m: float
+    valid: bool = True
+
+    def is_max(self, index: int) -> bool:
+        """True when laser S<index> (1..4) has no return."""
+        return self.reading(index) >= self.max_range_m
+
+    def reading(self, index: int) -> float:
+        return (self.d1_m, self.d2_m, self.d3_m, self.d4_m)[index - 1]
+
+
+@dataclass(frozen=True)
+class Perception:
+    """Everything the avoidance machine sees at one tick.
+
+    Attributes
+    ----------
+    t_s: time of this tick, s
+    radar: latest radar frame
+    lasers: latest laser frame
+    speed_along_mps: the vehicle's estimated speed along the leg (heading frame x), m/s
+    liquid_level: P_LQ ∈ [0, 1] as the vehicle knows it
+    mission_speed_mps: v_D, the current mission speed, m/s
+    cross_track_m: signed cross-track error from the leg line, positive left, m
+        (used by the ``position`` recovery mode)
+    """
+
+    t_s: float
+    radar: RadarFrame
+    lasers: LaserFrame
+    speed_along_mps: float
+    liquid_level: float
+    mission_speed_mps: float
+    cross_track_m: float = 0.0
+
+
+@dataclass(frozen=True)
+class VelocityCommand:
+    """Horizontal velocity command in the heading frame: x along heading, y left, m/s."""
+
+    forward_mps: float
+    lateral_mps: float
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.forward_mps) and math.isfinite(self.lateral_mps)):
+            raise ValueError("velocity command must be finite")
+
+
+@dataclass(frozen=True)
+class Decision:
+    """Output of one avoidance step.
+
+    ``command`` is ``None`` when the mission guidance is in charge (state q0).
+    ``transition`` is the name of the transition taken at this step, if any.
+    """
+
+    state: str
+    command: VelocityCommand | None
+    transition: str | None = None
+    events: tuple[str, ...] = field(default_factory=tuple)

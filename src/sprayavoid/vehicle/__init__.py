@@ -1,0 +1,1 @@
+"""Vehicle: parameters, tank mass properties, rotors and mixer, rigid-body dynamics."""
