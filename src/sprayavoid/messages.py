@@ -23,8 +23,9 @@ class RadarTarget:
     forward_m: d_c = d0 cos φ, m
     min_abs_lateral_m: smallest |lateral offset| over all of this obstacle's returns, measured
         from the vehicle's centre line (for the threat corridor, SPEC §6.2), m
-    obstacle_id: index of the obstacle in the world (simulation bookkeeping and logs only;
-        the avoidance machine must not rely on it)
+    track_id: the radar's track identifier for this obstacle (mmWave radars report tracked
+        targets; the simulated radar associates returns per obstacle). The avoidance machine may
+        use it only to associate targets between scans, never as ground truth.
     """
 
     range_m: float
@@ -32,7 +33,7 @@ class RadarTarget:
     lateral_m: float
     forward_m: float
     min_abs_lateral_m: float
-    obstacle_id: int = -1
+    track_id: int = -1
 
 
 @dataclass(frozen=True)

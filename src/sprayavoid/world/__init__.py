@@ -1,0 +1,1 @@
+"""World: obstacles standing on the ground (vertical prisms) and the field (SPEC §5)."""
