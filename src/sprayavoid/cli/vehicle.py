@@ -7,7 +7,13 @@ import math
 import click
 
 from ..vehicle.params import load_vehicle
-from ..vehicle.tank import check_level, hover_thrust_n, mass_properties, thrust_to_weight, tilt_limit_rad
+from ..vehicle.tank import (
+    check_level,
+    hover_thrust_n,
+    mass_properties,
+    thrust_to_weight,
+    tilt_limit_rad,
+)
 from .common import level_option, print_json, print_table, user_errors
 
 

@@ -20,7 +20,6 @@ from ..errors import ConfigError
 from ..sensors.config import SensorsConfig
 
 
-
 class Frame(StrictModel):
     """The drone without its liquid (paper: M_D, I_xD, I_yD, I_zD, l_DA)."""
 
