@@ -17,9 +17,9 @@ class ControlGains(StrictModel):
     """Gains of every stage of the cascade, SI units."""
 
     # velocity stage (world horizontal), acceleration per velocity error
-    vel_kp: float = Field(1.2, gt=0.0, le=20.0, description="horizontal velocity P gain, 1/s")
-    vel_ki: float = Field(0.15, ge=0.0, le=20.0, description="horizontal velocity I gain, 1/s²")
-    vel_int_limit_mps2: float = Field(2.0, ge=0.0, le=20.0, description="integrator clamp, m/s²")
+    vel_kp: float = Field(2.0, gt=0.0, le=20.0, description="horizontal velocity P gain, 1/s")
+    vel_ki: float = Field(0.05, ge=0.0, le=20.0, description="horizontal velocity I gain, 1/s²")
+    vel_int_limit_mps2: float = Field(0.5, ge=0.0, le=20.0, description="integrator clamp, m/s²")
     # altitude stage
     alt_kp: float = Field(1.2, gt=0.0, le=20.0, description="altitude P gain (→ climb rate), 1/s")
     climb_rate_max_mps: float = Field(2.0, gt=0.0, le=20.0, description="climb/descent rate limit, m/s")

@@ -1,0 +1,192 @@
+"""Mission guidance (SPEC §8), compiled: takeoff and hold, yaw to each leg, along-track speed
+profile limited by the current tilt limit, cross-track and altitude correction, leg completion
+by along-track progress.
+
+Guidance runs inside the 1 kHz loop so leg ends and the speed profile are exact. While the
+avoidance machine is active (mode ``MODE_VELOCITY``) guidance only holds heading and altitude
+and turns the heading-frame velocity command into a world one.
+
+Waypoints ``wp`` (N, 3): wp[0] → wp[1] is the vertical takeoff; legs k = 1 .. N−2 go from
+wp[k] to wp[k+1], and the state's ``leg`` index is k (0 during takeoff).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+# phases
+PH_TAKEOFF, PH_ALIGN, PH_TRACK, PH_DONE = 0, 1, 2, 3
+PHASE_NAMES = ("takeoff", "align", "track", "done")
+# modes chosen by the outer loop
+MODE_GUIDE, MODE_VELOCITY = 0, 1
+
+# guidance parameters
+GP_SPEED = 0  # v_D, m/s
+GP_ACC_FRAC = 1  # fraction of g tan(tilt) used by the speed profile
+GP_V_END = 2  # approach speed at the leg end, m/s
+GP_K_CROSS = 3  # cross-track gain, 1/s
+GP_V_CROSS = 4  # cross-track correction speed limit, m/s
+GP_HOLD = 5  # takeoff hold: main flight starts at t ≥ this, s
+GP_YAW_TOL = 6  # heading tolerance to start a leg, rad
+GP_Z_TOL = 7  # altitude tolerance to end the takeoff, m
+GP_K_POS = 8  # position-hold gain, 1/s
+GP_V_POS = 9  # position-hold speed limit, m/s
+GP_POS_TOL = 10  # position tolerance to start a leg, m
+N_GP = 11
+
+# guidance state
+GS_PHASE, GS_LEG, GS_VRAMP, GS_PREV_MODE, GS_DONE_T = 0, 1, 2, 3, 4
+N_GS = 5
+
+
+def guidance_params(
+    speed_mps: float,
+    hold_s: float = 5.0,
+    accel_fraction: float = 0.7,
+    approach_speed_mps: float = 0.3,
+    cross_gain: float = 1.0,
+    cross_speed_mps: float = 1.0,
+    yaw_tol_deg: float = 2.0,
+    z_tol_m: float = 0.1,
+    pos_gain: float = 1.0,
+    pos_speed_mps: float = 2.0,
+    pos_tol_m: float = 0.3,
+) -> np.ndarray:
+    """Pack guidance parameters (SI units, see the ``GP_*`` layout)."""
+    g = np.zeros(N_GP)
+    g[GP_SPEED] = speed_mps
+    g[GP_ACC_FRAC] = accel_fraction
+    g[GP_V_END] = approach_speed_mps
+    g[GP_K_CROSS] = cross_gain
+    g[GP_V_CROSS] = cross_speed_mps
+    g[GP_HOLD] = hold_s
+    g[GP_YAW_TOL] = math.radians(yaw_tol_deg)
+    g[GP_Z_TOL] = z_tol_m
+    g[GP_K_POS] = pos_gain
+    g[GP_V_POS] = pos_speed_mps
+    g[GP_POS_TOL] = pos_tol_m
+    return g
+
+
+def new_guidance_state() -> np.ndarray:
+    s = np.zeros(N_GS)
+    s[GS_DONE_T] = -1.0
+    return s
+
+
+@njit(cache=True)
+def leg_frame(wp, k):
+    """Leg k geometry: start (ax, ay, az), unit direction (ux, uy), length L, heading ψ."""
+    ax, ay, az = wp[k, 0], wp[k, 1], wp[k, 2]
+    dx, dy = wp[k + 1, 0] - ax, wp[k + 1, 1] - ay
+    L = math.sqrt(dx * dx + dy * dy)
+    if L < 1e-9:
+        return ax, ay, az, 1.0, 0.0, 0.0, 0.0
+    return ax, ay, az, dx / L, dy / L, L, math.atan2(dy, dx)
+
+
+@njit(cache=True)
+def leg_coordinates(wp, k, x, y):
+    """Along-track progress s and cross-track error e (positive left) on leg k, m."""
+    ax, ay, az, ux, uy, L, psi = leg_frame(wp, k)
+    rx, ry = x - ax, y - ay
+    return rx * ux + ry * uy, -rx * uy + ry * ux
+
+
+@njit(cache=True, inline="always")
+def _hold(px, py, tx, ty, gp):
+    """Position hold toward (tx, ty): velocity demand, m/s."""
+    vx = gp[GP_K_POS] * (tx - px)
+    vy = gp[GP_K_POS] * (ty - py)
+    n = math.sqrt(vx * vx + vy * vy)
+    vmax = gp[GP_V_POS]
+    if n > vmax:
+        vx *= vmax / n
+        vy *= vmax / n
+    return vx, vy
+
+
+@njit(cache=True, inline="always")
+def _wrap(a):
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@njit(cache=True)
+def guidance_step(t, nav, yaw, wp, gp, gs, mode, cmd, g, tilt, dt):
+    """One guidance update → (vx_ref, vy_ref, z_ref, yaw_ref, event).
+
+    ``event``: 0 nothing, 1 a new leg started its alignment, 2 the mission is complete.
+    """
+    px, py, pz = nav[0], nav[1], nav[2]
+    phase = int(gs[GS_PHASE])
+    k = int(gs[GS_LEG])
+    n_wp = wp.shape[0]
+    event = 0
+    if phase == PH_TAKEOFF:
+        z1 = wp[1, 2]
+        vx, vy = _hold(px, py, wp[1, 0], wp[1, 1], gp)
+        if t >= gp[GP_HOLD] and abs(pz - z1) < gp[GP_Z_TOL]:
+            if n_wp > 2:
+                gs[GS_PHASE] = PH_ALIGN
+                gs[GS_LEG] = 1
+                event = 1
+            else:
+                gs[GS_PHASE] = PH_DONE
+                event = 2
+        return vx, vy, z1, yaw, event
+    if phase == PH_DONE:
+        vx, vy = _hold(px, py, wp[n_wp - 1, 0], wp[n_wp - 1, 1], gp)
+        return vx, vy, wp[n_wp - 1, 2], yaw, 0
+    ax, ay, az, ux, uy, L, psi = leg_frame(wp, k)
+    if phase == PH_ALIGN:
+        vx, vy = _hold(px, py, ax, ay, gp)
+        dpx, dpy = ax - px, ay - py
+        if abs(_wrap(psi - yaw)) < gp[GP_YAW_TOL] and abs(nav[12]) < 0.1 and dpx * dpx + dpy * dpy < gp[GP_POS_TOL] ** 2:
+            gs[GS_PHASE] = PH_TRACK
+            gs[GS_VRAMP] = 0.0
+        return vx, vy, az, psi, 0
+    # PH_TRACK
+    rx, ry = px - ax, py - ay
+    s = rx * ux + ry * uy
+    e = -rx * uy + ry * ux
+    frac = s / L if L > 0.0 else 1.0
+    frac = 0.0 if frac < 0.0 else (1.0 if frac > 1.0 else frac)
+    z_ref = az + frac * (wp[k + 1, 2] - az)
+    v_along = nav[3] * ux + nav[4] * uy
+    if mode == MODE_VELOCITY:
+        gs[GS_PREV_MODE] = MODE_VELOCITY
+        c, sn = math.cos(psi), math.sin(psi)
+        return cmd[0] * c - cmd[1] * sn, cmd[0] * sn + cmd[1] * c, z_ref, psi, 0
+    if gs[GS_PREV_MODE] == MODE_VELOCITY:
+        # back from an avoidance: resume the speed profile from the current speed
+        gs[GS_VRAMP] = v_along if v_along > 0.0 else 0.0
+        gs[GS_PREV_MODE] = MODE_GUIDE
+    if s >= L:
+        if k + 2 < n_wp:
+            gs[GS_PHASE] = PH_ALIGN
+            gs[GS_LEG] = k + 1
+            event = 1
+        else:
+            gs[GS_PHASE] = PH_DONE
+            gs[GS_DONE_T] = t
+            event = 2
+        vx, vy = _hold(px, py, wp[k + 1, 0], wp[k + 1, 1], gp)
+        return vx, vy, wp[k + 1, 2], psi, event
+    acc = gp[GP_ACC_FRAC] * g * math.tan(tilt)
+    remaining = L - s
+    v_end = gp[GP_V_END]
+    v_prof = math.sqrt(v_end * v_end + 2.0 * acc * remaining)
+    vd = gp[GP_SPEED]
+    if v_prof > vd:
+        v_prof = vd
+    v_ramp = gs[GS_VRAMP] + acc * dt
+    if v_ramp > v_prof:
+        v_ramp = v_prof
+    gs[GS_VRAMP] = v_ramp
+    vc = -gp[GP_K_CROSS] * e
+    vcm = gp[GP_V_CROSS]
+    vc = -vcm if vc < -vcm else (vcm if vc > vcm else vc)
+    return v_ramp * ux - vc * uy, v_ramp * uy + vc * ux, z_ref, psi, 0

@@ -1,0 +1,1 @@
+"""Simulation: the compiled 1 kHz flight core and the multi-rate closed loop."""

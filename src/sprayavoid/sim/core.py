@@ -1,0 +1,129 @@
+"""The compiled 1 kHz flight core: navigation estimate → guidance → cascade → rigid body.
+
+Loop order inside one physics step of ``dt`` (STYLE: the loop order is written down):
+
+1. navigation estimate from the state (ideal RTK-GNSS/INS: the drone centre's position and
+   velocity, attitude and body rates) — the controller sees only this;
+2. guidance (or the avoidance machine's held velocity command) → velocity, altitude and
+   heading references;
+3. the control cascade → rotor thrust commands;
+4. RK4 step of the plant with those commands held;
+5. ground contact and divergence checks; log a row every ``log_every`` steps.
+
+The outer loop (sensors, avoidance at 10 Hz) lives in :mod:`sprayavoid.sim.loop`.
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from ..control.cascade import control_step
+from ..control.guidance import PH_DONE, guidance_step
+from ..vehicle.dynamics import P_COMZ, rk4_step
+
+# return codes of fly()
+RC_OK, RC_EVENT, RC_DONE, RC_NAN, RC_GROUND, RC_ATTITUDE = 0, 1, 2, 3, 4, 5
+# log columns
+LOG_COLUMNS = (
+    "t", "x", "y", "z", "vx", "vy", "vz", "qw", "qx", "qy", "qz", "wx", "wy", "wz",
+    "phase", "leg", "mode", "thrust",
+)
+N_LOG = len(LOG_COLUMNS)
+N_NAV = 13
+
+CRASH_SPEED_MPS = 1.0  # touching the ground faster than this is a crash
+MAX_TILT_RAD = math.radians(80.0)  # beyond this the attitude has run away
+
+
+@njit(cache=True)
+def navigation(x, comz, nav):
+    """Navigation estimate of the drone centre from the plant state (ideal sensors).
+
+    Centre = CoM + R(q) r, with r = (0, 0, −com_z) the centre's offset from the CoM in the
+    body frame; its velocity adds R(q) (ω × r).
+    """
+    qw, qx, qy, qz = x[6], x[7], x[8], x[9]
+    r = -comz
+    # R(q) (0, 0, r) = r * body z
+    bzx = 2.0 * (qx * qz + qw * qy)
+    bzy = 2.0 * (qy * qz - qw * qx)
+    bzz = 1.0 - 2.0 * (qx * qx + qy * qy)
+    nav[0] = x[0] + r * bzx
+    nav[1] = x[1] + r * bzy
+    nav[2] = x[2] + r * bzz
+    # ω × (0, 0, r) = (wy r, −wx r, 0) in body; rotate to world with the first two columns
+    cx, cy = x[11] * r, -x[10] * r
+    b1x = 1.0 - 2.0 * (qy * qy + qz * qz)
+    b1y = 2.0 * (qx * qy + qw * qz)
+    b1z = 2.0 * (qx * qz - qw * qy)
+    b2x = 2.0 * (qx * qy - qw * qz)
+    b2y = 1.0 - 2.0 * (qx * qx + qz * qz)
+    b2z = 2.0 * (qy * qz + qw * qx)
+    nav[3] = x[3] + b1x * cx + b2x * cy
+    nav[4] = x[4] + b1y * cx + b2y * cy
+    nav[5] = x[5] + b1z * cx + b2z * cy
+    for i in range(7):
+        nav[6 + i] = x[6 + i]
+
+
+@njit(cache=True, inline="always")
+def _yaw(qw, qx, qy, qz):
+    return math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+
+
+@njit(cache=True)
+def fly(x, plant, model, mixer, gains, ctrl_mem, wp, gp, gs, mode, cmd, t0, n_steps, dt,
+        log, log_row, log_every, step0, work, nav, u):
+    """Run up to ``n_steps`` physics steps from time ``t0``.
+
+    Returns ``(rc, steps_done, log_row)``; ``rc`` is ``RC_OK`` when all steps ran, ``RC_EVENT``
+    when guidance started a new leg (the caller may need to react), ``RC_DONE`` when the mission
+    completed, or a divergence code (``RC_NAN``, ``RC_GROUND``, ``RC_ATTITUDE``). ``step0`` is
+    the global index of the first step (for log decimation).
+    """
+    comz = plant[P_COMZ]
+    g = model[4]
+    tilt = model[5]
+    n_log = log.shape[0]
+    for i in range(n_steps):
+        t = t0 + i * dt
+        navigation(x, comz, nav)
+        yaw = _yaw(nav[6], nav[7], nav[8], nav[9])
+        vx_ref, vy_ref, z_ref, yaw_ref, event = guidance_step(t, nav, yaw, wp, gp, gs, mode, cmd, g, tilt, dt)
+        control_step(nav, vx_ref, vy_ref, z_ref, yaw_ref, model, mixer, ctrl_mem, gains, dt, u)
+        rk4_step(x, u, plant, dt, work)
+        # ground contact: the centre cannot go below z = 0
+        navigation(x, comz, nav)
+        if nav[2] < 0.0:
+            if nav[5] < -CRASH_SPEED_MPS:
+                return RC_GROUND, i + 1, log_row
+            x[2] -= nav[2]
+            if x[5] < 0.0:
+                x[5] = 0.0
+            x[3] = 0.0
+            x[4] = 0.0
+            for j in range(10, 13):
+                x[j] = 0.0
+        if (step0 + i + 1) % log_every == 0 and log_row < n_log:
+            row = log[log_row]
+            row[0] = t + dt
+            for j in range(N_NAV):
+                row[1 + j] = nav[j]
+            row[14] = gs[0]
+            row[15] = gs[1]
+            row[16] = mode
+            row[17] = u[0] + u[1] + u[2] + u[3]
+            log_row += 1
+        qx, qy = x[7], x[8]
+        if not (math.isfinite(x[0]) and math.isfinite(x[1]) and math.isfinite(x[2]) and math.isfinite(x[6])):
+            return RC_NAN, i + 1, log_row
+        cos_tilt = 1.0 - 2.0 * (qx * qx + qy * qy)
+        if cos_tilt < math.cos(MAX_TILT_RAD):
+            return RC_ATTITUDE, i + 1, log_row
+        if event == 2 or gs[0] == PH_DONE:
+            return RC_DONE, i + 1, log_row
+        if event == 1:
+            return RC_EVENT, i + 1, log_row
+    return RC_OK, n_steps, log_row

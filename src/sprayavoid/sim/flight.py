@@ -1,0 +1,135 @@
+"""A flying vehicle: the arrays of the compiled core bundled with a small Python API.
+
+:class:`Flight` owns the plant state, the controller memory, the guidance state and the dense
+log, and advances them with :func:`sprayavoid.sim.core.fly`. It is used by the mission loop,
+by system identification (drift tests) and by the tests and benchmarks.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..control.cascade import N_CTRL_STATE, controller_model
+from ..control.guidance import MODE_GUIDE, PH_TRACK, guidance_params, new_guidance_state
+from ..vehicle.dynamics import hover_state, new_work, plant_params
+from ..vehicle.params import Vehicle
+from ..vehicle.rotors import mixer_matrix
+from .core import LOG_COLUMNS, N_LOG, N_NAV, RC_DONE, RC_EVENT, RC_OK, fly, navigation
+
+
+@dataclass
+class Flight:
+    """Compiled-loop state of one vehicle flying a waypoint list.
+
+    Parameters
+    ----------
+    vehicle: the vehicle
+    level: liquid level P_LQ ∈ [0, 1]
+    waypoints: (N ≥ 2, 3) world ENU; wp[0] → wp[1] is the takeoff climb
+    speed_mps: mission speed v_D
+    dt: physics step, s (default 1 kHz)
+    log_every: keep one dense-log row every this many physics steps
+    max_time_s: capacity of the dense log, s
+    """
+
+    vehicle: Vehicle
+    level: float
+    waypoints: np.ndarray
+    speed_mps: float
+    dt: float = 1e-3
+    log_every: int = 5
+    max_time_s: float = 600.0
+    hold_s: float = 5.0
+    wind_mps: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    external_force_n: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    t: float = 0.0
+    step: int = 0
+    status_code: int = RC_OK
+    x: np.ndarray = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.waypoints = np.ascontiguousarray(self.waypoints, dtype=float)
+        v = self.vehicle
+        self.plant = plant_params(v, self.level, self.wind_mps, self.external_force_n)
+        self.model = controller_model(v, self.level)
+        self.mixer = np.ascontiguousarray(mixer_matrix(v.frame.arm_length_m, v.arm_angle_rad, v.rotors.drag_torque_ratio_m))
+        self.gains = v.control.as_array()
+        wp = self.waypoints
+        yaw0 = math.atan2(wp[2, 1] - wp[1, 1], wp[2, 0] - wp[1, 0]) if len(wp) > 2 else 0.0
+        self.x = hover_state(self.plant, tuple(wp[0]), yaw0)
+        self.ctrl_mem = np.zeros(N_CTRL_STATE)
+        self.gp = guidance_params(self.speed_mps, hold_s=self.hold_s)
+        self.gs = new_guidance_state()
+        self.cmd = np.zeros(2)
+        self.mode = MODE_GUIDE
+        self.log = np.full((int(self.max_time_s / (self.dt * self.log_every)) + 2, N_LOG), np.nan)
+        self.log_row = 0
+        self._work = new_work()
+        self._nav = np.zeros(N_NAV)
+        self._u = np.zeros(4)
+
+    # ------------------------------------------------------------------------------------
+    def set_level(self, level: float) -> None:
+        """Change the liquid level (tank drain): plant and controller model follow.
+
+        The drone centre's position and velocity are kept (the sprayed liquid leaves with the
+        vehicle's velocity), so the CoM state is moved to the new CoM.
+        """
+        centre = self.nav()[:3].copy()
+        self.level = level
+        self.plant[:] = plant_params(self.vehicle, level, self.wind_mps, self.external_force_n)
+        self.model[:] = controller_model(self.vehicle, level)
+        q = self.x[6:10]
+        bz = np.array([2 * (q[1] * q[3] + q[0] * q[2]), 2 * (q[2] * q[3] - q[0] * q[1]), 1 - 2 * (q[1] ** 2 + q[2] ** 2)])
+        self.x[0:3] = centre + self.plant[5] * bz
+
+    def nav(self) -> np.ndarray:
+        """Navigation estimate [x, y, z, vx, vy, vz, qw, qx, qy, qz, p, q, r] of the drone centre."""
+        navigation(self.x, self.plant[5], self._nav)
+        return self._nav.copy()
+
+    def start_track(self, leg: int = 1) -> None:
+        """Skip takeoff and alignment: put guidance in the track phase of ``leg`` (tests, sysid)."""
+        self.gs[0] = PH_TRACK
+        self.gs[1] = leg
+
+    def advance(self, seconds: float, stop_on_event: bool = False) -> int:
+        """Fly for ``seconds`` (rounded to whole physics steps); returns the last return code.
+
+        Stops early on mission completion or divergence; leg changes (``RC_EVENT``) are passed
+        through when ``stop_on_event`` is set, otherwise flight continues.
+        """
+        remaining = int(round(seconds / self.dt))
+        rc = RC_OK
+        while remaining > 0:
+            rc, done, self.log_row = fly(
+                self.x, self.plant, self.model, self.mixer, self.gains, self.ctrl_mem, self.waypoints,
+                self.gp, self.gs, self.mode, self.cmd, self.t, remaining, self.dt,
+                self.log, self.log_row, self.log_every, self.step, self._work, self._nav, self._u,
+            )
+            self.step += done
+            self.t = self.step * self.dt
+            remaining -= done
+            if rc == RC_EVENT:
+                if stop_on_event:
+                    break
+                continue
+            if rc != RC_OK:
+                self.status_code = rc
+                break
+        return rc
+
+    @property
+    def done(self) -> bool:
+        return self.status_code == RC_DONE
+
+    def log_array(self) -> np.ndarray:
+        """The dense log rows written so far (columns ``LOG_COLUMNS``)."""
+        return self.log[: self.log_row]
+
+    @staticmethod
+    def log_columns() -> tuple[str, ...]:
+        return LOG_COLUMNS
