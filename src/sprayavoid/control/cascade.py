@@ -41,8 +41,8 @@ from .gains import (
 )
 
 # controller model layout (what the vehicle knows about itself)
-C_MASS, C_JX, C_JY, C_JZ, C_G, C_TILT, C_UMAX = 0, 1, 2, 3, 4, 5, 6
-N_MODEL = 7
+C_MASS, C_JX, C_JY, C_JZ, C_G, C_TILT, C_UMAX, C_TAN_TILT = 0, 1, 2, 3, 4, 5, 6, 7
+N_MODEL = 8
 # controller memory layout (integrators)
 I_VX, I_VY, I_VZ, I_RX, I_RY, I_RZ = 0, 1, 2, 3, 4, 5
 N_CTRL_STATE = 6
@@ -57,6 +57,7 @@ def controller_model(vehicle: Vehicle, level: float) -> np.ndarray:
     m[C_G] = vehicle.gravity_mps2
     m[C_TILT] = effective_tilt_limit_rad(vehicle, level)
     m[C_UMAX] = vehicle.rotors.max_thrust_n
+    m[C_TAN_TILT] = math.tan(m[C_TILT])
     return m
 
 
@@ -66,11 +67,11 @@ def _clamp(v, lo, hi):
 
 
 @njit(cache=True)
-def velocity_stage(vx_ref, vy_ref, z_ref, vx, vy, z, vz, g, tilt, mem, gains, dt):
+def velocity_stage(vx_ref, vy_ref, z_ref, vx, vy, z, vz, g, tan_tilt, mem, gains, dt):
     """Velocity + altitude loops → desired world acceleration (ax, ay, az), m/s².
 
     The horizontal acceleration is limited so that the thrust vector tilts at most ``tilt``:
-    |a_h| ≤ (g + a_z) tan(tilt).
+    |a_h| ≤ (g + a_z) tan(tilt); ``tan_tilt`` is tan of the effective tilt limit.
     """
     # altitude: P on position → climb-rate demand → PI on vertical velocity
     climb = gains[G_CLIMB_MAX]
@@ -87,7 +88,7 @@ def velocity_stage(vx_ref, vy_ref, z_ref, vx, vy, z, vz, g, tilt, mem, gains, dt
     kp = gains[G_VEL_KP]
     ax = kp * ex + mem[I_VX]
     ay = kp * ey + mem[I_VY]
-    a_lim = (g + az) * math.tan(tilt)
+    a_lim = (g + az) * tan_tilt
     an = math.sqrt(ax * ax + ay * ay)
     saturated = an > a_lim
     if saturated:
@@ -192,7 +193,7 @@ def control_step(nav, vx_ref, vy_ref, z_ref, yaw_ref, model, mixer, mem, gains, 
     p, q, r].
     """
     g = model[C_G]
-    ax, ay, az = velocity_stage(vx_ref, vy_ref, z_ref, nav[3], nav[4], nav[2], nav[5], g, model[C_TILT], mem, gains, dt)
+    ax, ay, az = velocity_stage(vx_ref, vy_ref, z_ref, nav[3], nav[4], nav[2], nav[5], g, model[C_TAN_TILT], mem, gains, dt)
     dw, dx, dy, dz, thrust = attitude_target(ax, ay, az, yaw_ref, g, model[C_MASS], nav[6], nav[7], nav[8], nav[9])
     rx, ry, rz = attitude_stage(nav[6], nav[7], nav[8], nav[9], dw, dx, dy, dz, gains)
     tx, ty, tz = rate_stage(rx, ry, rz, nav[10], nav[11], nav[12], model[C_JX], model[C_JY], model[C_JZ], mem, gains, dt)

@@ -110,12 +110,19 @@ def _hold(px, py, tx, ty, gp):
 
 
 @njit(cache=True, inline="always")
+def _yaw(nav):
+    """Heading of the body x axis from the estimate's quaternion, rad."""
+    qw, qx, qy, qz = nav[6], nav[7], nav[8], nav[9]
+    return math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+
+
+@njit(cache=True, inline="always")
 def _wrap(a):
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
 @njit(cache=True)
-def guidance_step(t, nav, yaw, wp, gp, gs, mode, cmd, g, tilt, dt):
+def guidance_step(t, nav, wp, gp, gs, mode, cmd, g, tan_tilt, dt):
     """One guidance update → (vx_ref, vy_ref, z_ref, yaw_ref, event).
 
     ``event``: 0 nothing, 1 a new leg started its alignment, 2 the mission is complete.
@@ -136,15 +143,15 @@ def guidance_step(t, nav, yaw, wp, gp, gs, mode, cmd, g, tilt, dt):
             else:
                 gs[GS_PHASE] = PH_DONE
                 event = 2
-        return vx, vy, z1, yaw, event
+        return vx, vy, z1, _yaw(nav), event
     if phase == PH_DONE:
         vx, vy = _hold(px, py, wp[n_wp - 1, 0], wp[n_wp - 1, 1], gp)
-        return vx, vy, wp[n_wp - 1, 2], yaw, 0
+        return vx, vy, wp[n_wp - 1, 2], _yaw(nav), 0
     ax, ay, az, ux, uy, L, psi = leg_frame(wp, k)
     if phase == PH_ALIGN:
         vx, vy = _hold(px, py, ax, ay, gp)
         dpx, dpy = ax - px, ay - py
-        if abs(_wrap(psi - yaw)) < gp[GP_YAW_TOL] and abs(nav[12]) < 0.1 and dpx * dpx + dpy * dpy < gp[GP_POS_TOL] ** 2:
+        if abs(_wrap(psi - _yaw(nav))) < gp[GP_YAW_TOL] and abs(nav[12]) < 0.1 and dpx * dpx + dpy * dpy < gp[GP_POS_TOL] ** 2:
             gs[GS_PHASE] = PH_TRACK
             gs[GS_VRAMP] = 0.0
         return vx, vy, az, psi, 0
@@ -175,7 +182,7 @@ def guidance_step(t, nav, yaw, wp, gp, gs, mode, cmd, g, tilt, dt):
             event = 2
         vx, vy = _hold(px, py, wp[k + 1, 0], wp[k + 1, 1], gp)
         return vx, vy, wp[k + 1, 2], psi, event
-    acc = gp[GP_ACC_FRAC] * g * math.tan(tilt)
+    acc = gp[GP_ACC_FRAC] * g * tan_tilt
     remaining = L - s
     v_end = gp[GP_V_END]
     v_prof = math.sqrt(v_end * v_end + 2.0 * acc * remaining)

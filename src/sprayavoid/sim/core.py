@@ -19,7 +19,7 @@ import math
 
 from numba import njit
 
-from ..control.cascade import control_step
+from ..control.cascade import C_G, C_TAN_TILT, control_step
 from ..control.guidance import PH_DONE, guidance_step
 from ..vehicle.dynamics import P_COMZ, rk4_step
 
@@ -68,11 +68,6 @@ def navigation(x, comz, nav):
         nav[6 + i] = x[6 + i]
 
 
-@njit(cache=True, inline="always")
-def _yaw(qw, qx, qy, qz):
-    return math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
-
-
 @njit(cache=True)
 def fly(x, plant, model, mixer, gains, ctrl_mem, wp, gp, gs, mode, cmd, t0, n_steps, dt,
         log, log_row, log_every, step0, work, nav, u):
@@ -84,22 +79,21 @@ def fly(x, plant, model, mixer, gains, ctrl_mem, wp, gp, gs, mode, cmd, t0, n_st
     the global index of the first step (for log decimation).
     """
     comz = plant[P_COMZ]
-    g = model[4]
-    tilt = model[5]
+    g = model[C_G]
+    tan_tilt = model[C_TAN_TILT]
     n_log = log.shape[0]
     for i in range(n_steps):
         t = t0 + i * dt
         navigation(x, comz, nav)
-        yaw = _yaw(nav[6], nav[7], nav[8], nav[9])
-        vx_ref, vy_ref, z_ref, yaw_ref, event = guidance_step(t, nav, yaw, wp, gp, gs, mode, cmd, g, tilt, dt)
+        vx_ref, vy_ref, z_ref, yaw_ref, event = guidance_step(t, nav, wp, gp, gs, mode, cmd, g, tan_tilt, dt)
         control_step(nav, vx_ref, vy_ref, z_ref, yaw_ref, model, mixer, ctrl_mem, gains, dt, u)
         rk4_step(x, u, plant, dt, work)
         # ground contact: the centre cannot go below z = 0
-        navigation(x, comz, nav)
-        if nav[2] < 0.0:
-            if nav[5] < -CRASH_SPEED_MPS:
+        zc = x[2] - comz * (1.0 - 2.0 * (x[7] * x[7] + x[8] * x[8]))
+        if zc < 0.0:
+            if x[5] < -CRASH_SPEED_MPS:
                 return RC_GROUND, i + 1, log_row
-            x[2] -= nav[2]
+            x[2] -= zc
             if x[5] < 0.0:
                 x[5] = 0.0
             x[3] = 0.0
@@ -107,6 +101,7 @@ def fly(x, plant, model, mixer, gains, ctrl_mem, wp, gp, gs, mode, cmd, t0, n_st
             for j in range(10, 13):
                 x[j] = 0.0
         if (step0 + i + 1) % log_every == 0 and log_row < n_log:
+            navigation(x, comz, nav)
             row = log[log_row]
             row[0] = t + dt
             for j in range(N_NAV):

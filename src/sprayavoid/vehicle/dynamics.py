@@ -92,78 +92,101 @@ def hover_state(params: np.ndarray, centre_m=(0.0, 0.0, 0.0), yaw_rad: float = 0
     return x
 
 
-@njit(cache=True)
-def derivative(x, u, p, dx):
-    """Write ẋ(x, u) into ``dx`` (see the module docstring for the equations)."""
-    m = p[P_MASS]
-    qw, qx, qy, qz = x[6], x[7], x[8], x[9]
-    wx, wy, wz = x[10], x[11], x[12]
-    t0, t1, t2, t3 = x[13], x[14], x[15], x[16]
+@njit(cache=True, inline="always")
+def _unpack(p):
+    """Plant constants used by the derivative, as a tuple (read once per step)."""
+    return (
+        1.0 / p[P_MASS], p[P_JX], p[P_JY], p[P_JZ], p[P_G], 1.0 / p[P_TAU],
+        p[P_ROTX], p[P_ROTX + 1], p[P_ROTX + 2], p[P_ROTX + 3],
+        p[P_ROTY], p[P_ROTY + 1], p[P_ROTY + 2], p[P_ROTY + 3],
+        p[P_KM] * p[P_SPIN], p[P_KM] * p[P_SPIN + 1], p[P_KM] * p[P_SPIN + 2], p[P_KM] * p[P_SPIN + 3],
+        p[P_CLIN], p[P_CLIN + 1], p[P_CLIN + 2], p[P_CQUAD], p[P_CQUAD + 1], p[P_CQUAD + 2],
+        p[P_WIND], p[P_WIND + 1], p[P_WIND + 2], p[P_FEXT], p[P_FEXT + 1], p[P_FEXT + 2],
+    )
+
+
+@njit(cache=True, inline="always")
+def _f(s, u0, u1, u2, u3, c):
+    """ẋ as a 17-tuple for the state tuple ``s`` and clipped commands u0..u3 (see module doc)."""
+    (inv_m, jx, jy, jz, g, inv_tau, rx0, rx1, rx2, rx3, ry0, ry1, ry2, ry3,
+     k0, k1, k2, k3, cl0, cl1, cl2, cq0, cq1, cq2, wn0, wn1, wn2, fe0, fe1, fe2) = c
+    qw, qx, qy, qz = s[6], s[7], s[8], s[9]
+    wx, wy, wz = s[10], s[11], s[12]
+    t0, t1, t2, t3 = s[13], s[14], s[15], s[16]
     thrust = t0 + t1 + t2 + t3
-    # body z axis in world
     bzx = 2.0 * (qx * qz + qw * qy)
     bzy = 2.0 * (qy * qz - qw * qx)
     bzz = 1.0 - 2.0 * (qx * qx + qy * qy)
-    # drag relative to the air
-    ax_ = x[3] - p[P_WIND]
-    ay_ = x[4] - p[P_WIND + 1]
-    az_ = x[5] - p[P_WIND + 2]
-    fdx = -p[P_CLIN] * ax_ - p[P_CQUAD] * abs(ax_) * ax_
-    fdy = -p[P_CLIN + 1] * ay_ - p[P_CQUAD + 1] * abs(ay_) * ay_
-    fdz = -p[P_CLIN + 2] * az_ - p[P_CQUAD + 2] * abs(az_) * az_
-    dx[0] = x[3]
-    dx[1] = x[4]
-    dx[2] = x[5]
-    dx[3] = (bzx * thrust + fdx + p[P_FEXT]) / m
-    dx[4] = (bzy * thrust + fdy + p[P_FEXT + 1]) / m
-    dx[5] = (bzz * thrust + fdz + p[P_FEXT + 2]) / m - p[P_G]
-    # q̇ = ½ q ⊗ (0, ω)
-    dx[6] = 0.5 * (-qx * wx - qy * wy - qz * wz)
-    dx[7] = 0.5 * (qw * wx + qy * wz - qz * wy)
-    dx[8] = 0.5 * (qw * wy - qx * wz + qz * wx)
-    dx[9] = 0.5 * (qw * wz + qx * wy - qy * wx)
-    # torques about the CoM
-    tx = p[P_ROTY] * t0 + p[P_ROTY + 1] * t1 + p[P_ROTY + 2] * t2 + p[P_ROTY + 3] * t3
-    ty = -(p[P_ROTX] * t0 + p[P_ROTX + 1] * t1 + p[P_ROTX + 2] * t2 + p[P_ROTX + 3] * t3)
-    tz = p[P_KM] * (p[P_SPIN] * t0 + p[P_SPIN + 1] * t1 + p[P_SPIN + 2] * t2 + p[P_SPIN + 3] * t3)
-    jx, jy, jz = p[P_JX], p[P_JY], p[P_JZ]
-    dx[10] = (tx - (wy * jz * wz - wz * jy * wy)) / jx
-    dx[11] = (ty - (wz * jx * wx - wx * jz * wz)) / jy
-    dx[12] = (tz - (wx * jy * wy - wy * jx * wx)) / jz
-    inv_tau = 1.0 / p[P_TAU]
-    umax = p[P_UMAX]
-    for i in range(4):
-        ui = u[i]
-        if ui < 0.0:
-            ui = 0.0
-        elif ui > umax:
-            ui = umax
-        dx[13 + i] = (ui - x[13 + i]) * inv_tau
+    vax = s[3] - wn0
+    vay = s[4] - wn1
+    vaz = s[5] - wn2
+    fdx = -cl0 * vax - cq0 * abs(vax) * vax + fe0
+    fdy = -cl1 * vay - cq1 * abs(vay) * vay + fe1
+    fdz = -cl2 * vaz - cq2 * abs(vaz) * vaz + fe2
+    tx = ry0 * t0 + ry1 * t1 + ry2 * t2 + ry3 * t3
+    ty = -(rx0 * t0 + rx1 * t1 + rx2 * t2 + rx3 * t3)
+    tz = k0 * t0 + k1 * t1 + k2 * t2 + k3 * t3
+    return (
+        s[3], s[4], s[5],
+        (bzx * thrust + fdx) * inv_m,
+        (bzy * thrust + fdy) * inv_m,
+        (bzz * thrust + fdz) * inv_m - g,
+        0.5 * (-qx * wx - qy * wy - qz * wz),
+        0.5 * (qw * wx + qy * wz - qz * wy),
+        0.5 * (qw * wy - qx * wz + qz * wx),
+        0.5 * (qw * wz + qx * wy - qy * wx),
+        (tx - (wy * jz * wz - wz * jy * wy)) / jx,
+        (ty - (wz * jx * wx - wx * jz * wz)) / jy,
+        (tz - (wx * jy * wy - wy * jx * wx)) / jz,
+        (u0 - t0) * inv_tau, (u1 - t1) * inv_tau, (u2 - t2) * inv_tau, (u3 - t3) * inv_tau,
+    )
+
+
+@njit(cache=True, inline="always")
+def _clip(v, hi):
+    return 0.0 if v < 0.0 else (hi if v > hi else v)
 
 
 @njit(cache=True)
-def rk4_step(x, u, p, dt, work):
-    """Advance ``x`` in place by one RK4 step of ``dt`` s with rotor commands ``u`` held.
+def derivative(x, u, p, dx):
+    """Write ẋ(x, u) into ``dx`` (see the module docstring for the equations)."""
+    umax = p[P_UMAX]
+    s = (x[0], x[1], x[2], x[3], x[4], x[5], x[6], x[7], x[8], x[9], x[10], x[11], x[12], x[13], x[14], x[15], x[16])
+    r = _f(s, _clip(u[0], umax), _clip(u[1], umax), _clip(u[2], umax), _clip(u[3], umax), _unpack(p))
+    for i in range(N_STATE):
+        dx[i] = r[i]
 
-    ``work`` is a (5, 17) scratch array (k1..k4 and the stage state), so the step allocates
-    nothing. The quaternion is renormalised afterwards.
+
+@njit(cache=True, inline="always")
+def _axpy(s, h, k):
+    """s + h k for 17-tuples."""
+    return (
+        s[0] + h * k[0], s[1] + h * k[1], s[2] + h * k[2], s[3] + h * k[3], s[4] + h * k[4],
+        s[5] + h * k[5], s[6] + h * k[6], s[7] + h * k[7], s[8] + h * k[8], s[9] + h * k[9],
+        s[10] + h * k[10], s[11] + h * k[11], s[12] + h * k[12], s[13] + h * k[13],
+        s[14] + h * k[14], s[15] + h * k[15], s[16] + h * k[16],
+    )
+
+
+@njit(cache=True)
+def rk4_step(x, u, p, dt, work=None):
+    """Advance ``x`` in place by one classical RK4 step of ``dt`` s, rotor commands ``u`` held.
+
+    The state lives in registers as a tuple during the step, so nothing is allocated. The
+    quaternion is renormalised afterwards. ``work`` is accepted for API compatibility and unused.
     """
-    k1, k2, k3, k4, xs = work[0], work[1], work[2], work[3], work[4]
-    n = x.shape[0]
-    derivative(x, u, p, k1)
+    umax = p[P_UMAX]
+    u0, u1, u2, u3 = _clip(u[0], umax), _clip(u[1], umax), _clip(u[2], umax), _clip(u[3], umax)
+    c = _unpack(p)
+    s = (x[0], x[1], x[2], x[3], x[4], x[5], x[6], x[7], x[8], x[9], x[10], x[11], x[12], x[13], x[14], x[15], x[16])
     h = 0.5 * dt
-    for i in range(n):
-        xs[i] = x[i] + h * k1[i]
-    derivative(xs, u, p, k2)
-    for i in range(n):
-        xs[i] = x[i] + h * k2[i]
-    derivative(xs, u, p, k3)
-    for i in range(n):
-        xs[i] = x[i] + dt * k3[i]
-    derivative(xs, u, p, k4)
-    s = dt / 6.0
-    for i in range(n):
-        x[i] += s * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+    k1 = _f(s, u0, u1, u2, u3, c)
+    k2 = _f(_axpy(s, h, k1), u0, u1, u2, u3, c)
+    k3 = _f(_axpy(s, h, k2), u0, u1, u2, u3, c)
+    k4 = _f(_axpy(s, dt, k3), u0, u1, u2, u3, c)
+    w = dt / 6.0
+    for i in range(N_STATE):
+        x[i] = s[i] + w * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
     qn = math.sqrt(x[6] * x[6] + x[7] * x[7] + x[8] * x[8] + x[9] * x[9])
     for i in range(6, 10):
         x[i] /= qn

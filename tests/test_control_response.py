@@ -1,0 +1,71 @@
+"""Closed-loop responses of the default controller (issue 2): well damped at every level."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from sprayavoid.control.guidance import MODE_VELOCITY
+from sprayavoid.sim.flight import Flight
+from sprayavoid.vehicle.quat import euler_from_quat
+from sprayavoid.vehicle.tank import effective_tilt_limit_rad
+
+LINE = np.array([[0.0, 0.0, 3.0], [0.0, 0.0, 3.0], [5000.0, 0.0, 3.0]])
+
+
+def velocity_step(vehicle, level, forward=3.5, lateral=0.0, seconds=25.0):
+    f = Flight(vehicle, level, LINE, 3.5, max_time_s=seconds + 1)
+    f.start_track(1)
+    f.mode = MODE_VELOCITY
+    f.cmd[:] = (forward, lateral)
+    f.advance(seconds)
+    return f.log_array()
+
+
+@pytest.mark.parametrize("level", [0.1, 1.0])
+def test_velocity_step_settles_without_large_overshoot(vehicle, level):
+    log = velocity_step(vehicle, level)
+    vx = log[:, 4]
+    assert vx.max() <= 3.5 * 1.15
+    assert vx.max() >= 3.5 * 0.99  # it does get there
+    tail = vx[log[:, 0] > 15.0]
+    assert np.all(np.abs(tail - 3.5) < 0.05)
+    # no oscillation: after first reaching 90 %, the error changes sign at most twice
+    i90 = int(np.argmax(vx >= 0.9 * 3.5))
+    err = vx[i90:] - 3.5
+    big = err[np.abs(err) > 0.02]
+    assert np.count_nonzero(np.diff(np.sign(big)) != 0) <= 2
+
+
+@pytest.mark.parametrize("level", [0.0, 0.25, 0.5, 0.75, 1.0])
+def test_altitude_loss_on_velocity_step_below_30cm(vehicle, level):
+    log = velocity_step(vehicle, level, seconds=12.0)
+    assert 3.0 - log[:, 3].min() < 0.3
+    assert log[:, 3].max() - 3.0 < 0.3
+
+
+@pytest.mark.parametrize("level", [0.0, 0.5, 1.0])
+def test_tilt_never_exceeds_the_limit(vehicle, level):
+    log = velocity_step(vehicle, level, forward=3.0, lateral=2.0, seconds=10.0)
+    e = euler_from_quat(log[:, 7:11])
+    tilt = np.arccos(np.clip(np.cos(e[:, 0]) * np.cos(e[:, 1]), -1, 1))
+    assert tilt.max() <= effective_tilt_limit_rad(vehicle, level) + math.radians(1.5)
+
+
+def test_heavier_is_slower_to_accelerate(vehicle):
+    light = velocity_step(vehicle, 0.1, seconds=8.0)
+    heavy = velocity_step(vehicle, 1.0, seconds=8.0)
+    t90 = [log[int(np.argmax(log[:, 4] >= 0.9 * 3.5)), 0] for log in (light, heavy)]
+    assert t90[1] > 2 * t90[0]
+
+
+def test_takeoff_climbs_and_holds(vehicle):
+    wp = np.array([[-20.0, 0.0, 0.0], [-20.0, 0.0, 3.0], [20.0, 0.0, 3.0]])
+    f = Flight(vehicle, 0.5, wp, 3.5, max_time_s=10)
+    f.advance(4.9)
+    nav = f.nav()
+    assert nav[2] == pytest.approx(3.0, abs=0.1)
+    assert abs(nav[0] + 20.0) < 0.05 and abs(nav[1]) < 0.05
+    assert f.gs[0] == 0  # still holding: the main flight starts after 5 s
