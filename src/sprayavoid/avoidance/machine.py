@@ -1,0 +1,365 @@
+"""The pure avoidance step: ``step(memory, perception, config) -> (memory, decision)`` (SPEC §6.3).
+
+One step, in this order:
+
+1. **Observe** — turn the perception into "no data"-safe values: lasers (NaN, negative or
+   invalid → no data), the nearest threat in the corridor (SPEC §6.2), the avoided obstacle in
+   this scan (by the radar's ``track_id``, else by gating around its predicted position), a new
+   close threat (safety layer), data age, liquid level and mission speed.
+2. **Advance** the memory by dt = perception.t_s − memory.last_t_s, spent under the previous
+   decision's command: the time in the current state (q5/q8 phase, q2 settle), the signed
+   lateral timer (q3/q4/q5 count away from the line, q9/q10 back; frozen while hovering), the
+   touched flags (S1..S4 read < max during this avoidance) and the avoided obstacle's latest
+   reading.
+3. **Transition** — the first row of :data:`~sprayavoid.avoidance.table.TRANSITIONS` for the
+   current state whose guard is true fires (action, then target). q2 is instantaneous: its rows
+   are evaluated in the same step, so a step can fire q1→q2 and q2→q3 (both are listed in
+   ``decision.events``).
+4. **Command** from the last fired row (or the state's own command): q0 → ``None`` (mission
+   guidance), others (forward, lateral) = multiples of the v_A frozen at q1 entry.
+
+v_A is evaluated once, at q1 entry, from the liquid level then, and kept for the whole
+manoeuvre (as is t_TR): the tank drains slowly, and a v_A changing mid-manoeuvre would make the
+lateral timer (time × v_A = distance) asymmetric.
+
+No clock, no I/O, no printing: the same memory and perception always give the same result.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+from ..messages import Decision, Perception, RadarTarget, VelocityCommand
+from .config import AvoidanceConfig
+from .corridor import is_usable
+from .table import (
+    AVOIDING_STATES,
+    MANOEUVRE_STATES,
+    ROWS_BY_STATE,
+    STATE_BY_NAME,
+    TRANSITION_BY_NAME,
+)
+
+_isfinite = math.isfinite
+_INF = math.inf
+_NO_HITS = (False, False, False, False)
+_HOVER = VelocityCommand(0.0, 0.0)
+# lateral direction of each state's command (+1 left, −1 right); q5 uses the side
+_LATERAL_SIGN = {"q3": -1.0, "q4": 1.0, "q9": 1.0, "q10": -1.0}
+
+
+@dataclass(frozen=True, slots=True)
+class Memory:
+    """Everything the machine remembers between steps.
+
+    Attributes
+    ----------
+    state: current state, ``"q0"`` .. ``"q10"``
+    right: side of the current avoidance: True = right (q3), False = left (q4)
+    offset_s: signed lateral timer, s: the time integral of the lateral command's direction
+        (+1 left, −1 right) during q3/q4/q5/q9/q10, so v_A · offset_s is the commanded lateral
+        displacement from the leg line. The paper's unsigned timer is :attr:`lateral_timer_s`.
+    state_time_s: time spent in the current state (q5/q8 phase timer, q2 settle timer), s
+    touched: S1..S4 touched flags (read < max during the current avoidance)
+    v_a_mps: v_A frozen at q1 entry, m/s
+    t_tr_s: t_TR (Eq 29) for that v_A, s
+    avoided: an obstacle has been selected (at q2)
+    avoided_id: its radar track id (−1: none given by the radar)
+    avoided_lateral_m, avoided_forward_m: its latest radar reading d_b, d_c, m
+    known_ids: track ids of every obstacle handled in this avoidance (not "new" threats)
+    safety_stop: in q2 because the safety layer stopped the vehicle
+    hover: the last decision commanded a hover (timers of the manoeuvre do not advance)
+    last_t_s: time of the last step, s (None before the first)
+    last_data_t_s: time of the last radar or laser data, s
+    """
+
+    state: str = "q0"
+    right: bool = True
+    offset_s: float = 0.0
+    state_time_s: float = 0.0
+    touched: tuple[bool, bool, bool, bool] = _NO_HITS
+    v_a_mps: float = 0.0
+    t_tr_s: float = 0.0
+    avoided: bool = False
+    avoided_id: int = -1
+    avoided_lateral_m: float = 0.0
+    avoided_forward_m: float = 0.0
+    known_ids: frozenset[int] = frozenset()
+    safety_stop: bool = False
+    hover: bool = False
+    last_t_s: float | None = None
+    last_data_t_s: float | None = None
+
+    @property
+    def lateral_timer_s(self) -> float:
+        """The paper's lateral timer: counted up in q3/q4/q5, down in q9/q10, s."""
+        return abs(self.offset_s)
+
+
+class Observation:
+    """Per-tick values derived from the perception (NaN readings already turned into "no data").
+
+    Attributes
+    ----------
+    dt_s: time since the last step (≥ 0), s
+    radar_ok: the radar frame is valid
+    hit: S1..S4 returned less than max (a valid, finite reading)
+    at_max: S1..S4 read exactly max (a valid reading with no return)
+    d: S1..S4 readings with "no return or no data" as +inf, m
+    nearest: nearest threat in the corridor, or None
+    assoc: the avoided obstacle in this scan, or None
+    avoided_lost: the radar's scan is valid and does not contain the avoided obstacle
+    new_threat: nearest new threat with d0 < d_S1 while in q3–q10 (safety layer), or None
+    data_lost: no radar or laser data for longer than the sensor-loss timeout
+    cross_track_m: cross-track error (NaN: no data), m
+    level: liquid level clamped to [0, 1] (NaN: no data)
+    v_d_mps: mission speed for d_SD, m/s
+    """
+
+    __slots__ = (
+        "dt_s", "radar_ok", "hit", "at_max", "d", "nearest", "assoc", "avoided_lost",
+        "new_threat", "data_lost", "cross_track_m", "level", "v_d_mps",
+    )  # fmt: skip
+
+    def __init__(self) -> None:
+        self.dt_s = 0.0
+        self.radar_ok = False
+        self.hit = _NO_HITS
+        self.at_max = _NO_HITS
+        self.d = (_INF, _INF, _INF, _INF)
+        self.nearest: RadarTarget | None = None
+        self.assoc: RadarTarget | None = None
+        self.avoided_lost = False
+        self.new_threat: RadarTarget | None = None
+        self.data_lost = False
+        self.cross_track_m = math.nan
+        self.level = math.nan
+        self.v_d_mps = 0.0
+
+
+def initial_memory() -> Memory:
+    """The machine's start: q0, nothing avoided, no time yet."""
+    return Memory()
+
+
+def step(memory: Memory, perception: Perception, config: AvoidanceConfig) -> tuple[Memory, Decision]:
+    """Advance the avoidance machine by one tick.
+
+    Parameters
+    ----------
+    memory: the machine's memory after the previous step (start with :func:`initial_memory`)
+    perception: the latest sensor frames, speeds and liquid level at ``perception.t_s``
+    config: thresholds and switches (:class:`~sprayavoid.avoidance.config.AvoidanceConfig`)
+
+    Returns
+    -------
+    (memory, decision): the new memory, and the decision: the state after this step, the
+    velocity command in the heading frame (``None`` in q0: mission guidance in charge), the
+    name of the last transition fired (or None) and every transition fired in order (events).
+    """
+    mem = memory
+    t = perception.t_s
+    last_t = mem.last_t_s
+    if _isfinite(t):
+        dt = t - last_t if (last_t is not None and t > last_t) else 0.0
+        new_last_t = t
+    else:
+        dt = 0.0
+        new_last_t = last_t
+
+    if not config.enabled:
+        return replace(mem, last_t_s=new_last_t) if new_last_t != last_t else mem, Decision("q0", None)
+
+    state = mem.state
+    obs = Observation()
+    obs.dt_s = dt
+    cfg = config
+
+    # --- 1. observe ------------------------------------------------------------------------
+    radar = perception.radar
+    lasers = perception.lasers
+    data_t = mem.last_data_t_s
+    radar_ok = radar.valid
+    obs.radar_ok = radar_ok
+    if radar_ok and _isfinite(radar.t_s) and (data_t is None or radar.t_s > data_t):
+        data_t = radar.t_s
+    mx = lasers.max_range_m
+    if lasers.valid and _isfinite(mx) and mx > 0.0:
+        hits = []
+        at_max = []
+        d = []
+        any_data = False
+        for r in (lasers.d1_m, lasers.d2_m, lasers.d3_m, lasers.d4_m):
+            if _isfinite(r) and r >= 0.0:
+                any_data = True
+                h = r < mx
+                hits.append(h)
+                at_max.append(not h)
+                d.append(r if h else _INF)
+            else:
+                hits.append(False)
+                at_max.append(False)
+                d.append(_INF)
+        obs.hit = tuple(hits)
+        obs.at_max = tuple(at_max)
+        obs.d = tuple(d)
+        if any_data and _isfinite(lasers.t_s) and (data_t is None or lasers.t_s > data_t):
+            data_t = lasers.t_s
+    if data_t is None and _isfinite(t):
+        data_t = t  # start the sensor-loss clock at the first tick
+    obs.data_lost = data_t is not None and _isfinite(t) and (t - data_t) > cfg.sensor_loss_timeout_s
+
+    lvl = perception.liquid_level
+    obs.level = (0.0 if lvl < 0.0 else 1.0 if lvl > 1.0 else lvl) if _isfinite(lvl) else math.nan
+    v_d = perception.mission_speed_mps
+    if not _isfinite(v_d):
+        v_d = perception.speed_along_mps if _isfinite(perception.speed_along_mps) else 0.0
+    obs.v_d_mps = abs(v_d)
+    ct = perception.cross_track_m
+    obs.cross_track_m = ct if _isfinite(ct) else math.nan
+
+    # radar: nearest threat, and the avoided obstacle in this scan
+    half_width = cfg.corridor_half_width_m
+    usable = [tg for tg in radar.targets if is_usable(tg)] if radar_ok else []
+    nearest = None
+    for tg in usable:
+        if tg.forward_m > 0.0 and abs(tg.min_abs_lateral_m) < half_width and (nearest is None or tg.range_m < nearest.range_m):
+            nearest = tg
+    obs.nearest = nearest
+
+    # --- 2. advance the memory -------------------------------------------------------------
+    v_a = mem.v_a_mps
+    if state in AVOIDING_STATES and not (v_a > 0.0 and v_a < _INF):
+        v_a = cfg.v_a_min_mps  # inconsistent memory: never command a NaN or zero v_A
+    hovering = mem.hover
+    state_time = mem.state_time_s + (dt if (not hovering or state == "q2") else 0.0)
+    offset = mem.offset_s
+    if not hovering and dt > 0.0:
+        sign = _LATERAL_SIGN.get(state)
+        if state == "q5":
+            sign = -1.0 if mem.right else 1.0
+        if sign is not None:
+            offset += sign * dt
+    touched = mem.touched
+    if state in AVOIDING_STATES:
+        h = obs.hit
+        if h[0] or h[1] or h[2] or h[3]:
+            touched = (touched[0] or h[0], touched[1] or h[1], touched[2] or h[2], touched[3] or h[3])
+    av_lat = mem.avoided_lateral_m
+    av_fwd = mem.avoided_forward_m
+    if mem.avoided and radar_ok:
+        assoc = _associate(mem, usable, perception, v_a, hovering, dt, cfg)
+        obs.assoc = assoc
+        if assoc is None:
+            obs.avoided_lost = True
+        else:
+            av_lat = assoc.lateral_m
+            av_fwd = assoc.forward_m
+    if cfg.safety_layer and state in MANOEUVRE_STATES and usable:
+        obs.new_threat = _new_threat(mem, usable, obs.assoc, cfg)
+
+    mem = Memory(
+        state, mem.right, offset, state_time, touched, v_a, mem.t_tr_s, mem.avoided, mem.avoided_id,
+        av_lat, av_fwd, mem.known_ids, mem.safety_stop, hovering, new_last_t, data_t,
+    )  # fmt: skip
+
+    # --- 3. transitions --------------------------------------------------------------------
+    fired: list[str] = []
+    kind = STATE_BY_NAME[state].command_kind
+    for _ in range(4):  # q1 → q2 → q3/q4 is the longest chain within one step
+        row = None
+        for r in ROWS_BY_STATE[state]:
+            if r.guard(mem, obs, cfg):
+                row = r
+                break
+        if row is None:
+            break
+        fired.append(row.name)
+        kind = row.command_kind
+        if row.action is not None:
+            mem = row.action(mem, obs, cfg)
+        if row.target == state:
+            break
+        state = row.target
+        mem = replace(mem, state=state, state_time_s=0.0)
+        if not STATE_BY_NAME[state].transient:
+            break
+
+    # --- 4. command ------------------------------------------------------------------------
+    hover = kind == "hover"
+    if hover != mem.hover:
+        mem = replace(mem, hover=hover)
+    cmd = _command(kind, mem)
+    return mem, Decision(state, cmd, fired[-1] if fired else None, tuple(fired))
+
+
+def _command(kind: str, mem: Memory) -> VelocityCommand | None:
+    if kind == "mission":
+        return None
+    if kind == "hover":
+        return _HOVER
+    v_a = mem.v_a_mps
+    if kind == "forward":
+        return VelocityCommand(v_a, 0.0)
+    if kind == "right" or (kind == "previous" and mem.right):
+        return VelocityCommand(0.0, -v_a)
+    return VelocityCommand(0.0, v_a)
+
+
+def _associate(mem: Memory, usable: list[RadarTarget], p: Perception, v_a: float, hovering: bool, dt: float, cfg: AvoidanceConfig):
+    """The avoided obstacle in this scan: same track id, or the target nearest its predicted position."""
+    if mem.avoided_id >= 0:
+        for tg in usable:
+            if tg.track_id == mem.avoided_id:
+                return tg
+        return None
+    # predicted position relative to the vehicle: the obstacle moves opposite to the vehicle
+    fwd_speed = p.speed_along_mps if _isfinite(p.speed_along_mps) else 0.0
+    lat_speed = 0.0
+    if not hovering:
+        sign = _LATERAL_SIGN.get(mem.state)
+        if mem.state == "q5":
+            sign = -1.0 if mem.right else 1.0
+        if sign is not None:
+            lat_speed = sign * v_a
+    pred_fwd = mem.avoided_forward_m - fwd_speed * dt
+    pred_lat = mem.avoided_lateral_m - lat_speed * dt
+    best = None
+    best_d = cfg.association_gate_m
+    for tg in usable:
+        dd = math.hypot(tg.forward_m - pred_fwd, tg.lateral_m - pred_lat)
+        if dd <= best_d:
+            best, best_d = tg, dd
+    return best
+
+
+def _new_threat(mem: Memory, usable: list[RadarTarget], assoc: RadarTarget | None, cfg: AvoidanceConfig):
+    """Nearest threat closer than d_S1 that is not an obstacle of this avoidance, or None."""
+    best = None
+    d_s1 = cfg.first_safe_distance_m
+    half_width = cfg.corridor_half_width_m
+    known = mem.known_ids
+    for tg in usable:
+        if tg is assoc or tg.range_m >= d_s1 or tg.forward_m <= 0.0 or not abs(tg.min_abs_lateral_m) < half_width:
+            continue
+        if tg.track_id >= 0 and tg.track_id in known:
+            continue
+        if best is None or tg.range_m < best.range_m:
+            best = tg
+    return best
+
+
+def visited_states(decision: Decision, before: str) -> list[str]:
+    """The states entered during one step, in order (e.g. ``["q2", "q3"]`` for q1→q2→q3).
+
+    ``before`` is the state before the step. Self-loops (holds) add nothing.
+    """
+    out: list[str] = []
+    cur = before
+    for name in decision.events:
+        tgt = TRANSITION_BY_NAME[name].target
+        if tgt != cur:
+            out.append(tgt)
+            cur = tgt
+    return out
