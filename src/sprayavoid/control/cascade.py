@@ -67,8 +67,10 @@ def _clamp(v, lo, hi):
 
 
 @njit(cache=True)
-def velocity_stage(vx_ref, vy_ref, z_ref, vx, vy, z, vz, g, tan_tilt, mem, gains, dt):
+def velocity_stage(vx_ref, vy_ref, ax_ff, ay_ff, z_ref, vx, vy, z, vz, g, tan_tilt, mem, gains, dt):
     """Velocity + altitude loops → desired world acceleration (ax, ay, az), m/s².
+
+    ``ax_ff, ay_ff`` is the acceleration feed-forward of the shaped velocity reference.
 
     The horizontal acceleration is limited so that the thrust vector tilts at most ``tilt``:
     |a_h| ≤ (g + a_z) tan(tilt); ``tan_tilt`` is tan of the effective tilt limit.
@@ -86,8 +88,8 @@ def velocity_stage(vx_ref, vy_ref, z_ref, vx, vy, z, vz, g, tan_tilt, mem, gains
     ex = vx_ref - vx
     ey = vy_ref - vy
     kp = gains[G_VEL_KP]
-    ax = kp * ex + mem[I_VX]
-    ay = kp * ey + mem[I_VY]
+    ax = kp * ex + mem[I_VX] + ax_ff
+    ay = kp * ey + mem[I_VY] + ay_ff
     a_lim = (g + az) * tan_tilt
     an = math.sqrt(ax * ax + ay * ay)
     saturated = an > a_lim
@@ -186,14 +188,14 @@ def rate_stage(rx, ry, rz, wx, wy, wz, jx, jy, jz, mem, gains, dt):
 
 
 @njit(cache=True)
-def control_step(nav, vx_ref, vy_ref, z_ref, yaw_ref, model, mixer, mem, gains, dt, u_out):
+def control_step(nav, vx_ref, vy_ref, ax_ff, ay_ff, z_ref, yaw_ref, model, mixer, mem, gains, dt, u_out):
     """One pass of the whole cascade → rotor thrust commands in ``u_out`` (N).
 
     ``nav`` is the navigation estimate: [x, y, z (drone centre), vx, vy, vz, qw, qx, qy, qz,
     p, q, r].
     """
     g = model[C_G]
-    ax, ay, az = velocity_stage(vx_ref, vy_ref, z_ref, nav[3], nav[4], nav[2], nav[5], g, model[C_TAN_TILT], mem, gains, dt)
+    ax, ay, az = velocity_stage(vx_ref, vy_ref, ax_ff, ay_ff, z_ref, nav[3], nav[4], nav[2], nav[5], g, model[C_TAN_TILT], mem, gains, dt)
     dw, dx, dy, dz, thrust = attitude_target(ax, ay, az, yaw_ref, g, model[C_MASS], nav[6], nav[7], nav[8], nav[9])
     rx, ry, rz = attitude_stage(nav[6], nav[7], nav[8], nav[9], dw, dx, dy, dz, gains)
     tx, ty, tz = rate_stage(rx, ry, rz, nav[10], nav[11], nav[12], model[C_JX], model[C_JY], model[C_JZ], mem, gains, dt)

@@ -35,11 +35,13 @@ GP_Z_TOL = 7  # altitude tolerance to end the takeoff, m
 GP_K_POS = 8  # position-hold gain, 1/s
 GP_V_POS = 9  # position-hold speed limit, m/s
 GP_POS_TOL = 10  # position tolerance to start a leg, m
-N_GP = 11
+GP_SHAPE_FRAC = 11  # velocity-reference acceleration limit, fraction of g tan(tilt)
+N_GP = 12
 
 # guidance state
 GS_PHASE, GS_LEG, GS_VRAMP, GS_PREV_MODE, GS_DONE_T = 0, 1, 2, 3, 4
-N_GS = 5
+GS_VX_REF, GS_VY_REF = 5, 6  # shaped horizontal velocity reference (world), m/s
+N_GS = 7
 
 
 def guidance_params(
@@ -54,6 +56,7 @@ def guidance_params(
     pos_gain: float = 1.0,
     pos_speed_mps: float = 2.0,
     pos_tol_m: float = 0.3,
+    shaping_fraction: float = 1.0,
 ) -> np.ndarray:
     """Pack guidance parameters (SI units, see the ``GP_*`` layout)."""
     g = np.zeros(N_GP)
@@ -68,6 +71,7 @@ def guidance_params(
     g[GP_K_POS] = pos_gain
     g[GP_V_POS] = pos_speed_mps
     g[GP_POS_TOL] = pos_tol_m
+    g[GP_SHAPE_FRAC] = shaping_fraction
     return g
 
 
@@ -123,10 +127,30 @@ def _wrap(a):
 
 @njit(cache=True)
 def guidance_step(t, nav, wp, gp, gs, mode, cmd, g, tan_tilt, dt):
-    """One guidance update → (vx_ref, vy_ref, z_ref, yaw_ref, event).
+    """One guidance update → (vx_ref, vy_ref, ax_ff, ay_ff, z_ref, yaw_ref, event).
 
+    The raw horizontal velocity reference is shaped so that it changes no faster than the
+    vehicle can accelerate at its tilt limit, a_max = g tan(θ_eff) (the braking the slowdown
+    distance of Eq 17 assumes); the shaping slope is passed on as acceleration feed-forward.
     ``event``: 0 nothing, 1 a new leg started its alignment, 2 the mission is complete.
     """
+    vx, vy, z_ref, yaw_ref, event = _raw_reference(t, nav, wp, gp, gs, mode, cmd, g, tan_tilt, dt)
+    a_max = gp[GP_SHAPE_FRAC] * g * tan_tilt
+    ox, oy = gs[GS_VX_REF], gs[GS_VY_REF]
+    dx, dy = vx - ox, vy - oy
+    dn = math.sqrt(dx * dx + dy * dy)
+    lim = a_max * dt
+    if dn > lim:
+        dx *= lim / dn
+        dy *= lim / dn
+    gs[GS_VX_REF] = ox + dx
+    gs[GS_VY_REF] = oy + dy
+    return ox + dx, oy + dy, dx / dt, dy / dt, z_ref, yaw_ref, event
+
+
+@njit(cache=True)
+def _raw_reference(t, nav, wp, gp, gs, mode, cmd, g, tan_tilt, dt):
+    """Unshaped references (vx, vy, z, yaw, event) of the current phase."""
     px, py, pz = nav[0], nav[1], nav[2]
     phase = int(gs[GS_PHASE])
     k = int(gs[GS_LEG])

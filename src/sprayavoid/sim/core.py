@@ -85,8 +85,8 @@ def fly(x, plant, model, mixer, gains, ctrl_mem, wp, gp, gs, mode, cmd, t0, n_st
     for i in range(n_steps):
         t = t0 + i * dt
         navigation(x, comz, nav)
-        vx_ref, vy_ref, z_ref, yaw_ref, event = guidance_step(t, nav, wp, gp, gs, mode, cmd, g, tan_tilt, dt)
-        control_step(nav, vx_ref, vy_ref, z_ref, yaw_ref, model, mixer, ctrl_mem, gains, dt, u)
+        vx_ref, vy_ref, ax_ff, ay_ff, z_ref, yaw_ref, event = guidance_step(t, nav, wp, gp, gs, mode, cmd, g, tan_tilt, dt)
+        control_step(nav, vx_ref, vy_ref, ax_ff, ay_ff, z_ref, yaw_ref, model, mixer, ctrl_mem, gains, dt, u)
         rk4_step(x, u, plant, dt, work)
         # ground contact: the centre cannot go below z = 0
         zc = x[2] - comz * (1.0 - 2.0 * (x[7] * x[7] + x[8] * x[8]))

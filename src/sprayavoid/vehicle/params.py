@@ -15,7 +15,7 @@ from pathlib import Path
 from pydantic import Field, model_validator
 
 from ..config import StrictModel, load_model
-from ..control.gains import ControlGains
+from ..control.gains import CONTROL_LAW_VERSION, ControlGains
 from ..errors import ConfigError
 from ..sensors.config import SensorsConfig
 
@@ -118,9 +118,11 @@ class Vehicle(StrictModel):
         """Identity of everything that affects the vehicle's dynamics and control.
 
         Used by avoidance profiles to detect that they are stale (SPEC §7). The name and the
-        sensors do not change the drift, so they are excluded.
+        sensors do not change the drift, so they are excluded; the version of the control law
+        code is included.
         """
         payload = self.model_dump(include={"gravity_mps2", "frame", "rotors", "tank", "limits", "drag", "control"})
+        payload["control_law_version"] = CONTROL_LAW_VERSION
         blob = json.dumps(payload, sort_keys=True, separators=(",", ":")).encode()
         return hashlib.sha256(blob).hexdigest()[:16]
 

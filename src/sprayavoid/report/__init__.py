@@ -1,0 +1,1 @@
+"""Reports: tables and figures made from saved results only (STYLE: compute first, plot separately)."""
