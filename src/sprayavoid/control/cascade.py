@@ -195,7 +195,9 @@ def control_step(nav, vx_ref, vy_ref, ax_ff, ay_ff, z_ref, yaw_ref, model, mixer
     p, q, r].
     """
     g = model[C_G]
-    ax, ay, az = velocity_stage(vx_ref, vy_ref, ax_ff, ay_ff, z_ref, nav[3], nav[4], nav[2], nav[5], g, model[C_TAN_TILT], mem, gains, dt)
+    ax, ay, az = velocity_stage(
+        vx_ref, vy_ref, ax_ff, ay_ff, z_ref, nav[3], nav[4], nav[2], nav[5], g, model[C_TAN_TILT], mem, gains, dt
+    )
     dw, dx, dy, dz, thrust = attitude_target(ax, ay, az, yaw_ref, g, model[C_MASS], nav[6], nav[7], nav[8], nav[9])
     rx, ry, rz = attitude_stage(nav[6], nav[7], nav[8], nav[9], dw, dx, dy, dz, gains)
     tx, ty, tz = rate_stage(rx, ry, rz, nav[10], nav[11], nav[12], model[C_JX], model[C_JY], model[C_JZ], mem, gains, dt)
