@@ -5,6 +5,7 @@ from __future__ import annotations
 import click
 
 from .. import __version__
+from .avoidance import avoidance_group
 from .vehicle import vehicle_group
 
 
@@ -15,6 +16,7 @@ def cli() -> None:
 
 
 cli.add_command(vehicle_group)
+cli.add_command(avoidance_group)
 
 
 def main() -> None:
