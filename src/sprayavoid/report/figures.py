@@ -1,0 +1,120 @@
+"""Figures of a run, drawn from its saved tables (the tick log and the dense trajectory) and
+geometry (obstacle footprints, ideal/sprayed/uncovered regions). Nothing here simulates.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.axes import Axes  # noqa: E402
+from matplotlib.patches import PathPatch  # noqa: E402
+from matplotlib.path import Path as MplPath  # noqa: E402
+from shapely.geometry.base import BaseGeometry  # noqa: E402
+
+STATE_COLOURS = {
+    "q0": "#999999", "q1": "#e6ab02", "q2": "#7570b3", "q3": "#d95f02", "q4": "#1b9e77", "q5": "#e7298a",
+    "q6": "#66a61e", "q7": "#a6761d", "q8": "#1f78b4", "q9": "#fb9a99", "q10": "#cab2d6",
+}
+
+
+def _polygons(geom: BaseGeometry | None):
+    if geom is None or geom.is_empty:
+        return []
+    if geom.geom_type == "Polygon":
+        return [geom]
+    return [g for g in getattr(geom, "geoms", []) if g.geom_type == "Polygon"]
+
+
+def draw_geometry(ax: Axes, geom: BaseGeometry | None, **kw) -> None:
+    """Fill a (multi)polygon with holes on ``ax``."""
+    for poly in _polygons(geom):
+        verts, codes = [], []
+        for ring in [poly.exterior, *poly.interiors]:
+            xy = np.asarray(ring.coords)
+            verts.extend(xy)
+            codes.extend([MplPath.MOVETO] + [MplPath.LINETO] * (len(xy) - 2) + [MplPath.CLOSEPOLY])
+        ax.add_patch(PathPatch(MplPath(verts, codes), **kw))
+
+
+def top_view(
+    ax: Axes,
+    xy: np.ndarray,
+    footprints: Sequence[BaseGeometry],
+    safe_distance_m: float,
+    waypoints: np.ndarray | None = None,
+    ideal: BaseGeometry | None = None,
+    sprayed: BaseGeometry | None = None,
+    uncovered: BaseGeometry | None = None,
+    label: str | None = "flown path",
+    colour: str = "C0",
+) -> None:
+    """Path over the field: obstacles with their d_s rings, ideal and sprayed areas, uncovered area."""
+    if ideal is not None:
+        draw_geometry(ax, ideal, facecolor="none", edgecolor="0.4", linestyle="--", linewidth=0.8)
+    if sprayed is not None:
+        draw_geometry(ax, sprayed, facecolor="#b8e186", edgecolor="none", alpha=0.6)
+    if uncovered is not None:
+        draw_geometry(ax, uncovered, facecolor="#d7191c", edgecolor="#d7191c", alpha=0.9)
+    for fp in footprints:
+        draw_geometry(ax, fp.buffer(safe_distance_m), facecolor="none", edgecolor="#fdae61", linestyle=":", linewidth=1.0)
+        draw_geometry(ax, fp, facecolor="0.2", edgecolor="0.1")
+    if waypoints is not None:
+        ax.plot(waypoints[:, 0], waypoints[:, 1], "k--", linewidth=0.6, label="ideal path")
+    ax.plot(xy[:, 0], xy[:, 1], color=colour, linewidth=1.0, label=label)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m, east)")
+    ax.set_ylabel("y (m, north)")
+
+
+def mark_states(ax: Axes, t: np.ndarray, states: np.ndarray) -> None:
+    """Vertical lines at each state change, labelled with the new state."""
+    changes = np.nonzero(states[1:] != states[:-1])[0] + 1
+    for i in changes:
+        s = str(states[i])
+        ax.axvline(t[i], color=STATE_COLOURS.get(s, "k"), linewidth=0.8, alpha=0.8)
+        ax.text(t[i], ax.get_ylim()[1], s, rotation=90, va="top", ha="right", fontsize=7)
+
+
+def sensor_time_series(ticks: dict[str, np.ndarray], title: str = "", window: tuple[float, float] | None = None):
+    """Radar d_b/d_c, lasers and commands over time with state changes (like the paper's Fig. 10c)."""
+    t = ticks["t"]
+    sel = np.ones_like(t, dtype=bool) if window is None else (t >= window[0]) & (t <= window[1])
+    fig, axes = plt.subplots(3, 1, figsize=(9, 7.5), sharex=True)
+    ax = axes[0]
+    ax.plot(t[sel], ticks["d_c_m"][sel], ".-", ms=2, label="radar d_c (forward)")
+    ax.plot(t[sel], ticks["d_b_m"][sel], ".-", ms=2, label="radar d_b (lateral, + left)")
+    ax.set_ylabel("m")
+    ax.legend(fontsize=8, loc="upper right")
+    ax = axes[1]
+    for k in range(1, 5):
+        ax.plot(t[sel], ticks[f"d{k}_m"][sel], label=f"S{k}")
+    ax.set_ylabel("laser range (m)")
+    ax.legend(fontsize=8, loc="lower right", ncol=4)
+    ax = axes[2]
+    ax.plot(t[sel], ticks["cmd_forward_mps"][sel], label="command forward")
+    ax.plot(t[sel], ticks["cmd_lateral_mps"][sel], label="command lateral (+ left)")
+    speed = np.hypot(ticks["vx"][sel], ticks["vy"][sel])
+    ax.plot(t[sel], speed, "k:", linewidth=0.8, label="ground speed")
+    ax.set_ylabel("m/s")
+    ax.set_xlabel("t (s)")
+    ax.legend(fontsize=8, loc="upper right")
+    for ax in axes:
+        mark_states(ax, t[sel], ticks["state"][sel])
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    return fig
+
+
+def save(fig, path: Path, dpi: int = 120) -> Path:
+    """Save a figure and close it."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    return path
