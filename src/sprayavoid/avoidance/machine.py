@@ -12,9 +12,10 @@ One step, in this order:
    touched flags (S1..S4 read < max during this avoidance) and the avoided obstacle's latest
    reading.
 3. **Transition** — the first row of :data:`~sprayavoid.avoidance.table.TRANSITIONS` for the
-   current state whose guard is true fires (action, then target). q2 is instantaneous: its rows
-   are evaluated in the same step, so a step can fire q1→q2 and q2→q3 (both are listed in
-   ``decision.events``).
+   current state whose guard is true fires (action, then target). q2 is instantaneous: entered
+   from q1, its rows are evaluated in the same step, so a step can fire q1→q2 and q2→q3 (both are
+   listed in ``decision.events``). Entered by a safety stop, q2 hovers at least until the next
+   step (and for ``safety_settle_s``) before it decides again.
 4. **Command** from the last fired row (or the state's own command): q0 → ``None`` (mission
    guidance), others (forward, lateral) = multiples of the v_A frozen at q1 entry.
 
@@ -283,8 +284,8 @@ def step(memory: Memory, perception: Perception, config: AvoidanceConfig) -> tup
             break
         state = row.target
         mem = replace(mem, state=state, state_time_s=0.0)
-        if not STATE_BY_NAME[state].transient:
-            break
+        if not STATE_BY_NAME[state].transient or row.layer != "paper":
+            break  # a safety stop into q2 hovers at least this tick; q2 decides on a later one
 
     # --- 4. command ------------------------------------------------------------------------
     hover = kind == "hover"

@@ -1,0 +1,231 @@
+"""One test per transition row (guard true → its target; guard false → stays), and table structure.
+
+Every row of :data:`TRANSITIONS` must have a scenario in :data:`SCENARIOS`; a new row without
+one fails ``test_every_row_has_a_scenario`` and its own parametrised case.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import pytest
+from test_avoidance_support import avoiding_memory, lasers, perception
+
+from sprayavoid.avoidance.config import AvoidanceConfig, default_config
+from sprayavoid.avoidance.machine import Memory, step, visited_states
+from sprayavoid.avoidance.options import AvoidanceOptions
+from sprayavoid.avoidance.table import (
+    COMMAND_TEXT,
+    MANOEUVRE_STATES,
+    ROWS_BY_STATE,
+    STATE_BY_NAME,
+    STATE_NAMES,
+    TRANSITIONS,
+    render_markdown,
+    render_mermaid,
+)
+from sprayavoid.avoidance.velocity import PAPER_REFERENCE
+from sprayavoid.messages import Perception, RadarTarget
+from sprayavoid.vehicle.params import default_vehicle
+
+CFG = default_config()
+CFG_POSITION = AvoidanceConfig.from_vehicle(default_vehicle(), AvoidanceOptions(recovery="position"), PAPER_REFERENCE)
+T0 = 1.0  # memory's last tick
+T1 = 1.01  # this tick (dt = 10 ms, far below t_TR ≈ 61 ms)
+
+
+def tgt(lateral: float, rng: float = 2.0, tid: int = 1) -> RadarTarget:
+    fwd = math.sqrt(rng * rng - lateral * lateral)
+    return RadarTarget(rng, math.atan2(lateral, fwd), lateral, fwd, abs(lateral), tid)
+
+
+# A "neutral" situation per state: fresh data and no guard of that state true.
+NEUTRAL: dict[str, tuple[dict, tuple[RadarTarget, ...]]] = {
+    "q0": ({}, ()),
+    "q1": ({}, (tgt(0.0, 2.5),)),
+    "q2": ({"avoided_lateral_m": 0.3}, (tgt(0.3),)),
+    "q3": ({"avoided_lateral_m": 0.1}, (tgt(0.1),)),
+    "q4": ({"avoided_lateral_m": -0.1, "right": False}, (tgt(-0.1),)),
+    "q5": ({"offset_s": -0.5}, (tgt(0.6),)),
+    "q6": ({"offset_s": -0.6}, (tgt(0.9, 1.0),)),
+    "q7": ({"offset_s": 0.6, "right": False}, (tgt(-0.9, 1.0),)),
+    "q8": ({"offset_s": -0.6}, ()),
+    "q9": ({"offset_s": -0.6}, ()),
+    "q10": ({"offset_s": 0.6, "right": False}, ()),
+}
+
+Case = tuple[Memory, Perception, AvoidanceConfig]
+
+
+def case(state: str, mem: dict | None = None, targets=None, laser: dict | None = None, cfg: AvoidanceConfig = CFG, **pkw) -> Case:
+    base_mem, base_targets = NEUTRAL[state]
+    m = avoiding_memory(state, last_t_s=T0, last_data_t_s=T0, **{**base_mem, **(mem or {})})
+    tg = base_targets if targets is None else targets
+    if targets is None and state == "q2":  # the radar sees the avoided obstacle where the memory says
+        tg = (tgt(m.avoided_lateral_m),)
+    p = perception(T1, tuple(tg), lasers(T1, **(laser or {})), **pkw)
+    return m, p, cfg
+
+
+def _sensor_loss(state: str) -> tuple[Case, Case]:
+    extra = {"safety_stop": True} if state == "q2" else {}
+    lost = avoiding_memory(state, last_t_s=T0, last_data_t_s=0.0, **{**NEUTRAL[state][0], **extra})
+    p_lost = Perception(T1, perception(T1, radar_valid=False).radar, lasers(T1, valid=False), 1.0, 0.1, 3.5)
+    return (lost, p_lost, CFG), case(state, extra)
+
+
+def _new_threat(state: str) -> tuple[Case, Case]:
+    neutral_targets = NEUTRAL[state][1]
+    return case(state, targets=(*neutral_targets, tgt(0.0, 1.5, tid=2))), case(state, targets=(*neutral_targets, tgt(0.0, 1.5, tid=1)))
+
+
+SCENARIOS: dict[str, Callable[[], tuple[Case, Case]]] = {
+    "q0_threat_in_range": lambda: (case("q0", targets=(tgt(0.0, 2.8),)), case("q0", targets=(tgt(0.0, 2.9),))),
+    "q1_threat_within_s1": lambda: (case("q1", targets=(tgt(0.0, 2.1),)), case("q1", targets=(tgt(0.0, 2.2),))),
+    "q1_no_threat": lambda: (case("q1", targets=(tgt(1.2, 2.0),)), case("q1", targets=(), radar_valid=False)),
+    "q2_safety_settle": lambda: (
+        case("q2", {"safety_stop": True, "state_time_s": 0.5}),
+        case("q2", {"safety_stop": True, "state_time_s": 1.0}),
+    ),
+    "q2_clear_go_right": lambda: (case("q2", {"avoided_lateral_m": 0.0}), case("q2", {"avoided_lateral_m": -0.01})),
+    "q2_clear_go_left": lambda: (case("q2", {"avoided_lateral_m": -0.01}), case("q2", {"avoided_lateral_m": 0.0})),
+    "q2_d3_ge_d1_go_right": lambda: (case("q2", laser={"d1": 2.0, "d3": 2.0}), case("q2", laser={"d3": 1.9, "d1": 2.0})),
+    "q2_d3_lt_d1_go_left": lambda: (case("q2", laser={"d3": 1.9, "d1": 2.0}), case("q2", laser={"d1": 1.9})),
+    "q3_corner_clear": lambda: (
+        case("q3", {"avoided_lateral_m": 0.36}, targets=(tgt(0.36),)),
+        case("q3", {"avoided_lateral_m": 0.36, "touched": (True, False, False, False)}, targets=(tgt(0.36),), laser={"d1": 1.0}),
+    ),
+    "q3_s1_clear": lambda: (
+        case("q3", {"touched": (True, False, False, False)}),
+        case("q3", {"touched": (True, False, False, False)}, laser={"d1": 4.99}),
+    ),
+    "q4_corner_clear": lambda: (
+        case("q4", {"avoided_lateral_m": -0.36}, targets=(tgt(-0.36),)),
+        case("q4", {"avoided_lateral_m": 0.36}, targets=(tgt(0.36),)),
+    ),
+    "q4_s3_clear": lambda: (
+        case("q4", {"touched": (False, False, True, False)}),
+        case("q4", {"touched": (False, False, True, False)}, laser={"d3": 4.99}),
+    ),
+    "q5_t_tr_from_right": lambda: (case("q5", {"state_time_s": 0.06}), case("q5", {"state_time_s": 0.04})),
+    "q5_t_tr_from_left": lambda: (case("q5", {"state_time_s": 0.06, "right": False}), case("q5", {"state_time_s": 0.04, "right": False})),
+    "q6_s2_passed": lambda: (case("q6", {"touched": (False, True, False, False)}), case("q6", {"touched": (False, True, False, False)}, laser={"d2": 0.6})),
+    "q7_s4_passed": lambda: (case("q7", {"touched": (False, False, False, True)}), case("q7", {"touched": (False, False, False, True)}, laser={"d4": 0.6})),
+    "q8_t_tr_return_left": lambda: (case("q8", {"state_time_s": 0.06}), case("q8", {"state_time_s": 0.04})),
+    "q8_t_tr_return_right": lambda: (case("q8", {"state_time_s": 0.06, "offset_s": 0.6}), case("q8", {"state_time_s": 0.04, "offset_s": 0.6})),
+    "q9_timer_done": lambda: (case("q9", {"offset_s": -0.005}), case("q9", {"offset_s": -0.02})),
+    "q9_on_line": lambda: (case("q9", cfg=CFG_POSITION, cross_track=-0.04), case("q9", cfg=CFG_POSITION, cross_track=-0.06)),
+    "q10_timer_done": lambda: (case("q10", {"offset_s": 0.005}), case("q10", {"offset_s": 0.02})),
+    "q10_on_line": lambda: (case("q10", cfg=CFG_POSITION, cross_track=0.04), case("q10", cfg=CFG_POSITION, cross_track=0.06)),
+}
+for _s in STATE_NAMES:
+    SCENARIOS[f"{_s}_sensor_loss_hold"] = lambda s=_s: _sensor_loss(s)
+for _s in MANOEUVRE_STATES:
+    SCENARIOS[f"{_s}_new_threat_stop"] = lambda s=_s: _new_threat(s)
+
+
+def _expected_command(kind: str, mem: Memory):
+    v = mem.v_a_mps
+    return {
+        "mission": None,
+        "hover": (0.0, 0.0),
+        "forward": (v, 0.0),
+        "right": (0.0, -v),
+        "left": (0.0, v),
+        "previous": (0.0, -v) if mem.right else (0.0, v),
+    }[kind]
+
+
+def _as_tuple(cmd):
+    return None if cmd is None else (cmd.forward_mps, cmd.lateral_mps)
+
+
+def test_every_row_has_a_scenario():
+    missing = [r.name for r in TRANSITIONS if r.name not in SCENARIOS]
+    assert not missing, f"rows without a test scenario: {missing}"
+    assert not set(SCENARIOS) - {r.name for r in TRANSITIONS}, "scenarios for rows that no longer exist"
+
+
+@pytest.mark.parametrize("row", TRANSITIONS, ids=lambda r: r.name)
+def test_row_guard_true_goes_to_its_target(row):
+    if row.name not in SCENARIOS:
+        pytest.fail(f"no scenario for row {row.name}")
+    (mem, p, cfg), _ = SCENARIOS[row.name]()
+    assert mem.state == row.source
+    new, dec = step(mem, p, cfg)
+    assert dec.events and dec.events[0] == row.name, f"expected {row.name} to fire first, got {dec.events}"
+    if row.target == row.source:
+        assert dec.state == row.source
+        assert _as_tuple(dec.command) == (0.0, 0.0) and new.hover
+    else:
+        assert visited_states(dec, row.source)[0] == row.target
+        if not STATE_BY_NAME[row.target].transient:
+            assert dec.state == row.target == new.state
+            assert _as_tuple(dec.command) == (None if row.command_kind == "mission" else pytest.approx(_expected_command(row.command_kind, new)))
+
+
+@pytest.mark.parametrize("row", TRANSITIONS, ids=lambda r: r.name)
+def test_row_guard_false_does_not_fire(row):
+    if row.name not in SCENARIOS:
+        pytest.fail(f"no scenario for row {row.name}")
+    _, (mem, p, cfg) = SCENARIOS[row.name]()
+    new, dec = step(mem, p, cfg)
+    assert row.name not in dec.events
+    if not STATE_BY_NAME[row.source].transient:
+        assert dec.state == row.source == new.state, f"expected to stay in {row.source}, got {dec.events}"
+        assert dec.events == ()
+
+
+def test_every_state_has_an_exit_and_rows_are_well_formed():
+    names = [r.name for r in TRANSITIONS]
+    assert len(names) == len(set(names))
+    assert STATE_NAMES == tuple(f"q{i}" for i in range(11))
+    for s in STATE_NAMES:
+        exits = [r for r in ROWS_BY_STATE[s] if r.target != s]
+        assert exits, f"{s} has no exit"
+    for r in TRANSITIONS:
+        assert r.source in STATE_NAMES and r.target in STATE_NAMES
+        assert r.command_kind in COMMAND_TEXT
+        assert r.layer in ("paper", "safety", "recovery")
+        assert r.guard.__doc__, f"guard of {r.name} needs a docstring (it is the printed condition)"
+        if r.layer == "paper" and not STATE_BY_NAME[r.target].transient:
+            assert r.command_kind == STATE_BY_NAME[r.target].command_kind, r.name
+        if r.target == r.source:
+            assert r.layer == "safety" and r.command_kind == "hover"
+    # every state is reachable from q0 by paper rows
+    reach, frontier = {"q0"}, ["q0"]
+    while frontier:
+        s = frontier.pop()
+        for r in ROWS_BY_STATE[s]:
+            if r.layer == "paper" and r.target not in reach:
+                reach.add(r.target)
+                frontier.append(r.target)
+    assert reach == set(STATE_NAMES)
+
+
+def test_paper_table_targets_match_spec():
+    """SPEC §6.3: the paper rows form exactly the corrected Table 1."""
+    edges = {(r.source, r.target) for r in TRANSITIONS if r.layer == "paper"}
+    assert edges == {
+        ("q0", "q1"), ("q1", "q2"), ("q1", "q0"), ("q2", "q3"), ("q2", "q4"), ("q3", "q5"), ("q4", "q5"),
+        ("q5", "q6"), ("q5", "q7"), ("q6", "q8"), ("q7", "q8"), ("q8", "q9"), ("q8", "q10"), ("q9", "q0"), ("q10", "q0"),
+    }  # fmt: skip
+
+
+def test_q2_rows_are_exhaustive_for_any_front_lasers_and_side():
+    for d1 in (1.0, 2.0, 5.0, math.nan):
+        for d3 in (1.0, 2.0, 5.0, math.nan):
+            for lat in (-0.5, 0.0, 0.5):
+                mem, p, cfg = case("q2", {"avoided_lateral_m": lat}, laser={"d1": d1, "d3": d3})
+                _, dec = step(mem, p, cfg)
+                assert dec.state in ("q3", "q4"), (d1, d3, lat, dec)
+
+
+def test_rendered_tables_list_every_row():
+    md = render_markdown()
+    mm = render_mermaid()
+    for r in TRANSITIONS:
+        assert f"`{r.name}`" in md and r.condition in md
+        assert f"{r.source} --> {r.target}: {r.name}" in mm
+    assert mm.startswith("stateDiagram-v2")
