@@ -142,6 +142,7 @@ class Replay:
     states: list[str] = field(default_factory=list)  # every state entered, in order (starts with q0)
     ticks: list[tuple[float, float, float, Decision, Memory]] = field(default_factory=list)  # (t, x, y, decision, memory)
     min_clearance_m: float = math.inf  # vehicle centre to the nearest pole surface
+    min_arm_tip_clearance_m: float = math.inf  # any arm tip to the nearest pole surface (< 0: collision, SPEC §9)
 
     def time_in(self, *states: str, dt: float) -> float:
         """Time the machine ended a tick in one of ``states`` (tick count × dt)."""
@@ -197,6 +198,9 @@ def replay(
         y += v * dt
         for pole in poles:
             out.min_clearance_m = min(out.min_clearance_m, math.hypot(pole.x - x, pole.y - y) - pole.radius)
+            for sx, sy in ((AX, AY), (AX, -AY), (-AX, AY), (-AX, -AY)):
+                tip = math.hypot(pole.x - x - sx, pole.y - y - sy) - pole.radius
+                out.min_arm_tip_clearance_m = min(out.min_arm_tip_clearance_m, tip)
     return out
 
 

@@ -295,18 +295,29 @@ def select_obstacle(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> Memo
 
 
 def safety_stop(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> Memory:
-    """The new threat becomes the avoided obstacle; hover in q2, then decide again."""
+    """The new threat becomes the avoided obstacle; hover in q2, then decide again.
+
+    The signed lateral timer is kept, so the return still ends on the original leg line. The
+    touched flags restart when q2 decides (see :func:`go_right`).
+    """
     return _avoid(mem, obs.new_threat, safety_stop=True)
 
 
+def _go(mem: Memory, obs: Observation, right: bool) -> Memory:
+    # After a safety stop the manoeuvre restarts around the new obstacle: what the lasers touched
+    # before (or while hovering) belongs to the old one, so the touched flags restart from now.
+    touched = obs.hit if mem.safety_stop else mem.touched
+    return replace(mem, right=right, safety_stop=False, touched=touched)
+
+
 def go_right(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> Memory:
-    """Remember the side: right (q3)."""
-    return replace(mem, right=True, safety_stop=False)
+    """Remember the side: right (q3); after a safety stop, touched flags restart."""
+    return _go(mem, obs, True)
 
 
 def go_left(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> Memory:
-    """Remember the side: left (q4)."""
-    return replace(mem, right=False, safety_stop=False)
+    """Remember the side: left (q4); after a safety stop, touched flags restart."""
+    return _go(mem, obs, False)
 
 
 def end_avoidance(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> Memory:
