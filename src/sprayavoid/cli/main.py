@@ -6,6 +6,7 @@ import click
 
 from .. import __version__
 from .avoidance import avoidance_group
+from .sysid import sysid_command
 from .vehicle import vehicle_group
 
 
@@ -16,6 +17,7 @@ def cli() -> None:
 
 
 cli.add_command(vehicle_group)
+cli.add_command(sysid_command)
 cli.add_command(avoidance_group)
 
 
