@@ -229,3 +229,19 @@ def test_rendered_tables_list_every_row():
         assert f"`{r.name}`" in md and r.condition in md
         assert f"{r.source} --> {r.target}: {r.name}" in mm
     assert mm.startswith("stateDiagram-v2")
+
+
+@pytest.mark.parametrize("state", STATE_NAMES)
+def test_any_state_gives_a_decision_for_odd_perceptions(state):
+    odd = [
+        perception(T1),
+        perception(T1, (tgt(0.0, 0.3),), lasers(T1, d1=0.1, d2=0.1, d3=0.1, d4=0.1)),
+        perception(T1, (), lasers(T1, valid=False), radar_valid=False),
+        perception(math.nan, (tgt(0.0, 1.0, tid=-1),), lasers(T1, d1=math.nan, d3=-1.0), level=math.nan, v_d=math.nan, cross_track=math.nan),
+        perception(T1 + 100.0, (), lasers(T1 + 100.0, valid=False), radar_valid=False),
+    ]
+    for p in odd:
+        mem = avoiding_memory(state, last_t_s=T0, last_data_t_s=T0, **NEUTRAL[state][0])
+        new, dec = step(mem, p, CFG)
+        assert dec.state in STATE_NAMES and new.state == dec.state
+        assert (dec.command is None) == (dec.state == "q0" and not new.hover)

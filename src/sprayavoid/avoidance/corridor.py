@@ -26,9 +26,14 @@ def is_usable(target: RadarTarget) -> bool:
     )
 
 
+def in_corridor(target: RadarTarget, half_width_m: float) -> bool:
+    """For a usable target: ahead (d_c > 0) and reaching into |y| < ``half_width_m``."""
+    return target.forward_m > 0.0 and abs(target.min_abs_lateral_m) < half_width_m
+
+
 def is_threat(target: RadarTarget, half_width_m: float) -> bool:
-    """True when ``target`` is ahead and reaches into the corridor |y| < ``half_width_m``."""
-    return is_usable(target) and target.forward_m > 0.0 and abs(target.min_abs_lateral_m) < half_width_m
+    """True when ``target`` is usable, ahead and reaches into the corridor |y| < ``half_width_m``."""
+    return is_usable(target) and in_corridor(target, half_width_m)
 
 
 def threats(frame: RadarFrame, half_width_m: float) -> tuple[RadarTarget, ...]:

@@ -33,7 +33,7 @@ from dataclasses import dataclass, replace
 
 from ..messages import Decision, Perception, RadarTarget, VelocityCommand
 from .config import AvoidanceConfig
-from .corridor import is_usable
+from .corridor import in_corridor, is_usable
 from .table import (
     AVOIDING_STATES,
     MANOEUVRE_STATES,
@@ -169,8 +169,10 @@ def step(memory: Memory, perception: Perception, config: AvoidanceConfig) -> tup
         dt = 0.0
         new_last_t = last_t
 
-    if not config.enabled:
-        return replace(mem, last_t_s=new_last_t) if new_last_t != last_t else mem, Decision("q0", None)
+    if not config.enabled:  # always q0: the mission guidance flies blind
+        if mem.state != "q0" or new_last_t != last_t:
+            mem = Memory(last_t_s=new_last_t, last_data_t_s=mem.last_data_t_s)
+        return mem, Decision("q0", None)
 
     state = mem.state
     obs = Observation()
@@ -225,7 +227,7 @@ def step(memory: Memory, perception: Perception, config: AvoidanceConfig) -> tup
     usable = [tg for tg in radar.targets if is_usable(tg)] if radar_ok else []
     nearest = None
     for tg in usable:
-        if tg.forward_m > 0.0 and abs(tg.min_abs_lateral_m) < half_width and (nearest is None or tg.range_m < nearest.range_m):
+        if in_corridor(tg, half_width) and (nearest is None or tg.range_m < nearest.range_m):
             nearest = tg
     obs.nearest = nearest
 
@@ -342,7 +344,7 @@ def _new_threat(mem: Memory, usable: list[RadarTarget], assoc: RadarTarget | Non
     half_width = cfg.corridor_half_width_m
     known = mem.known_ids
     for tg in usable:
-        if tg is assoc or tg.range_m >= d_s1 or tg.forward_m <= 0.0 or not abs(tg.min_abs_lateral_m) < half_width:
+        if tg is assoc or tg.range_m >= d_s1 or not in_corridor(tg, half_width):
             continue
         if tg.track_id >= 0 and tg.track_id in known:
             continue
