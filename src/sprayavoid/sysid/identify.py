@@ -138,6 +138,9 @@ def run_grid(
             if progress:
                 progress(i + 1, n)
     else:
+        # compile (cold cache) or load the loop here first: forked workers inherit it, spawned ones
+        # find it in numba's cache instead of all compiling it at the same time
+        _warm_worker()
         with ProcessPoolExecutor(max_workers=min(workers, n), initializer=_warm_worker) as pool:
             futures = {pool.submit(_one, t): i for i, t in enumerate(tasks)}
             for done, fut in enumerate(as_completed(futures), start=1):
