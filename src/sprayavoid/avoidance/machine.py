@@ -188,12 +188,21 @@ def step(memory: Memory, perception: Perception, config: AvoidanceConfig) -> tup
     if radar_ok and _isfinite(radar.t_s) and (data_t is None or radar.t_s > data_t):
         data_t = radar.t_s
     mx = lasers.max_range_m
-    if lasers.valid and _isfinite(mx) and mx > 0.0:
+    d1, d2, d3, d4 = lasers.d1_m, lasers.d2_m, lasers.d3_m, lasers.d4_m
+    if lasers.valid and 0.0 < mx < _INF and 0.0 <= d1 < _INF and 0.0 <= d2 < _INF and 0.0 <= d3 < _INF and 0.0 <= d4 < _INF:
+        # fast path: four good readings (NaN and inf fail the comparisons above)
+        h1, h2, h3, h4 = d1 < mx, d2 < mx, d3 < mx, d4 < mx
+        obs.hit = (h1, h2, h3, h4)
+        obs.at_max = (not h1, not h2, not h3, not h4)
+        obs.d = (d1 if h1 else _INF, d2 if h2 else _INF, d3 if h3 else _INF, d4 if h4 else _INF)
+        if _isfinite(lasers.t_s) and (data_t is None or lasers.t_s > data_t):
+            data_t = lasers.t_s
+    elif lasers.valid and 0.0 < mx < _INF:
         hits = []
         at_max = []
         d = []
         any_data = False
-        for r in (lasers.d1_m, lasers.d2_m, lasers.d3_m, lasers.d4_m):
+        for r in (d1, d2, d3, d4):
             if _isfinite(r) and r >= 0.0:
                 any_data = True
                 h = r < mx
