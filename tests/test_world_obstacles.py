@@ -199,8 +199,15 @@ def _dz(z: float, h: float) -> float:
 
 @settings(max_examples=200, deadline=None)
 @given(
-    cx=coord, cy=coord, w=st.floats(0.1, 5.0), ln=st.floats(0.1, 5.0), yaw=st.floats(-math.pi, math.pi),
-    h=st.floats(0.5, 8.0), px=coord, py=coord, pz=height,
+    cx=coord,
+    cy=coord,
+    w=st.floats(0.1, 5.0),
+    ln=st.floats(0.1, 5.0),
+    yaw=st.floats(-math.pi, math.pi),
+    h=st.floats(0.5, 8.0),
+    px=coord,
+    py=coord,
+    pz=height,
 )
 def test_box_distance_matches_shapely(cx, cy, w, ln, yaw, h, px, py, pz):
     b = Box((cx, cy), ln, w, h, yaw)
@@ -210,8 +217,11 @@ def test_box_distance_matches_shapely(cx, cy, w, ln, yaw, h, px, py, pz):
 
 @settings(max_examples=200, deadline=None)
 @given(
-    pts=st.lists(st.tuples(coord, coord), min_size=3, max_size=8), h=st.floats(0.5, 8.0),
-    px=coord, py=coord, pz=height,
+    pts=st.lists(st.tuples(coord, coord), min_size=3, max_size=8),
+    h=st.floats(0.5, 8.0),
+    px=coord,
+    py=coord,
+    pz=height,
 )
 def test_polygon_distance_matches_shapely(pts, h, px, py, pz):
     hull = MultiPoint(pts).convex_hull

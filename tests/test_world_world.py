@@ -94,8 +94,11 @@ def _random_rays(rng: np.random.Generator, n: int, world: World) -> tuple[np.nda
     aim = rng.integers(world.n_obstacles, size=n // 3)
     bc = np.array([world.obstacles[k].bounding_circle for k in aim])
     target = np.column_stack(
-        (bc[:, 0] + bc[:, 2] * rng.uniform(-1.2, 1.2, n // 3), bc[:, 1] + bc[:, 2] * rng.uniform(-1.2, 1.2, n // 3),
-         rng.uniform(0.0, 1.2, n // 3) * world.heights[aim])
+        (
+            bc[:, 0] + bc[:, 2] * rng.uniform(-1.2, 1.2, n // 3),
+            bc[:, 1] + bc[:, 2] * rng.uniform(-1.2, 1.2, n // 3),
+            rng.uniform(0.0, 1.2, n // 3) * world.heights[aim],
+        )
     )
     u[n - n // 3 :] = target - o[n - n // 3 :]
     u /= np.linalg.norm(u, axis=1)[:, None]
@@ -126,8 +129,13 @@ def test_cast_rays_matches_python_and_face_references_on_random_rays():
 
 @settings(max_examples=300, deadline=None)
 @given(
-    ox=st.floats(-15, 15), oy=st.floats(-15, 15), oz=st.floats(-2, 10),
-    ux=st.floats(-1, 1), uy=st.floats(-1, 1), uz=st.floats(-1, 1), max_range=st.floats(0.1, 40.0),
+    ox=st.floats(-15, 15),
+    oy=st.floats(-15, 15),
+    oz=st.floats(-2, 10),
+    ux=st.floats(-1, 1),
+    uy=st.floats(-1, 1),
+    uz=st.floats(-1, 1),
+    max_range=st.floats(0.1, 40.0),
 )
 def test_cast_rays_matches_python_reference_hypothesis(ox, oy, oz, ux, uy, uz, max_range):
     world = mixed_world()

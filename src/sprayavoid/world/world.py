@@ -105,9 +105,7 @@ class World:
         cast_rays_kernel(o, u, float(max_range), self._obs, self._edges, dist, idx)
         return dist, idx
 
-    def first_hit(
-        self, origin: Sequence[float], direction: Sequence[float], max_range: float = math.inf
-    ) -> tuple[float, int]:
+    def first_hit(self, origin: Sequence[float], direction: Sequence[float], max_range: float = math.inf) -> tuple[float, int]:
         """(distance m, obstacle index) of one ray's first hit, (inf, −1) for none.
 
         ``direction`` may have any non-zero length (normalised here). Same semantics as

@@ -1,0 +1,143 @@
+"""Millimetre-wave radar S0 (SPEC §4, paper Section 2.1.2 and Table 2).
+
+Modelled as ray casting over the field of view: rays on a regular azimuth × elevation grid
+(both FoV edges included), fixed in the body frame at the mount point and therefore tilted by
+the vehicle's attitude. Only obstacles return (ground clutter is filtered, as agricultural
+radars do). The returns are associated per obstacle, as a tracking radar reports targets.
+
+Per obstacle seen, one :class:`~sprayavoid.messages.RadarTarget`:
+
+- d0 = range of the obstacle's nearest return from the radar, m;
+- φ = azimuth of that return in the body frame, atan2(y_b, x_b) of the return relative to the
+  radar, positive to the left, rad (on the ray grid, φ is the ray's azimuth);
+- d_b = d0 sin φ (Eq 20), lateral, positive left; d_c = d0 cos φ (Eq 21), forward;
+- the smallest |lateral offset| over all of that obstacle's returns, measured from the
+  vehicle's centre line: the lateral coordinate of each return point in the yaw-only heading
+  frame relative to the drone centre (SPEC §6.2, the threat corridor);
+- track id = the obstacle's index in the world.
+
+Grid resolution: a thin obstacle can fall between two rays. At 1° a pole of diameter D is
+always seen up to a range of about D / (2 sin 0.5°) ≈ 57 D (11.5 m for the 0.2 m pole);
+farther away it is seen only when a ray happens to cross it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ..messages import RadarFrame, RadarTarget
+from ..world.world import World
+from .config import RadarConfig
+from .faults import SensorFaults
+from .kernels import radar_kernel
+from .noise import SensorNoise
+
+if TYPE_CHECKING:
+    from ..vehicle.params import Vehicle
+
+
+def fov_grid(half_fov_deg: float, resolution_deg: float) -> np.ndarray:
+    """Angles (deg) from −half to +half, both edges included, spacing ≤ resolution.
+
+    The number of steps is ceil(2 half / resolution), so a resolution that divides the FoV
+    (1° for ±25°) gives exactly the integer grid −25, −24, …, 25.
+    """
+    steps = max(1, math.ceil(2.0 * half_fov_deg / resolution_deg - 1e-9))
+    return np.linspace(-half_fov_deg, half_fov_deg, steps + 1)
+
+
+class Radar:
+    """The radar S0 of one vehicle.
+
+    Parameters
+    ----------
+    config: the vehicle file's ``[sensors.radar]`` table
+
+    The body-frame ray grid is computed once here (azimuth-major: ``n_az × n_el`` rays). The
+    object holds the fault memory (:attr:`faults`) used only when noise is enabled.
+    """
+
+    def __init__(self, config: RadarConfig | None = None):
+        self.config = config if config is not None else RadarConfig()
+        az = np.radians(fov_grid(self.config.half_fov_horizontal_deg, self.config.resolution_deg))
+        el = np.radians(fov_grid(self.config.half_fov_vertical_deg, self.config.resolution_deg))
+        A, E = np.meshgrid(az, el, indexing="ij")
+        dirs = np.column_stack(((np.cos(E) * np.cos(A)).ravel(), (np.cos(E) * np.sin(A)).ravel(), np.sin(E).ravel()))
+        self.azimuths_rad = az
+        self.elevations_rad = el
+        self._dirs_b = np.ascontiguousarray(dirs)
+        self._dirs_b.setflags(write=False)
+        self._az_b = np.ascontiguousarray(np.arctan2(dirs[:, 1], dirs[:, 0]))
+        self._mount = np.asarray(self.config.position_m, dtype=np.float64)
+        self._range = float(self.config.range_m)
+        self._half_fov = math.radians(self.config.half_fov_horizontal_deg)
+        self.faults = SensorFaults()
+
+    @classmethod
+    def from_vehicle(cls, vehicle: Vehicle) -> Radar:
+        """The radar described by a vehicle file."""
+        return cls(vehicle.sensors.radar)
+
+    @property
+    def ray_directions_body(self) -> np.ndarray:
+        """(n_rays, 3) unit ray directions in the body frame (read-only)."""
+        return self._dirs_b
+
+    @property
+    def n_rays(self) -> int:
+        return int(self._dirs_b.shape[0])
+
+    @property
+    def period_s(self) -> float:
+        """Time between scans, 1 / rate, s."""
+        return 1.0 / self.config.rate_hz
+
+    def mount_world(self, position_m: Sequence[float], R_wb: np.ndarray) -> np.ndarray:
+        """World position of the radar for a drone centre and attitude, m."""
+        return np.asarray(position_m, dtype=np.float64) + np.asarray(R_wb, dtype=np.float64) @ self._mount
+
+    def scan(
+        self,
+        world: World,
+        position_m: Sequence[float] | np.ndarray,
+        R_wb: np.ndarray,
+        t_s: float,
+        rng: np.random.Generator | None = None,
+        noise: SensorNoise | None = None,
+        heading_yaw_rad: float | None = None,
+    ) -> RadarFrame:
+        """One scan.
+
+        Parameters
+        ----------
+        world: the obstacles
+        position_m: drone centre (3,), world ENU, m
+        R_wb: (3, 3) rotation body (FLU) → world
+        t_s: time stamp of the frame, s
+        rng, noise: optional noise and faults (:mod:`sprayavoid.sensors.faults`); nothing is
+            drawn when ``noise`` is None or not enabled
+        heading_yaw_rad: heading ψ defining the vehicle's centre line for
+            ``min_abs_lateral_m``; default: the yaw of body x, atan2(R[1,0], R[0,0])
+
+        Returns
+        -------
+        A :class:`RadarFrame` whose targets are sorted by range, nearest first.
+        """
+        p = np.asarray(position_m, dtype=np.float64)
+        R = np.asarray(R_wb, dtype=np.float64)
+        if p.shape != (3,) or R.shape != (3, 3):
+            raise ValueError(f"position_m must be (3,) and R_wb (3, 3), got {p.shape} and {R.shape}")
+        psi = math.atan2(R[1, 0], R[0, 0]) if heading_yaw_rad is None else heading_yaw_rad
+        obs, edges = world.packed
+        rows = radar_kernel(self._dirs_b, self._az_b, R, p, self._mount, math.cos(psi), math.sin(psi), self._range, obs, edges)
+        targets = tuple(
+            RadarTarget(d0, phi, d0 * math.sin(phi), d0 * math.cos(phi), lat, int(k)) for k, d0, phi, lat in rows.tolist()
+        )
+        frame = RadarFrame(t_s, targets)
+        if noise is None:
+            return frame
+        return self.faults.radar(frame, noise, rng, half_fov_rad=self._half_fov, range_m=self._range)
