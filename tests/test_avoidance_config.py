@@ -44,7 +44,13 @@ def test_options_are_applied():
 
 
 def test_radar_fov_comes_from_the_vehicle():
-    wide = V.model_copy(update={"sensors": V.sensors.model_copy(update={"radar": V.sensors.radar.model_copy(update={"half_fov_horizontal_deg": 45.0})})})
+    wide = V.model_copy(
+        update={
+            "sensors": V.sensors.model_copy(
+                update={"radar": V.sensors.radar.model_copy(update={"half_fov_horizontal_deg": 45.0})}
+            )
+        }
+    )
     assert AvoidanceConfig.from_vehicle(wide).first_safe_distance_m == pytest.approx(1.0)
 
 
@@ -92,8 +98,16 @@ def test_avoidance_params_uses_the_given_velocity():
     assert p["v_a_mps"] == pytest.approx(1.0) and p["v_a_source"] == "mine"
 
 
-@pytest.mark.parametrize(("level", "speed", "field"), [(1.3, 3.5, "liquid_level"), (-0.1, 3.5, "liquid_level"),
-                                                       (math.nan, 3.5, "liquid_level"), (0.5, -1.0, "speed"), (0.5, math.inf, "speed")])  # fmt: skip
+BAD_INPUT = [
+    (1.3, 3.5, "liquid_level"),
+    (-0.1, 3.5, "liquid_level"),
+    (math.nan, 3.5, "liquid_level"),
+    (0.5, -1.0, "speed"),
+    (0.5, math.inf, "speed"),
+]
+
+
+@pytest.mark.parametrize(("level", "speed", "field"), BAD_INPUT)
 def test_avoidance_params_bad_input(level, speed, field):
     with pytest.raises(ConfigError) as exc:
         avoidance_params(default_config(), level, speed)

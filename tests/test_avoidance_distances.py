@@ -49,7 +49,9 @@ def test_tilt_limit_eq18_hand_value_at_10_percent():
 @pytest.mark.parametrize("level", [0.0, 0.1, 0.25, 0.5, 0.75, 0.9, 1.0])
 def test_float_tilt_limit_matches_the_vehicle_module(level):
     m = V.frame.mass_kg + V.tank.capacity_kg * level
-    assert tilt_limit(V.frame.mass_kg, m, V.max_total_thrust_n, V.gravity_mps2) == pytest.approx(tilt_limit_rad(V, level), rel=1e-12)
+    assert tilt_limit(V.frame.mass_kg, m, V.max_total_thrust_n, V.gravity_mps2) == pytest.approx(
+        tilt_limit_rad(V, level), rel=1e-12
+    )
 
 
 def test_tilt_limit_cannot_hover():

@@ -23,7 +23,9 @@ CONFIGS = [
     AvoidanceConfig.from_vehicle(V, AvoidanceOptions(recovery="position"), PAPER_REFERENCE),
     AvoidanceConfig.from_vehicle(V, AvoidanceOptions(safety_layer=False), PAPER_REFERENCE),
     AvoidanceConfig.from_vehicle(V, AvoidanceOptions(enabled=False), PAPER_REFERENCE),
-    AvoidanceConfig.from_vehicle(V, AvoidanceOptions(safe_distance_multiplier=4.0, drift_m=1.2, corridor_half_width_m=3.0), PAPER_REFERENCE),
+    AvoidanceConfig.from_vehicle(
+        V, AvoidanceOptions(safe_distance_multiplier=4.0, drift_m=1.2, corridor_half_width_m=3.0), PAPER_REFERENCE
+    ),
 ]
 V_A_MAX = max(PAPER_REFERENCE.v_a)
 
@@ -49,7 +51,9 @@ def perceptions(draw, t: float):
     rt = draw(st.one_of(st.just(t), st.floats(t - 1.0, t), odd))
     radar = RadarFrame(rt, tuple(draw(st.lists(targets(), max_size=3))), draw(st.booleans() | st.just(True)))
     mx = draw(st.sampled_from([5.0, 5.0, 5.0, math.nan, 0.0]))
-    lasers = LaserFrame(draw(st.one_of(st.just(t), odd)), draw(dist), draw(dist), draw(dist), draw(dist), mx, draw(st.booleans() | st.just(True)))
+    lasers = LaserFrame(
+        draw(st.one_of(st.just(t), odd)), draw(dist), draw(dist), draw(dist), draw(dist), mx, draw(st.booleans() | st.just(True))
+    )
     return Perception(
         t_s=t,
         radar=radar,

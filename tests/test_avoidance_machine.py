@@ -7,10 +7,10 @@ import dataclasses
 import math
 
 import pytest
-from test_avoidance_support import AY, avoiding_memory, lasers, perception, target
+from test_avoidance_support import AY, avoiding_memory, lasers, perception
 
 from sprayavoid.avoidance.config import AvoidanceConfig, default_config
-from sprayavoid.avoidance.machine import Memory, initial_memory, step, visited_states
+from sprayavoid.avoidance.machine import initial_memory, step, visited_states
 from sprayavoid.avoidance.options import AvoidanceOptions
 from sprayavoid.avoidance.velocity import PAPER_REFERENCE
 from sprayavoid.messages import LaserFrame, Perception, RadarFrame, RadarTarget

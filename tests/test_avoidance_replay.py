@@ -51,7 +51,9 @@ def test_replay_return_time_equals_outbound_lateral_time(dt):
 
 
 def test_replay_with_position_recovery_ends_on_the_line():
-    cfg = AvoidanceConfig.from_vehicle(default_vehicle(), AvoidanceOptions(recovery="position", recovery_tolerance_m=0.05), PAPER_REFERENCE)
+    cfg = AvoidanceConfig.from_vehicle(
+        default_vehicle(), AvoidanceOptions(recovery="position", recovery_tolerance_m=0.05), PAPER_REFERENCE
+    )
     r = replay((Pole(0.0, 0.0),), config=cfg, tau_s=TAU_DRIFT)
     assert r.states == CENTRED
     # at the q9 → q0 tick the cross-track error was within tolerance

@@ -43,7 +43,9 @@ def target(range_m: float, azimuth_deg: float = 0.0, min_abs_lateral_m: float | 
     )
 
 
-def lasers(t: float = 0.0, d1: float = LASER_MAX, d2: float = LASER_MAX, d3: float = LASER_MAX, d4: float = LASER_MAX, valid: bool = True) -> LaserFrame:
+def lasers(
+    t: float = 0.0, d1: float = LASER_MAX, d2: float = LASER_MAX, d3: float = LASER_MAX, d4: float = LASER_MAX, valid: bool = True
+) -> LaserFrame:
     return LaserFrame(t, d1, d2, d3, d4, LASER_MAX, valid)
 
 

@@ -77,7 +77,9 @@ def _sensor_loss(state: str) -> tuple[Case, Case]:
 
 def _new_threat(state: str) -> tuple[Case, Case]:
     neutral_targets = NEUTRAL[state][1]
-    return case(state, targets=(*neutral_targets, tgt(0.0, 1.5, tid=2))), case(state, targets=(*neutral_targets, tgt(0.0, 1.5, tid=1)))
+    return case(state, targets=(*neutral_targets, tgt(0.0, 1.5, tid=2))), case(
+        state, targets=(*neutral_targets, tgt(0.0, 1.5, tid=1))
+    )
 
 
 SCENARIOS: dict[str, Callable[[], tuple[Case, Case]]] = {
@@ -109,11 +111,23 @@ SCENARIOS: dict[str, Callable[[], tuple[Case, Case]]] = {
         case("q4", {"touched": (False, False, True, False)}, laser={"d3": 4.99}),
     ),
     "q5_t_tr_from_right": lambda: (case("q5", {"state_time_s": 0.06}), case("q5", {"state_time_s": 0.04})),
-    "q5_t_tr_from_left": lambda: (case("q5", {"state_time_s": 0.06, "right": False}), case("q5", {"state_time_s": 0.04, "right": False})),
-    "q6_s2_passed": lambda: (case("q6", {"touched": (False, True, False, False)}), case("q6", {"touched": (False, True, False, False)}, laser={"d2": 0.6})),
-    "q7_s4_passed": lambda: (case("q7", {"touched": (False, False, False, True)}), case("q7", {"touched": (False, False, False, True)}, laser={"d4": 0.6})),
+    "q5_t_tr_from_left": lambda: (
+        case("q5", {"state_time_s": 0.06, "right": False}),
+        case("q5", {"state_time_s": 0.04, "right": False}),
+    ),
+    "q6_s2_passed": lambda: (
+        case("q6", {"touched": (False, True, False, False)}),
+        case("q6", {"touched": (False, True, False, False)}, laser={"d2": 0.6}),
+    ),
+    "q7_s4_passed": lambda: (
+        case("q7", {"touched": (False, False, False, True)}),
+        case("q7", {"touched": (False, False, False, True)}, laser={"d4": 0.6}),
+    ),
     "q8_t_tr_return_left": lambda: (case("q8", {"state_time_s": 0.06}), case("q8", {"state_time_s": 0.04})),
-    "q8_t_tr_return_right": lambda: (case("q8", {"state_time_s": 0.06, "offset_s": 0.6}), case("q8", {"state_time_s": 0.04, "offset_s": 0.6})),
+    "q8_t_tr_return_right": lambda: (
+        case("q8", {"state_time_s": 0.06, "offset_s": 0.6}),
+        case("q8", {"state_time_s": 0.04, "offset_s": 0.6}),
+    ),
     "q9_timer_done": lambda: (case("q9", {"offset_s": -0.005}), case("q9", {"offset_s": -0.02})),
     "q9_on_line": lambda: (case("q9", cfg=CFG_POSITION, cross_track=-0.04), case("q9", cfg=CFG_POSITION, cross_track=-0.06)),
     "q10_timer_done": lambda: (case("q10", {"offset_s": 0.005}), case("q10", {"offset_s": 0.02})),
@@ -162,7 +176,9 @@ def test_row_guard_true_goes_to_its_target(row):
         assert visited_states(dec, row.source)[0] == row.target
         if not STATE_BY_NAME[row.target].transient:
             assert dec.state == row.target == new.state
-            assert _as_tuple(dec.command) == (None if row.command_kind == "mission" else pytest.approx(_expected_command(row.command_kind, new)))
+            assert _as_tuple(dec.command) == (
+                None if row.command_kind == "mission" else pytest.approx(_expected_command(row.command_kind, new))
+            )
 
 
 @pytest.mark.parametrize("row", TRANSITIONS, ids=lambda r: r.name)
@@ -180,7 +196,7 @@ def test_row_guard_false_does_not_fire(row):
 def test_every_state_has_an_exit_and_rows_are_well_formed():
     names = [r.name for r in TRANSITIONS]
     assert len(names) == len(set(names))
-    assert STATE_NAMES == tuple(f"q{i}" for i in range(11))
+    assert tuple(f"q{i}" for i in range(11)) == STATE_NAMES
     for s in STATE_NAMES:
         exits = [r for r in ROWS_BY_STATE[s] if r.target != s]
         assert exits, f"{s} has no exit"
@@ -237,7 +253,14 @@ def test_any_state_gives_a_decision_for_odd_perceptions(state):
         perception(T1),
         perception(T1, (tgt(0.0, 0.3),), lasers(T1, d1=0.1, d2=0.1, d3=0.1, d4=0.1)),
         perception(T1, (), lasers(T1, valid=False), radar_valid=False),
-        perception(math.nan, (tgt(0.0, 1.0, tid=-1),), lasers(T1, d1=math.nan, d3=-1.0), level=math.nan, v_d=math.nan, cross_track=math.nan),
+        perception(
+            math.nan,
+            (tgt(0.0, 1.0, tid=-1),),
+            lasers(T1, d1=math.nan, d3=-1.0),
+            level=math.nan,
+            v_d=math.nan,
+            cross_track=math.nan,
+        ),
         perception(T1 + 100.0, (), lasers(T1 + 100.0, valid=False), radar_valid=False),
     ]
     for p in odd:

@@ -149,7 +149,9 @@ class AvoidanceConfig:
         longest slowdown distance: conservative).
         """
         p = 1.0 if level != level else min(max(level, 0.0), 1.0)
-        theta = tilt_limit(self.dry_mass_kg, self.dry_mass_kg + self.liquid_capacity_kg * p, self.max_total_thrust_n, self.gravity_mps2)
+        theta = tilt_limit(
+            self.dry_mass_kg, self.dry_mass_kg + self.liquid_capacity_kg * p, self.max_total_thrust_n, self.gravity_mps2
+        )
         return min(theta, self.tilt_cap_rad)
 
     def slowdown_distance_m(self, level: float, speed_mps: float) -> float:
@@ -183,7 +185,9 @@ def _check_velocity(velocity: AvoidanceVelocity) -> float:
     bad = [(p, v) for p, v in zip(_CHECK_LEVELS, values, strict=True) if not (math.isfinite(v) and v > 0.0)]
     if bad:
         p, v = bad[0]
-        raise ConfigError(f"v_A must be finite and > 0 m/s for every level in [0, 1], got {v!r} at P_LQ = {p:g}", field="avoidance_velocity")
+        raise ConfigError(
+            f"v_A must be finite and > 0 m/s for every level in [0, 1], got {v!r} at P_LQ = {p:g}", field="avoidance_velocity"
+        )
     return min(values)
 
 
@@ -201,7 +205,9 @@ def check_speed(speed_mps: float, field: str = "speed") -> float:
     return float(speed_mps)
 
 
-def avoidance_params(config: AvoidanceConfig, level: float, speed: float, level_field: str = "liquid_level", speed_field: str = "speed") -> dict:
+def avoidance_params(
+    config: AvoidanceConfig, level: float, speed: float, level_field: str = "liquid_level", speed_field: str = "speed"
+) -> dict:
     """Every distance and time of SPEC §6.1 at liquid level ``level`` and mission speed ``speed``.
 
     Returns a dict with ``d_s_m``, ``d_sd_m``, ``d_s1_m``, ``d_dr_m``, ``d_dr_max_m``,

@@ -319,7 +319,9 @@ def _command(kind: str, mem: Memory) -> VelocityCommand | None:
     return VelocityCommand(0.0, v_a)
 
 
-def _associate(mem: Memory, usable: list[RadarTarget], p: Perception, v_a: float, hovering: bool, dt: float, cfg: AvoidanceConfig):
+def _associate(
+    mem: Memory, usable: list[RadarTarget], p: Perception, v_a: float, hovering: bool, dt: float, cfg: AvoidanceConfig
+):
     """The avoided obstacle in this scan: same track id, or the target nearest its predicted position."""
     if mem.avoided_id >= 0:
         for tg in usable:

@@ -324,7 +324,9 @@ def end_avoidance(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> Memory
     """Back on the reference path: reset timers, touched flags and the avoided obstacle."""
     from .machine import Memory
 
-    return Memory(state=mem.state, state_time_s=mem.state_time_s, last_t_s=mem.last_t_s, last_data_t_s=mem.last_data_t_s, hover=mem.hover)
+    return Memory(
+        state=mem.state, state_time_s=mem.state_time_s, last_t_s=mem.last_t_s, last_data_t_s=mem.last_data_t_s, hover=mem.hover
+    )
 
 
 # --- the table ------------------------------------------------------------------------------
@@ -430,7 +432,9 @@ def render_markdown() -> str:
     ]
     for i, r in enumerate(TRANSITIONS, 1):
         action = r.action.__name__ if r.action is not None else ""
-        lines.append(f"| {i} | `{r.name}` | {r.source} | {r.condition} | {r.target} | {_row_command_text(r)} | {action} | {r.layer} |")
+        lines.append(
+            f"| {i} | `{r.name}` | {r.source} | {r.condition} | {r.target} | {_row_command_text(r)} | {action} | {r.layer} |"
+        )
     return "\n".join(lines) + "\n"
 
 

@@ -63,7 +63,9 @@ class TabulatedVelocity:
         lv = tuple(float(x) for x in levels)
         va = tuple(float(v) for v in v_a)
         if len(lv) == 0 or len(lv) != len(va):
-            raise ConfigError(f"needs one v_A per level and at least one point, got {len(lv)} levels, {len(va)} values", field=field)
+            raise ConfigError(
+                f"needs one v_A per level and at least one point, got {len(lv)} levels, {len(va)} values", field=field
+            )
         if any(not (math.isfinite(x) and 0.0 <= x <= 1.0) for x in lv):
             raise ConfigError(f"levels must be in [0, 1], got {list(lv)}", field=field)
         if any(b <= a for a, b in zip(lv, lv[1:], strict=False)):

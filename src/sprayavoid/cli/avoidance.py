@@ -14,7 +14,6 @@ from ..vehicle.params import Vehicle, load_vehicle
 from ..vehicle.tank import check_level
 from .common import level_option, print_json, print_table, user_errors
 
-
 _OPTION_OF_FIELD = {"safe_distance_multiplier": "--x", "drift_m": "--d-dr"}
 
 
@@ -79,7 +78,9 @@ def avoidance_group() -> None:
 @click.option("--d-dr", "drift_m", type=float, default=None, help="constant drift d_DR, m; default 0.59 (must be < d_DRmax)")
 @click.option("--json", "as_json", is_flag=True, help="print a JSON object")
 @user_errors
-def params(vehicle_file: str | None, liquid: float, speed: float, multiplier: float | None, drift_m: float | None, as_json: bool) -> None:
+def params(
+    vehicle_file: str | None, liquid: float, speed: float, multiplier: float | None, drift_m: float | None, as_json: bool
+) -> None:
     """d_s, d_SD, d_S1, d_DR, d_DRmax, t_TR, v_A and the trigger distance for VEHICLE_FILE
     (default: the paper's vehicle) at liquid level --liquid and mission speed --speed."""
     s, warnings = params_summary(vehicle_file, liquid, speed, multiplier, drift_m)
