@@ -135,14 +135,24 @@ def guidance_step(t, nav, wp, gp, gs, mode, cmd, g, tan_tilt, dt):
     ``event``: 0 nothing, 1 a new leg started its alignment, 2 the mission is complete.
     """
     vx, vy, z_ref, yaw_ref, event = _raw_reference(t, nav, wp, gp, gs, mode, cmd, g, tan_tilt, dt)
-    a_max = gp[GP_SHAPE_FRAC] * g * tan_tilt
+    lim = gp[GP_SHAPE_FRAC] * g * tan_tilt * dt
     ox, oy = gs[GS_VX_REF], gs[GS_VY_REF]
     dx, dy = vx - ox, vy - oy
-    dn = math.sqrt(dx * dx + dy * dy)
-    lim = a_max * dt
-    if dn > lim:
-        dx *= lim / dn
-        dy *= lim / dn
+    if mode == MODE_VELOCITY:
+        # heading frame, lateral first: stopping a sidestep has priority over speeding up along
+        # the leg, so a lateral stop drifts as far as the identified (pure lateral) drift test
+        c, sn = math.cos(yaw_ref), math.sin(yaw_ref)
+        df = dx * c + dy * sn
+        dl = -dx * sn + dy * c
+        dl = -lim if dl < -lim else (lim if dl > lim else dl)
+        rest = math.sqrt(max(lim * lim - dl * dl, 0.0))
+        df = -rest if df < -rest else (rest if df > rest else df)
+        dx, dy = df * c - dl * sn, df * sn + dl * c
+    else:
+        dn = math.sqrt(dx * dx + dy * dy)
+        if dn > lim:
+            dx *= lim / dn
+            dy *= lim / dn
     gs[GS_VX_REF] = ox + dx
     gs[GS_VY_REF] = oy + dy
     return ox + dx, oy + dy, dx / dt, dy / dt, z_ref, yaw_ref, event
