@@ -99,8 +99,8 @@ class Lasers:
         t_s: time stamp, s
         rng, noise: optional noise and faults (:mod:`sprayavoid.sensors.faults`)
         """
-        p = np.asarray(position_m, dtype=np.float64)
-        R = np.asarray(R_wb, dtype=np.float64)
+        p = np.ascontiguousarray(position_m, dtype=np.float64)  # one compiled signature
+        R = np.ascontiguousarray(R_wb, dtype=np.float64)
         if p.shape != (3,) or R.shape != (3, 3):
             raise ValueError(f"position_m must be (3,) and R_wb (3, 3), got {p.shape} and {R.shape}")
         obs, edges = world.packed

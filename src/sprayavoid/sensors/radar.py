@@ -127,8 +127,8 @@ class Radar:
         -------
         A :class:`RadarFrame` whose targets are sorted by range, nearest first.
         """
-        p = np.asarray(position_m, dtype=np.float64)
-        R = np.asarray(R_wb, dtype=np.float64)
+        p = np.ascontiguousarray(position_m, dtype=np.float64)  # one compiled signature
+        R = np.ascontiguousarray(R_wb, dtype=np.float64)
         if p.shape != (3,) or R.shape != (3, 3):
             raise ValueError(f"position_m must be (3,) and R_wb (3, 3), got {p.shape} and {R.shape}")
         psi = math.atan2(R[1, 0], R[0, 0]) if heading_yaw_rad is None else heading_yaw_rad
