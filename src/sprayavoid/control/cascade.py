@@ -41,8 +41,10 @@ from .gains import (
 )
 
 # controller model layout (what the vehicle knows about itself)
-C_MASS, C_JX, C_JY, C_JZ, C_G, C_TILT, C_UMAX, C_TAN_TILT = 0, 1, 2, 3, 4, 5, 6, 7
-N_MODEL = 8
+C_MASS, C_JX, C_JY, C_JZ, C_G, C_TILT, C_UMAX, C_TAN_TILT, C_YAW_ACC = 0, 1, 2, 3, 4, 5, 6, 7, 8
+N_MODEL = 9
+#: share of the hover headroom's yaw acceleration the heading loop plans with
+YAW_ACC_MARGIN = 0.5
 # controller memory layout (integrators)
 I_VX, I_VY, I_VZ, I_RX, I_RY, I_RZ = 0, 1, 2, 3, 4, 5
 N_CTRL_STATE = 6
@@ -58,6 +60,12 @@ def controller_model(vehicle: Vehicle, level: float) -> np.ndarray:
     m[C_TILT] = effective_tilt_limit_rad(vehicle, level)
     m[C_UMAX] = vehicle.rotors.max_thrust_n
     m[C_TAN_TILT] = math.tan(m[C_TILT])
+    # yaw authority at hover: two rotors up and two down by the smaller of the headroom to
+    # u_max and to zero gives τz = 4 (k_m/k_f) Δ
+    per_rotor = mp.mass_kg * vehicle.gravity_mps2 / 4.0
+    headroom = min(vehicle.rotors.max_thrust_n - per_rotor, per_rotor)
+    tau_z = 4.0 * vehicle.rotors.drag_torque_ratio_m * headroom
+    m[C_YAW_ACC] = YAW_ACC_MARGIN * tau_z / mp.inertia_kgm2[2] if tau_z > 0.0 else 1e-3
     return m
 
 
@@ -154,8 +162,13 @@ def attitude_target(ax, ay, az, yaw_ref, g, mass, qw, qx, qy, qz):
 
 
 @njit(cache=True)
-def attitude_stage(qw, qx, qy, qz, dw, dx, dy, dz, gains):
-    """Quaternion error q_e = q* ⊗ q_des → body-rate demand 2 K_att q_e,vec (rad/s), limited."""
+def attitude_stage(qw, qx, qy, qz, dw, dx, dy, dz, yaw_acc, gains):
+    """Quaternion error q_e = q* ⊗ q_des → body-rate demand 2 K_att q_e,vec (rad/s), limited.
+
+    The yaw demand is also limited to sqrt(2 α_z |e_z|), α_z the yaw acceleration the rotors'
+    headroom allows (``yaw_acc``), so a heavy vehicle with little spare thrust turns without
+    overshooting (a square-root controller on heading).
+    """
     ew = qw * dw + qx * dx + qy * dy + qz * dz
     ex = qw * dx - qx * dw - qy * dz + qz * dy
     ey = qw * dy + qx * dz - qy * dw - qz * dx
@@ -165,6 +178,8 @@ def attitude_stage(qw, qx, qy, qz, dw, dx, dy, dz, gains):
     rx = _clamp(2.0 * gains[G_ATT_KP] * ex, -gains[G_RATE_MAX], gains[G_RATE_MAX])
     ry = _clamp(2.0 * gains[G_ATT_KP + 1] * ey, -gains[G_RATE_MAX + 1], gains[G_RATE_MAX + 1])
     rz = _clamp(2.0 * gains[G_ATT_KP + 2] * ez, -gains[G_RATE_MAX + 2], gains[G_RATE_MAX + 2])
+    rz_stop = math.sqrt(2.0 * yaw_acc * abs(2.0 * ez))
+    rz = _clamp(rz, -rz_stop, rz_stop)
     return rx, ry, rz
 
 
@@ -199,6 +214,6 @@ def control_step(nav, vx_ref, vy_ref, ax_ff, ay_ff, z_ref, yaw_ref, model, mixer
         vx_ref, vy_ref, ax_ff, ay_ff, z_ref, nav[3], nav[4], nav[2], nav[5], g, model[C_TAN_TILT], mem, gains, dt
     )
     dw, dx, dy, dz, thrust = attitude_target(ax, ay, az, yaw_ref, g, model[C_MASS], nav[6], nav[7], nav[8], nav[9])
-    rx, ry, rz = attitude_stage(nav[6], nav[7], nav[8], nav[9], dw, dx, dy, dz, gains)
+    rx, ry, rz = attitude_stage(nav[6], nav[7], nav[8], nav[9], dw, dx, dy, dz, model[C_YAW_ACC], gains)
     tx, ty, tz = rate_stage(rx, ry, rz, nav[10], nav[11], nav[12], model[C_JX], model[C_JY], model[C_JZ], mem, gains, dt)
     mix(mixer, thrust, tx, ty, tz, model[C_UMAX], u_out)

@@ -45,23 +45,27 @@ def mixer_matrix(arm_length_m: float, arm_angle_rad: float, drag_ratio_m: float)
 
 @njit(cache=True)
 def mix(M, thrust, tx, ty, tz, u_max, out):
-    """Rotor thrust commands for a wrench, clipped to [0, u_max] (N).
+    """Rotor thrust commands for a wrench, within [0, u_max] (N).
 
-    Saturation policy: if the full wrench is not feasible, the yaw torque is dropped first
-    (roll/pitch and collective thrust matter more for a sprayer holding its line), then each
-    rotor is clipped.
+    Saturation policy: collective thrust and roll/pitch torque come first (a sprayer holding
+    its line needs them); the yaw torque is scaled down to the largest part of it that the
+    remaining rotor headroom allows (possibly none); then each rotor is clipped.
     """
-    sat = False
+    scale = 1.0
     for i in range(4):
-        u = M[i, 0] * thrust + M[i, 1] * tx + M[i, 2] * ty + M[i, 3] * tz
+        base = M[i, 0] * thrust + M[i, 1] * tx + M[i, 2] * ty
+        out[i] = base
+        yaw = M[i, 3] * tz
+        if yaw > 0.0 and base + yaw > u_max:
+            s = (u_max - base) / yaw
+            scale = min(scale, max(s, 0.0))
+        elif yaw < 0.0 and base + yaw < 0.0:
+            s = -base / yaw
+            scale = min(scale, max(s, 0.0))
+    for i in range(4):
+        u = out[i] + scale * M[i, 3] * tz
+        if u < 0.0:
+            u = 0.0
+        elif u > u_max:
+            u = u_max
         out[i] = u
-        if u < 0.0 or u > u_max:
-            sat = True
-    if sat:
-        for i in range(4):
-            out[i] = M[i, 0] * thrust + M[i, 1] * tx + M[i, 2] * ty
-    for i in range(4):
-        if out[i] < 0.0:
-            out[i] = 0.0
-        elif out[i] > u_max:
-            out[i] = u_max
