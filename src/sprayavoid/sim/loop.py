@@ -33,9 +33,10 @@ from ..messages import LaserFrame, Perception, RadarFrame
 from ..sensors.laser import Lasers
 from ..sensors.radar import Radar
 from ..vehicle.params import Vehicle
-from ..vehicle.quat import euler_from_quat, quat_to_matrix
+from ..vehicle.quat import euler_scalar, quat_to_matrix
 from ..vehicle.rotors import rotor_positions
 from ..world.world import World
+from .contact import first_contact
 from .core import RC_ATTITUDE, RC_DONE, RC_GROUND, RC_NAN
 from .flight import Flight
 
@@ -80,22 +81,6 @@ class RunResult:
     timing_s: dict[str, float] = field(default_factory=dict)
 
 
-def _arm_tips_inside(world: World, dense: np.ndarray, tips_body: np.ndarray) -> int:
-    """Index of the first dense row whose arm tips touch an obstacle, or −1."""
-    if len(dense) == 0 or world.n_obstacles == 0:
-        return -1
-    pos = dense[:, 1:4]
-    q = dense[:, 7:11]
-    w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
-    # body x and y axes in the world for each row
-    b1 = np.stack([1 - 2 * (y * y + z * z), 2 * (x * y + w * z), 2 * (x * z - w * y)], axis=1)
-    b2 = np.stack([2 * (x * y - w * z), 1 - 2 * (x * x + z * z), 2 * (y * z + w * x)], axis=1)
-    pts = pos[:, None, :] + tips_body[None, :, 0:1] * b1[:, None, :] + tips_body[None, :, 1:2] * b2[:, None, :]
-    d = world.distances_many(pts.reshape(-1, 3)).reshape(len(dense), -1)
-    hit = np.nonzero((d <= 0.0).any(axis=1))[0]
-    return int(hit[0]) if len(hit) else -1
-
-
 def simulate(
     vehicle: Vehicle,
     world: World,
@@ -116,7 +101,8 @@ def simulate(
     radar = Radar(vehicle.sensors.radar)
     lasers = Lasers(vehicle.sensors.lasers, vehicle.frame.arm_length_m, vehicle.arm_angle_rad)
     noise = noise if noise is not None and noise.enabled else None
-    tips = rotor_positions(vehicle.frame.arm_length_m, vehicle.arm_angle_rad)
+    tips = np.ascontiguousarray(rotor_positions(vehicle.frame.arm_length_m, vehicle.arm_angle_rad))
+    obs, edges = world.packed
     radar_dt = 1.0 / vehicle.sensors.radar.rate_hz
     laser_dt = 1.0 / vehicle.sensors.lasers.rate_hz
     tick_dt = min(radar_dt, laser_dt)
@@ -181,7 +167,7 @@ def simulate(
         # --- 4. log and fly
         spraying = phase in (PH_ALIGN, PH_TRACK)
         nt = radar_frame.nearest() if radar_frame is not None else None
-        e = euler_from_quat(nav[6:10])
+        e = euler_scalar(nav[6], nav[7], nav[8], nav[9])
         rows.append((
             t, nav[0], nav[1], nav[2], nav[3], nav[4], nav[5],
             math.degrees(e[0]), math.degrees(e[1]), math.degrees(e[2]), memory.state, cmd_f, cmd_l,
@@ -204,7 +190,7 @@ def simulate(
         # --- 5. safety and stop conditions
         dense = flight.log_array()
         start, dense_checked = dense_checked, len(dense)
-        hit = _arm_tips_inside(world, dense[start:], tips)
+        hit = first_contact(dense[start:], tips, obs, edges)
         if hit >= 0:
             status, reason = "collision", f"an arm tip touched an obstacle at t = {dense[start + hit, 0]:.2f} s"
             break

@@ -107,6 +107,14 @@ def quat_from_euler(roll: float, pitch: float, yaw: float) -> np.ndarray:
     )
 
 
+def euler_scalar(w: float, x: float, y: float, z: float) -> tuple[float, float, float]:
+    """ZYX Euler angles (roll, pitch, yaw) in rad of one quaternion, without numpy overhead."""
+    roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    pitch = math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
+    yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    return roll, pitch, yaw
+
+
 def euler_from_quat(q: np.ndarray) -> np.ndarray:
     """ZYX Euler angles (roll, pitch, yaw) in rad of quaternion(s) ``q`` (..., 4)."""
     q = np.asarray(q, dtype=float)
