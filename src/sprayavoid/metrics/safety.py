@@ -1,0 +1,296 @@
+"""Safety metrics (SPEC §9): clearance, collisions, safe-distance shortfall, avoidance events.
+
+Obstacles are given as ``(footprint polygon, height m)`` pairs — vertical prisms standing on
+the ground, z ∈ [0, height] — so this module does not depend on the world model
+(:attr:`sprayavoid.world.Obstacle.footprint` gives the polygons). A cylinder's footprint is
+the caller's polygon (an inscribed n-gon), so clearances to it are exact to the n-gon:
+r (1 − cos(π/n)), 0.03 mm for a 0.75 m cylinder as a 128-gon.
+
+- Clearance: 3-D distance from the vehicle centre to the nearest obstacle prism; 0 when the
+  centre is inside one.
+- Collision: the vehicle touches an obstacle when any of its four arms — the segments from
+  the centre to the arm tips at l_DA, at ±α and 180° ± α from body x in the rotor plane,
+  turned by the attitude — meets an obstacle prism. That includes every arm tip inside an
+  obstacle (SPEC §9) and also a thin pole passing between the tips. ``collisions`` counts
+  contact episodes (maximal runs of consecutive samples in contact).
+- Safe-distance shortfall: ``max(0, d_s − min clearance)``.
+
+Everything is vectorised: cheap bounding-circle bounds select the few samples that can
+matter, and only those get exact distances and contact tests.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from shapely.geometry import Polygon
+
+ObstacleGeometry = tuple[Polygon, float]
+
+_STATE_RE = re.compile(r"^\s*q?(\d+)")
+
+
+@dataclass(frozen=True)
+class SafetyResult:
+    """Safety figures of one flight.
+
+    Attributes
+    ----------
+    min_clearance_m: smallest centre-to-obstacle distance, m (inf without obstacles)
+    min_clearance_t_s: when it happened, s (NaN without obstacles)
+    min_clearance_obstacle: index of that obstacle (−1 without obstacles)
+    collisions: number of contact episodes
+    first_collision_t_s: start of the first contact, s (None if none)
+    collision_obstacles: indices of the obstacles touched, sorted
+    safe_distance_m: d_s used for the shortfall, m
+    safe_distance_shortfall_m: ``max(0, d_s − min_clearance_m)``, m
+    safe_distance_violation_s: total time with clearance < d_s, s
+    """
+
+    min_clearance_m: float
+    min_clearance_t_s: float
+    min_clearance_obstacle: int
+    collisions: int
+    first_collision_t_s: float | None
+    collision_obstacles: tuple[int, ...]
+    safe_distance_m: float
+    safe_distance_shortfall_m: float
+    safe_distance_violation_s: float
+
+    @property
+    def collided(self) -> bool:
+        return self.collisions > 0
+
+
+# --- geometry helpers ---------------------------------------------------------------------
+def rotation_matrices(euler: np.ndarray) -> np.ndarray:
+    """Body→world rotations (N, 3, 3) from roll, pitch, yaw (N, 3), Z-Y-X: R = Rz(ψ) Ry(θ) Rx(φ)."""
+    e = np.asarray(euler, dtype=float).reshape(-1, 3)
+    cr, sr = np.cos(e[:, 0]), np.sin(e[:, 0])
+    cp, sp = np.cos(e[:, 1]), np.sin(e[:, 1])
+    cy, sy = np.cos(e[:, 2]), np.sin(e[:, 2])
+    R = np.empty((len(e), 3, 3))
+    R[:, 0, 0] = cy * cp
+    R[:, 0, 1] = cy * sp * sr - sy * cr
+    R[:, 0, 2] = cy * sp * cr + sy * sr
+    R[:, 1, 0] = sy * cp
+    R[:, 1, 1] = sy * sp * sr + cy * cr
+    R[:, 1, 2] = sy * sp * cr - cy * sr
+    R[:, 2, 0] = -sp
+    R[:, 2, 1] = cp * sr
+    R[:, 2, 2] = cp * cr
+    return R
+
+
+def arm_tips(pos: np.ndarray, euler: np.ndarray, arm_length_m: float, arm_angle_rad: float = math.pi / 4) -> np.ndarray:
+    """World positions (N, 4, 3) of the arm tips: front-left, back-left, back-right, front-right."""
+    a = arm_angle_rad
+    angles = np.array([a, math.pi - a, math.pi + a, -a])
+    body = arm_length_m * np.column_stack((np.cos(angles), np.sin(angles), np.zeros(4)))  # (4, 3)
+    R = rotation_matrices(euler)
+    p = np.asarray(pos, dtype=float).reshape(-1, 3)
+    return p[:, None, :] + np.einsum("nij,kj->nki", R, body)
+
+
+def _bounding_circle(poly: Polygon) -> tuple[float, float, float]:
+    """(cx, cy, R): a point inside the polygon and the radius of a circle about it holding the polygon."""
+    rp = poly.representative_point() if not poly.convex_hull.equals(poly) else poly.centroid
+    cx, cy = rp.x, rp.y
+    ring = np.asarray(poly.exterior.coords)
+    return cx, cy, float(np.max(np.hypot(ring[:, 0] - cx, ring[:, 1] - cy)))
+
+
+def footprint_distance(poly: Polygon, xy: np.ndarray) -> np.ndarray:
+    """Exact horizontal distance (n,) of points ``xy`` (n, 2) to a polygon footprint; 0 inside."""
+    xy = np.asarray(xy, dtype=float).reshape(-1, 2)
+    out = np.zeros(len(xy))
+    if len(xy) == 0:
+        return out
+    rings = [np.asarray(poly.exterior.coords)] + [np.asarray(r.coords) for r in poly.interiors]
+    best = np.full(len(xy), np.inf)
+    for ring in rings:
+        a, b = ring[:-1], ring[1:]
+        d = b - a
+        dd = np.maximum(np.einsum("ij,ij->i", d, d), 1e-300)
+        for start in range(0, len(xy), 4096):
+            p = xy[start : start + 4096]
+            rel = p[:, None, :] - a[None, :, :]
+            s = np.clip(np.einsum("nij,ij->ni", rel, d) / dd, 0.0, 1.0)
+            q = rel - s[..., None] * d[None, :, :]
+            dist = np.sqrt(np.min(np.einsum("nij,nij->ni", q, q), axis=1))
+            best[start : start + 4096] = np.minimum(best[start : start + 4096], dist)
+    inside = shapely.intersects_xy(poly, xy[:, 0], xy[:, 1])
+    out = np.where(inside, 0.0, best)
+    return out
+
+
+def prism_distance(poly: Polygon, height_m: float, pos: np.ndarray) -> np.ndarray:
+    """3-D distance (n,) of points ``pos`` (n, 3) to the prism ``poly`` × [0, height]; 0 inside."""
+    p = np.asarray(pos, dtype=float).reshape(-1, 3)
+    dh = footprint_distance(poly, p[:, :2])
+    dz = np.maximum(0.0, p[:, 2] - height_m)
+    return np.hypot(dh, dz)
+
+
+def clearance(pos: np.ndarray, obstacles: Sequence[ObstacleGeometry]) -> np.ndarray:
+    """Clearance (N,) of every sample to the nearest obstacle, m (inf without obstacles). Exact, O(N × edges)."""
+    p = np.asarray(pos, dtype=float).reshape(-1, 3)
+    out = np.full(len(p), np.inf)
+    for poly, h in obstacles:
+        out = np.minimum(out, prism_distance(poly, h, p))
+    return out
+
+
+def _arms_touch(poly: Polygon, height_m: float, centre: np.ndarray, tips: np.ndarray) -> np.ndarray:
+    """(n,) whether any arm (centre (n, 3) → tips (n, 4, 3)) meets the prism."""
+    n = len(centre)
+    if n == 0:
+        return np.zeros(0, dtype=bool)
+    c = np.repeat(centre[:, None, :], 4, axis=1).reshape(-1, 3)
+    e = tips.reshape(-1, 3)
+    dz = e[:, 2] - c[:, 2]
+    # clip each arm to the slab 0 ≤ z ≤ height: parameter range [t0, t1] ⊂ [0, 1]
+    flat = dz == 0.0
+    in_slab = (c[:, 2] >= 0.0) & (c[:, 2] <= height_m)
+    safe_dz = np.where(flat, 1.0, dz)
+    ta = (0.0 - c[:, 2]) / safe_dz
+    tb = (height_m - c[:, 2]) / safe_dz
+    t0 = np.where(flat, 0.0, np.maximum(np.minimum(ta, tb), 0.0))
+    t1 = np.where(flat, 1.0, np.minimum(np.maximum(ta, tb), 1.0))
+    ok = np.where(flat, in_slab, t0 <= t1)
+    hit = np.zeros(len(c), dtype=bool)
+    idx = np.flatnonzero(ok)
+    if idx.size:
+        p0 = c[idx, :2] + t0[idx, None] * (e[idx, :2] - c[idx, :2])
+        p1 = c[idx, :2] + t1[idx, None] * (e[idx, :2] - c[idx, :2])
+        segs = shapely.linestrings(np.stack((p0, p1), axis=1))
+        same = np.all(p0 == p1, axis=1)
+        inter = np.empty(idx.size, dtype=bool)
+        if np.any(~same):
+            inter[~same] = shapely.intersects(poly, segs[~same])
+        if np.any(same):
+            inter[same] = shapely.intersects_xy(poly, p0[same, 0], p0[same, 1])
+        hit[idx] = inter
+    return hit.reshape(n, 4).any(axis=1)
+
+
+def contact(
+    pos: np.ndarray,
+    euler: np.ndarray,
+    obstacles: Sequence[ObstacleGeometry],
+    arm_length_m: float,
+    arm_angle_rad: float = math.pi / 4,
+) -> np.ndarray:
+    """(N, M) bool: sample i touches obstacle j (an arm of the vehicle meets its prism)."""
+    p = np.asarray(pos, dtype=float).reshape(-1, 3)
+    e = np.asarray(euler, dtype=float).reshape(-1, 3)
+    out = np.zeros((len(p), len(obstacles)), dtype=bool)
+    for j, (poly, h) in enumerate(obstacles):
+        shapely.prepare(poly)
+        cx, cy, R = _bounding_circle(poly)
+        near = np.flatnonzero(np.hypot(p[:, 0] - cx, p[:, 1] - cy) - R <= arm_length_m * (1.0 + 1e-9))
+        if near.size == 0:
+            continue
+        tips = arm_tips(p[near], e[near], arm_length_m, arm_angle_rad)
+        out[near, j] = _arms_touch(poly, h, p[near], tips)
+    return out
+
+
+def _runs(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    edges = np.diff(np.concatenate(([0], mask.astype(np.int8), [0])))
+    return np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+
+
+def safety_metrics(
+    t: np.ndarray,
+    pos: np.ndarray,
+    euler: np.ndarray,
+    obstacles: Sequence[ObstacleGeometry],
+    *,
+    arm_length_m: float,
+    safe_distance_m: float,
+    arm_angle_rad: float = math.pi / 4,
+) -> SafetyResult:
+    """Clearance, collisions and safe-distance shortfall of a sampled flight."""
+    t = np.asarray(t, dtype=float).reshape(-1)
+    p = np.asarray(pos, dtype=float).reshape(-1, 3)
+    e = np.asarray(euler, dtype=float).reshape(-1, 3)
+    if not (len(t) == len(p) == len(e)):
+        raise ValueError("t, pos and euler must have the same number of samples")
+    if not obstacles or len(t) == 0:
+        return SafetyResult(math.inf, math.nan, -1, 0, None, (), safe_distance_m, 0.0, 0.0)
+
+    from .flight import sample_weights
+
+    best, best_i, best_j = math.inf, -1, -1
+    violation = np.zeros(len(p), dtype=bool)
+    for j, (poly, h) in enumerate(obstacles):
+        cx, cy, R = _bounding_circle(poly)
+        dc = np.hypot(p[:, 0] - cx, p[:, 1] - cy)
+        dz = np.maximum(0.0, p[:, 2] - h)
+        lower = np.hypot(np.maximum(0.0, dc - R), dz)
+        upper = np.hypot(dc, dz)  # the centre point lies in the footprint
+        limit = max(float(np.min(upper)), safe_distance_m)
+        cand = np.flatnonzero(lower <= limit * (1.0 + 1e-12) + 1e-12)
+        d = prism_distance(poly, h, p[cand])
+        k = int(np.argmin(d))
+        if d[k] < best:
+            best, best_i, best_j = float(d[k]), int(cand[k]), j
+        violation[cand[d < safe_distance_m]] = True
+
+    touching = contact(p, e, obstacles, arm_length_m, arm_angle_rad)
+    anyc = touching.any(axis=1)
+    starts, _ = _runs(anyc)
+    hit_obstacles = tuple(int(j) for j in np.flatnonzero(touching.any(axis=0)))
+    first = float(t[starts[0]]) if starts.size else None
+    w = sample_weights(t)
+    return SafetyResult(
+        min_clearance_m=best,
+        min_clearance_t_s=float(t[best_i]),
+        min_clearance_obstacle=best_j,
+        collisions=int(starts.size),
+        first_collision_t_s=first,
+        collision_obstacles=hit_obstacles,
+        safe_distance_m=float(safe_distance_m),
+        safe_distance_shortfall_m=max(0.0, float(safe_distance_m) - best),
+        safe_distance_violation_s=float(np.sum(w[violation])),
+    )
+
+
+# --- avoidance events ----------------------------------------------------------------------
+def _state_number(state: object) -> int:
+    if isinstance(state, (int, np.integer)):
+        return int(state)
+    m = _STATE_RE.match(str(state))
+    if not m:
+        raise ValueError(f"unrecognised avoidance state {state!r} (expected 'q0' … 'q10')")
+    return int(m.group(1))
+
+
+def avoidance_events(states: Iterable[object]) -> tuple[int, list[str]]:
+    """Count avoidances and their sides from a sequence of machine states (one per log row).
+
+    States are names ``"q0"`` … ``"q10"`` (anything starting with them, e.g. ``"q3_fly_right"``)
+    or their numbers. An avoidance starts at its first sidestep — entering q3 (``"right"``) or
+    q4 (``"left"``) while not already avoiding; q2 is instantaneous and may never appear in a
+    log — and ends on the return to q0. Re-decisions inside one avoidance (the safety layer's
+    stop and re-enter q2) do not count again; the side is that of the first sidestep. A slow
+    down (q1) that returns to q0 without a sidestep is not an avoidance.
+    """
+    count = 0
+    sides: list[str] = []
+    avoiding = False
+    for s in states:
+        q = _state_number(s)
+        if q == 0:
+            avoiding = False
+        elif q in (3, 4) and not avoiding:
+            avoiding = True
+            count += 1
+            sides.append("right" if q == 3 else "left")
+    return count, sides
