@@ -90,6 +90,8 @@ class Perception:
     mission_speed_mps: v_D, the current mission speed, m/s
     cross_track_m: signed cross-track error from the leg line, positive left, m
         (used by the ``position`` recovery mode)
+    speed_lateral_mps: the vehicle's estimated lateral speed (heading frame y, positive left),
+        m/s; NaN when unknown (used by the steady-sidestep rule)
     """
 
     t_s: float
@@ -99,6 +101,7 @@ class Perception:
     liquid_level: float
     mission_speed_mps: float
     cross_track_m: float = 0.0
+    speed_lateral_mps: float = math.nan
 
 
 @dataclass(frozen=True)

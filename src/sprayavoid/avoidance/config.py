@@ -47,6 +47,7 @@ class AvoidanceConfig:
         within ``recovery_tolerance_m``)
     recovery_tolerance_m: m
     safety_layer: stop and re-decide on a new close threat; stop on sensor loss
+    steady_sidestep: leave q3/q4 only at ≥ 90 % of v_A laterally (drift = identified d_DR)
     sensor_loss_timeout_s: s
     safety_settle_s: how long the safety layer hovers in q2 before deciding again, s
         (not a scenario option yet; change with ``dataclasses.replace``)
@@ -70,6 +71,7 @@ class AvoidanceConfig:
     recovery: Literal["timer", "position"]
     recovery_tolerance_m: float
     safety_layer: bool
+    steady_sidestep: bool
     sensor_loss_timeout_s: float
     gravity_mps2: float
     dry_mass_kg: float
@@ -131,6 +133,7 @@ class AvoidanceConfig:
             recovery=opts.recovery,
             recovery_tolerance_m=opts.recovery_tolerance_m,
             safety_layer=opts.safety_layer,
+            steady_sidestep=opts.steady_sidestep,
             sensor_loss_timeout_s=opts.sensor_loss_timeout_s,
             gravity_mps2=vehicle.gravity_mps2,
             dry_mass_kg=vehicle.frame.mass_kg,

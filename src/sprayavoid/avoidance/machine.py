@@ -114,13 +114,14 @@ class Observation:
     new_threat: nearest new threat with d0 < d_S1 while in q3–q10 (safety layer), or None
     data_lost: no radar or laser data for longer than the sensor-loss timeout
     cross_track_m: cross-track error (NaN: no data), m
+    v_lat_mps: lateral speed estimate (NaN: no data), m/s
     level: liquid level clamped to [0, 1] (NaN: no data)
     v_d_mps: mission speed for d_SD, m/s
     """
 
     __slots__ = (
         "dt_s", "radar_ok", "hit", "at_max", "d", "nearest", "assoc", "avoided_lost",
-        "new_threat", "data_lost", "cross_track_m", "level", "v_d_mps",
+        "new_threat", "data_lost", "cross_track_m", "v_lat_mps", "level", "v_d_mps",
     )  # fmt: skip
 
     def __init__(self) -> None:
@@ -135,6 +136,7 @@ class Observation:
         self.new_threat: RadarTarget | None = None
         self.data_lost = False
         self.cross_track_m = math.nan
+        self.v_lat_mps = math.nan
         self.level = math.nan
         self.v_d_mps = 0.0
 
@@ -230,6 +232,8 @@ def step(memory: Memory, perception: Perception, config: AvoidanceConfig) -> tup
     obs.v_d_mps = abs(v_d)
     ct = perception.cross_track_m
     obs.cross_track_m = ct if _isfinite(ct) else math.nan
+    vl = perception.speed_lateral_mps
+    obs.v_lat_mps = vl if _isfinite(vl) else math.nan
 
     # radar: nearest threat, and the avoided obstacle in this scan
     half_width = cfg.corridor_half_width_m

@@ -21,6 +21,11 @@ class AvoidanceOptions(StrictModel):
         "timer", description="return to the line by the lateral timer (paper) or by cross-track error"
     )
     recovery_tolerance_m: float = Field(0.05, gt=0.0, le=2.0, description="cross-track tolerance of the position recovery, m")
+    steady_sidestep: bool = Field(
+        True,
+        description="leave q3/q4 only once the lateral speed has reached 90 % of v_A, so the stop drifts the identified d_DR "
+        "(beyond the paper; False: strict paper)",
+    )
     safety_layer: bool = Field(True, description="stop and re-decide on a new close threat or sensor loss (beyond the paper)")
     sensor_loss_timeout_s: float = Field(0.5, gt=0.0, le=10.0, description="stop after this long without sensor data, s")
     corridor_half_width_m: float | None = Field(

@@ -164,24 +164,40 @@ def d3_lt_d1(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
     return not _front_clear(obs) and obs.d[2] < obs.d[0]
 
 
+STEADY_FRACTION = 0.9  # share of v_A the lateral speed must reach before q3/q4 may end
+
+
+def _steady(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
+    """The sidestep runs at (nearly) v_A, so stopping it drifts the identified d_DR.
+
+    Beyond the paper (``steady_sidestep``): the paper's q3/q4 exits assume steady flight at v_A;
+    a short sidestep stopped while still accelerating drifts less than d_DR and leaves the
+    vehicle closer than d_s to a corner that was already beside the arm tip. With the option
+    off, or without a lateral speed estimate, this is always true.
+    """
+    if not cfg.steady_sidestep or obs.v_lat_mps != obs.v_lat_mps:
+        return True
+    return abs(obs.v_lat_mps) >= STEADY_FRACTION * mem.v_a_mps
+
+
 def q3_corner_clear(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
-    """S1 never touched and (d_b ≥ l_DA sin α or the radar no longer sees the obstacle)"""
-    return not mem.touched[0] and (obs.avoided_lost or mem.avoided_lateral_m >= cfg.arm_tip_lateral_m)
+    """S1 never touched and (d_b ≥ l_DA sin α or the radar no longer sees the obstacle) [and at v_A]"""
+    return not mem.touched[0] and (obs.avoided_lost or mem.avoided_lateral_m >= cfg.arm_tip_lateral_m) and _steady(mem, obs, cfg)
 
 
 def s1_clear(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
-    """S1 touched and d1 = max"""
-    return mem.touched[0] and obs.at_max[0]
+    """S1 touched and d1 = max [and at v_A]"""
+    return mem.touched[0] and obs.at_max[0] and _steady(mem, obs, cfg)
 
 
 def q4_corner_clear(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
-    """S3 never touched and (−d_b ≥ l_DA sin α or the radar no longer sees the obstacle)"""
-    return not mem.touched[2] and (obs.avoided_lost or -mem.avoided_lateral_m >= cfg.arm_tip_lateral_m)
+    """S3 never touched and (−d_b ≥ l_DA sin α or the radar no longer sees the obstacle) [and at v_A]"""
+    return not mem.touched[2] and (obs.avoided_lost or -mem.avoided_lateral_m >= cfg.arm_tip_lateral_m) and _steady(mem, obs, cfg)
 
 
 def s3_clear(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
-    """S3 touched and d3 = max"""
-    return mem.touched[2] and obs.at_max[2]
+    """S3 touched and d3 = max [and at v_A]"""
+    return mem.touched[2] and obs.at_max[2] and _steady(mem, obs, cfg)
 
 
 def t_tr_elapsed_went_right(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:

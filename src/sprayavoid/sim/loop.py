@@ -141,10 +141,11 @@ def simulate(
             ax, ay = wp[leg, 0], wp[leg, 1]
             cross = -(nav[0] - ax) * uy + (nav[1] - ay) * ux
             v_along = nav[3] * ux + nav[4] * uy
+            v_lat = -nav[3] * uy + nav[4] * ux
         else:
-            ux, uy, psi, cross, v_along = 1.0, 0.0, 0.0, 0.0, 0.0
+            ux, uy, psi, cross, v_along, v_lat = 1.0, 0.0, 0.0, 0.0, 0.0, 0.0
         if avoidance.enabled and (phase == PH_TRACK or memory.state != "q0"):
-            perception = Perception(t, radar_frame, laser_frame, v_along, level, settings.speed_mps, cross)
+            perception = Perception(t, radar_frame, laser_frame, v_along, level, settings.speed_mps, cross, v_lat)
             prev_state = memory.state
             memory, decision = step(memory, perception, avoidance)
             if decision.transition is not None or decision.state != prev_state:
