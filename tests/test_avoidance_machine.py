@@ -100,6 +100,27 @@ def test_q4_corner_exit_is_the_mirror_test():
     assert _in("q4", 0.5, (tg_at(0.5, 2.0),))[1].state == "q4"
 
 
+@pytest.mark.parametrize(("state", "lateral", "sign"), [("q3", 0.5, -1.0), ("q4", -0.5, 1.0)])
+def test_steady_sidestep_rule_waits_for_v_a(state, lateral, sign):
+    """Beyond the paper: q3/q4 end only once the lateral speed reaches 90 % of v_A."""
+    v_a = 0.92
+    mem = avoiding_memory(state, last_t_s=0.0, avoided_lateral_m=lateral, right=state == "q3")
+    slow = perception(0.1, (tg_at(lateral, 2.0),), lateral_speed=sign * 0.5 * v_a)
+    fast = perception(0.1, (tg_at(lateral, 2.0),), lateral_speed=sign * 0.95 * v_a)
+    assert step(mem, slow, CFG)[1].state == state
+    assert step(mem, fast, CFG)[1].state == "q5"
+    strict = cfg_with(steady_sidestep=False)
+    assert step(mem, slow, strict)[1].state == "q5"
+
+
+def test_steady_sidestep_rule_also_gates_the_laser_exit():
+    mem = avoiding_memory("q3", last_t_s=0.0, avoided_lateral_m=0.1, touched=(True, False, False, False))
+    slow = perception(0.1, (tg_at(0.1, 2.0),), lateral_speed=-0.3)
+    fast = perception(0.1, (tg_at(0.1, 2.0),), lateral_speed=-0.9)
+    assert step(mem, slow, CFG)[1].state == "q3"
+    assert step(mem, fast, CFG)[1].state == "q5"
+
+
 def test_corner_exit_when_the_radar_no_longer_sees_the_obstacle():
     # valid scan without the avoided obstacle → d_b condition met
     assert _in("q3", 0.1, ())[1].state == "q5"

@@ -59,6 +59,7 @@ def perception(
     v_d: float = 3.5,
     speed: float = 1.0,
     cross_track: float = 0.0,
+    lateral_speed: float = math.nan,
 ) -> Perception:
     return Perception(
         t_s=t,
@@ -68,6 +69,7 @@ def perception(
         liquid_level=level,
         mission_speed_mps=v_d,
         cross_track_m=cross_track,
+        speed_lateral_mps=lateral_speed,
     )
 
 
