@@ -6,6 +6,7 @@ import click
 
 from .. import __version__
 from .avoidance import avoidance_group
+from .run import demo, run
 from .sysid import sysid_command
 from .vehicle import vehicle_group
 
@@ -19,6 +20,8 @@ def cli() -> None:
 cli.add_command(vehicle_group)
 cli.add_command(sysid_command)
 cli.add_command(avoidance_group)
+cli.add_command(run)
+cli.add_command(demo)
 
 
 def main() -> None:

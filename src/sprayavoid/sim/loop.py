@@ -63,6 +63,7 @@ class LoopSettings:
     log_every: int = 5
     wind_mps: tuple[float, float, float] = (0.0, 0.0, 0.0)
     drain_kg_per_m: float = 0.0  # tank drain while spraying, kg per metre flown (0: off)
+    drain_kg_per_s: float = 0.0  # tank drain while spraying at a constant flow, kg/s (0: off)
 
 
 @dataclass
@@ -178,9 +179,10 @@ def simulate(
             level, spraying, leg,
         ))
         # tank drain (optional): liquid used in proportion to the distance flown while spraying
-        if settings.drain_kg_per_m > 0.0 and spraying and last_pos is not None and level > 0.0:
+        if spraying and last_pos is not None and level > 0.0 and (settings.drain_kg_per_m > 0.0 or settings.drain_kg_per_s > 0.0):
             dist = float(np.hypot(nav[0] - last_pos[0], nav[1] - last_pos[1]))
-            level = max(0.0, level - settings.drain_kg_per_m * dist / vehicle.tank.capacity_kg)
+            used = settings.drain_kg_per_m * dist + settings.drain_kg_per_s * tick_dt
+            level = max(0.0, level - used / vehicle.tank.capacity_kg)
             flight.set_level(level)
         last_pos = nav[:2].copy()
         rc = flight.advance(tick_dt)

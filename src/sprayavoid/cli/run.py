@@ -1,0 +1,100 @@
+"""``sprayavoid run`` and ``sprayavoid demo``: fly a scenario and write its results."""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+import click
+
+from ..mission.scenario import load_scenario, shipped_scenario_path
+from ..sim.run import run_scenario, write_outcome
+from .common import print_table, user_errors
+
+
+class Progress:
+    """A one-line progress display on stderr (simulated time, state), at most 10 updates/s."""
+
+    def __init__(self, enabled: bool):
+        self.enabled = enabled and sys.stderr.isatty()
+        self._last = 0.0
+
+    def __call__(self, t: float, limit: float, state: str) -> None:
+        if not self.enabled:
+            return
+        now = time.perf_counter()
+        if now - self._last < 0.1:
+            return
+        self._last = now
+        click.echo(f"\r  simulating t = {t:7.1f} s (limit {limit:.0f} s)  state {state:<3}", nl=False, err=True)
+
+    def close(self) -> None:
+        if self.enabled:
+            click.echo("\r" + " " * 60 + "\r", nl=False, err=True)
+
+
+def _fmt(v, unit: str = "", digits: int = 2) -> str:
+    if v is None:
+        return "–"
+    if isinstance(v, float):
+        return f"{v:.{digits}f}{unit}"
+    return f"{v}{unit}"
+
+
+def fly_and_report(scenario_path: Path, out: Path, liquid: float | None, sets: tuple[str, ...], csv: bool,
+                   figures: bool, quiet: bool) -> dict:
+    scenario = load_scenario(scenario_path, overrides=list(sets), liquid=liquid)
+    if not quiet:
+        click.echo(f"scenario {scenario.name} ({scenario_path}), liquid {scenario.liquid_level:.2f}, "
+                   f"{len(scenario.mission().legs)} legs, {len(scenario.obstacles)} obstacles", err=True)
+    progress = Progress(not quiet)
+    try:
+        outcome = run_scenario(scenario, progress=progress)
+    finally:
+        progress.close()
+    paths = write_outcome(outcome, out, csv=csv, figures=figures)
+    s = outcome.summary
+    if not quiet:
+        print_table(
+            [
+                ("status", f"{s['status']} ({s['reason']})"),
+                ("mission time", _fmt(s["mission_time_s"], " s", 1)),
+                ("length actual / ideal", f"{_fmt(s['actual_length_m'], ' m')} / {_fmt(s['ideal_length_m'], ' m')}"),
+                ("coverage", _fmt(s["coverage_pct"], " %")),
+                ("avoidances", f"{s['avoidances']} {s['avoidance_sides']}"),
+                ("min clearance", _fmt(s["min_clearance_m"], " m")),
+                ("collisions", str(s["collisions"])),
+                ("y max move / z max fall", f"{_fmt(s['y_max_move_cm'], ' cm', 1)} / {_fmt(s['max_z_fall_cm'], ' cm', 1)}"),
+                ("simulated / wall", f"{s['sim_time_s']:.1f} s / {s['wall_time_s']:.3f} s (rtf {s['rtf']:.0f})"),
+                ("written", ", ".join(str(p) for p in paths.values())),
+            ],
+            title="result",
+        )
+    return s
+
+
+@click.command("run")
+@click.argument("scenario", type=click.Path(dir_okay=False, path_type=Path))
+@click.option("--out", "out", type=click.Path(file_okay=False, path_type=Path), required=True, help="output folder")
+@click.option("--liquid", type=float, default=None, help="override the liquid level P_LQ in [0, 1]")
+@click.option("--set", "sets", multiple=True, metavar="KEY=VALUE", help="override a scenario field (TOML value), repeatable")
+@click.option("--csv", is_flag=True, help="also write log.csv")
+@click.option("--no-figures", is_flag=True, help="skip the figures")
+@click.option("--quiet", is_flag=True, help="no progress and no result table")
+@user_errors
+def run(scenario: Path, out: Path, liquid: float | None, sets: tuple[str, ...], csv: bool, no_figures: bool, quiet: bool) -> None:
+    """Fly SCENARIO in closed loop and write summary.json, log.parquet, trajectory.parquet and figures to --out."""
+    s = fly_and_report(scenario, out, liquid, sets, csv, not no_figures, quiet)
+    if s["status"] != "completed":
+        sys.exit(1)
+
+
+@click.command("demo")
+@click.option("--out", "out", type=click.Path(file_okay=False, path_type=Path), default=Path("out/demo"), show_default=True)
+@user_errors
+def demo(out: Path) -> None:
+    """Fly the shipped demo scenario (the paper's Segment 1 at 10 %) and write its results."""
+    s = fly_and_report(shipped_scenario_path("demo"), out, None, (), False, True, False)
+    if s["status"] != "completed":
+        sys.exit(1)

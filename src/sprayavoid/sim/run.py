@@ -1,0 +1,174 @@
+"""Run a scenario end to end: resolve it, fly the closed loop, compute the metrics, write the
+results. This is what ``sprayavoid run`` and the experiments call.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..avoidance.config import AvoidanceConfig
+from ..control.guidance import PH_ALIGN, PH_TRACK
+from ..errors import ConfigError
+from ..metrics.summary import scenario_metrics
+from ..metrics.trajectory import Trajectory
+from ..mission.scenario import Scenario
+from ..sysid.profile import Profile, default_profile, load_profile
+from ..vehicle.params import Vehicle
+from ..vehicle.quat import euler_from_quat
+from ..world.world import World
+from .loop import LoopSettings, RunResult, simulate
+from .outputs import write_json, write_table
+
+#: dense-log decimation: one row every this many 1 kHz steps (5 → 200 Hz; the metrics change by
+#: well under a millimetre / a hundredth of a percent, see tests/test_sim_run.py)
+LOG_EVERY = 5
+
+
+@dataclass
+class RunOutcome:
+    """A finished run: the raw logs, the trajectory the metrics used and the summary."""
+
+    scenario: Scenario
+    result: RunResult
+    trajectory: Trajectory
+    summary: dict[str, Any]
+
+
+def flight_vehicle(scenario: Scenario) -> Vehicle:
+    """The scenario's vehicle with the body drag switched off unless ``[sim] drag = true``."""
+    v = scenario.vehicle
+    if scenario.sim.drag:
+        return v
+    return v.model_copy(update={"drag": v.drag.model_copy(update={"linear_ns_per_m": (0.0, 0.0, 0.0),
+                                                                    "quadratic_ns2_per_m2": (0.0, 0.0, 0.0)})})
+
+
+def resolve_profile(scenario: Scenario) -> Profile:
+    """The avoidance profile of the scenario's vehicle (its own file or the shipped one).
+
+    A profile identified for another d_DR than the scenario's is an error: its v_A would not give
+    the drift the machine plans with.
+    """
+    vehicle = scenario.vehicle
+    if scenario.profile_path is not None:
+        profile = load_profile(scenario.profile_path, vehicle)
+    else:
+        profile = default_profile(vehicle)
+    drift = scenario.avoidance.drift_m
+    if abs(profile.d_dr_m - drift) > 1e-9:
+        raise ConfigError(
+            f"the avoidance profile was identified for d_DR = {profile.d_dr_m:g} m but the scenario asks for "
+            f"{drift:g} m; run `sprayavoid sysid VEHICLE_FILE --d-dr {drift:g} --out PROFILE.toml` and set `profile`",
+            file=scenario.file,
+            field="avoidance.drift_m",
+        )
+    return profile
+
+
+def loop_settings(scenario: Scenario) -> LoopSettings:
+    """The loop settings of a scenario (rates, limits, wind, tank drain)."""
+    m = scenario.mission()
+    sim = scenario.sim
+    drain_kg_per_m = drain_kg_per_s = 0.0
+    if sim.tank_drain:
+        if sim.flow_lps is not None:
+            drain_kg_per_s = sim.flow_lps * sim.liquid_density_kg_per_l
+        else:
+            # dose × swath: litres per metre of spray line
+            drain_kg_per_m = sim.application_rate_l_per_ha * m.path_gap_m / 10_000.0 * sim.liquid_density_kg_per_l
+    return LoopSettings(
+        waypoints=np.asarray(m.waypoints, dtype=float),
+        speed_mps=m.speed_mps,
+        liquid_level=scenario.liquid_level,
+        time_limit_s=scenario.time_limit_s,
+        takeoff_hold_s=m.takeoff_hold_s,
+        seed=scenario.seed,
+        physics_hz=float(sim.physics_rate_hz),
+        log_every=LOG_EVERY,
+        wind_mps=tuple(sim.wind_mps),
+        drain_kg_per_m=drain_kg_per_m,
+        drain_kg_per_s=drain_kg_per_s,
+    )
+
+
+def trajectory_of(result: RunResult) -> Trajectory:
+    """The metrics' view of the dense log (spraying on during the legs and their alignments)."""
+    d = result.dense
+    if len(d) == 0:
+        raise ValueError("the run produced no samples")
+    phase = d[:, 14]
+    return Trajectory(
+        t=d[:, 0],
+        pos=d[:, 1:4],
+        euler=euler_from_quat(d[:, 7:11]),
+        spraying=(phase == PH_ALIGN) | (phase == PH_TRACK),
+        leg=d[:, 15].astype(np.int64),
+    )
+
+
+def _dense_states(result: RunResult) -> np.ndarray:
+    """The machine state of each dense row (held from the tick before it)."""
+    ticks_t = result.ticks["t"]
+    idx = np.searchsorted(ticks_t, result.dense[:, 0], side="right") - 1
+    return result.ticks["state"][np.clip(idx, 0, len(ticks_t) - 1)]
+
+
+def run_scenario(scenario: Scenario, progress=None) -> RunOutcome:
+    """Fly ``scenario`` and compute its summary (nothing is written)."""
+    vehicle = flight_vehicle(scenario)
+    profile = resolve_profile(scenario)
+    world = World.from_specs(scenario.obstacles, scenario.field)
+    avoidance = AvoidanceConfig.from_vehicle(vehicle, scenario.avoidance, profile.velocity())
+    settings = loop_settings(scenario)
+    result = simulate(vehicle, world, avoidance, settings, noise=scenario.sensor_noise, progress=progress)
+    traj = trajectory_of(result)
+    end = result.mission_time_s if math.isfinite(result.mission_time_s) else None
+    metrics = scenario_metrics(traj, scenario, states=_dense_states(result), end_time_s=end)
+    if result.status != "completed":
+        metrics["mission_time_s"] = None
+    summary: dict[str, Any] = {
+        "status": result.status,
+        "reason": result.reason,
+        **metrics,
+        "sim_time_s": result.sim_time_s,
+        "wall_time_s": result.wall_time_s,
+        "rtf": result.sim_time_s / result.wall_time_s if result.wall_time_s > 0 else None,
+        "timing_s": result.timing_s,
+        "v_a_source": profile.velocity().source,
+        "transitions": result.transitions,
+        "scenario": scenario.resolved_dict(),
+    }
+    return RunOutcome(scenario, result, traj, summary)
+
+
+def dense_columns(result: RunResult) -> dict[str, np.ndarray]:
+    """The dense log as named columns (plus Euler angles in degrees)."""
+    cols = {name: result.dense[:, i] for i, name in enumerate(result.dense_columns)}
+    e = np.degrees(euler_from_quat(result.dense[:, 7:11])) if len(result.dense) else np.zeros((0, 3))
+    cols.update(roll_deg=e[:, 0], pitch_deg=e[:, 1], yaw_deg=e[:, 2])
+    return cols
+
+
+def write_outcome(outcome: RunOutcome, out_dir: Path, csv: bool = False, figures: bool = True) -> dict[str, Path]:
+    """Write ``summary.json``, ``log.parquet`` (+ ``log.csv``), ``trajectory.parquet`` and figures."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    paths = {
+        "summary": out_dir / "summary.json",
+        "log": out_dir / "log.parquet",
+        "trajectory": out_dir / "trajectory.parquet",
+    }
+    write_table(paths["log"], outcome.result.ticks, csv=csv)
+    if csv:
+        paths["log_csv"] = out_dir / "log.csv"
+    write_table(paths["trajectory"], dense_columns(outcome.result))
+    write_json(paths["summary"], outcome.summary)
+    if figures:
+        from ..report.run_figures import run_figures
+
+        paths.update(run_figures(out_dir, outcome.scenario))
+    return paths
