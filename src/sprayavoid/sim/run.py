@@ -55,10 +55,8 @@ def resolve_profile(scenario: Scenario) -> Profile:
     the drift the machine plans with.
     """
     vehicle = scenario.vehicle
-    if scenario.profile_path is not None:
-        profile = load_profile(scenario.profile_path, vehicle)
-    else:
-        profile = default_profile(vehicle)
+    path = scenario.profile_path
+    profile = load_profile(path, vehicle) if path is not None else default_profile(vehicle)
     drift = scenario.avoidance.drift_m
     if abs(profile.d_dr_m - drift) > 1e-9:
         raise ConfigError(
