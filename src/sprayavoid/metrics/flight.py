@@ -7,9 +7,9 @@ Definitions
 - actual length: 3-D length of the sampled path up to the end time, takeoff included, m.
 - ideal length: the waypoint polyline's 3-D length (:attr:`Mission.ideal_length_m`), m.
 - z fall: ``max(0, z_ref − z)`` while spraying, where ``z_ref`` is the current leg's reference
-  altitude at the sample's along-track position. The average is time-weighted (each sample
-  weighs half the time to each neighbour, so for a uniformly sampled log it is the sample
-  mean up to the two end samples); both are reported in cm.
+  altitude at the sample's along-track position. The average is over time (trapezoid rule
+  over the intervals between consecutive spraying samples on a leg, so for a uniformly
+  sampled log it is the sample mean up to the two ends of each run); both in cm.
 - y max move: largest |cross-track distance| from the current leg's line over the samples
   that belong to a leg (``1 ≤ leg ≤ N_wp − 2``), cm.
 - roll max positive / negative: the largest roll to either side over the whole flight, as
@@ -53,15 +53,22 @@ def path_length(pos: np.ndarray) -> float:
     return float(np.sum(np.linalg.norm(np.diff(p, axis=0), axis=1)))
 
 
-def sample_weights(t: np.ndarray) -> np.ndarray:
-    """Time weight of each sample: half the interval to each neighbour, s."""
+def sample_weights(t: np.ndarray, mask: np.ndarray | None = None) -> np.ndarray:
+    """Trapezoid-rule time weight of each sample, s: half of every adjacent interval.
+
+    With ``mask``, only intervals whose both ends are in the mask count, so the weights
+    integrate over the masked phase only (a masked sample with no masked neighbour weighs 0).
+    """
     t = np.asarray(t, dtype=float)
     w = np.zeros_like(t)
     if len(t) < 2:
-        return np.ones_like(t)
-    dt = np.diff(t)
-    w[:-1] += 0.5 * dt
-    w[1:] += 0.5 * dt
+        return np.ones_like(t) if mask is None else np.asarray(mask, dtype=float)
+    half = 0.5 * np.diff(t)
+    if mask is not None:
+        m = np.asarray(mask, dtype=bool)
+        half = half * (m[:-1] & m[1:])
+    w[:-1] += half
+    w[1:] += half
     return w
 
 
@@ -108,7 +115,7 @@ def flight_metrics(traj: Trajectory, mission: Mission, end_time_s: float | None 
 
     fall, fmask = z_fall_m(traj, mission)
     if np.any(fmask):
-        w = sample_weights(traj.t) * fmask
+        w = sample_weights(traj.t, fmask)
         avg = float(np.sum(w * fall) / np.sum(w)) if np.sum(w) > 0.0 else float(np.mean(fall[fmask]))
         mx = float(np.max(fall[fmask]))
     else:

@@ -30,6 +30,8 @@ import numpy as np
 import shapely
 from shapely.geometry import Polygon
 
+from .flight import sample_weights
+
 ObstacleGeometry = tuple[Polygon, float]
 
 _STATE_RE = re.compile(r"^\s*q?(\d+)")
@@ -225,8 +227,6 @@ def safety_metrics(
     if not obstacles or len(t) == 0:
         return SafetyResult(math.inf, math.nan, -1, 0, None, (), safe_distance_m, 0.0, 0.0)
 
-    from .flight import sample_weights
-
     best, best_i, best_j = math.inf, -1, -1
     violation = np.zeros(len(p), dtype=bool)
     for j, (poly, h) in enumerate(obstacles):
@@ -248,7 +248,7 @@ def safety_metrics(
     starts, _ = _runs(anyc)
     hit_obstacles = tuple(int(j) for j in np.flatnonzero(touching.any(axis=0)))
     first = float(t[starts[0]]) if starts.size else None
-    w = sample_weights(t)
+    w = sample_weights(t, violation)
     return SafetyResult(
         min_clearance_m=best,
         min_clearance_t_s=float(t[best_i]),
@@ -258,7 +258,7 @@ def safety_metrics(
         collision_obstacles=hit_obstacles,
         safe_distance_m=float(safe_distance_m),
         safe_distance_shortfall_m=max(0.0, float(safe_distance_m) - best),
-        safe_distance_violation_s=float(np.sum(w[violation])),
+        safe_distance_violation_s=float(np.sum(w)),
     )
 
 

@@ -6,6 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..mission.waypoints import Mission
+
 
 def _ro(a: np.ndarray) -> np.ndarray:
     a = np.ascontiguousarray(a)
@@ -90,3 +92,56 @@ class Trajectory:
         n = int(np.searchsorted(self.t, t_end_s, side="right"))
         n = max(n, 1)
         return Trajectory(self.t[:n], self.pos[:n], self.euler[:n], self.spraying[:n], self.leg[:n])
+
+
+def ideal_trajectory(mission: Mission, rate_hz: float = 1000.0, climb_speed_mps: float = 1.0) -> Trajectory:
+    """The trajectory of a perfect flight: climb at ``climb_speed_mps``, hold, then every leg at
+    exactly v_D on the line, with level attitude and heading along the leg, sampled at ``rate_hz``
+    (waypoints included exactly). Sprayer on along the legs. A reference for the metrics: it
+    has 100 % coverage, zero z fall and cross-track, and its length is the ideal length.
+    """
+    if not (rate_hz > 0.0 and climb_speed_mps > 0.0):
+        raise ValueError("rate_hz and climb_speed_mps must be > 0")
+    wp = mission.waypoints
+    ts: list[np.ndarray] = []
+    ps: list[np.ndarray] = []
+    yaws: list[np.ndarray] = []
+    sprays: list[np.ndarray] = []
+    legs: list[np.ndarray] = []
+    t0 = 0.0
+
+    def add(a: np.ndarray, b: np.ndarray, speed: float, leg: int, spray: bool, yaw: float, first: bool) -> float:
+        dist = float(np.linalg.norm(b - a))
+        duration = dist / speed
+        n = max(1, int(np.ceil(duration * rate_hz)))
+        s = np.linspace(0.0, 1.0, n + 1)
+        if not first:
+            s = s[1:]
+        ts.append(t0 + s * duration)
+        ps.append(a + s[:, None] * (b - a))
+        yaws.append(np.full(len(s), yaw))
+        sprays.append(np.full(len(s), spray))
+        legs.append(np.full(len(s), leg))
+        return t0 + duration
+
+    first_yaw = mission.legs[0].heading_rad if mission.legs else 0.0
+    t0 = add(wp[0], wp[1], climb_speed_mps, 0, False, first_yaw, True)
+    n_hold = int(np.ceil(mission.takeoff_hold_s * rate_hz))
+    if n_hold:
+        s = np.arange(1, n_hold + 1) / n_hold
+        ts.append(t0 + s * mission.takeoff_hold_s)
+        ps.append(np.repeat(wp[1][None, :], n_hold, axis=0))
+        yaws.append(np.full(n_hold, first_yaw))
+        sprays.append(np.zeros(n_hold, dtype=bool))
+        legs.append(np.zeros(n_hold, dtype=int))
+        t0 += mission.takeoff_hold_s
+    for leg in mission.legs:
+        t0 = add(np.asarray(leg.start), np.asarray(leg.end), mission.speed_mps, leg.index, True, leg.heading_rad, leg.index == 1)
+    yaw = np.concatenate(yaws)
+    return Trajectory(
+        t=np.concatenate(ts),
+        pos=np.concatenate(ps),
+        euler=np.column_stack((np.zeros_like(yaw), np.zeros_like(yaw), yaw)),
+        spraying=np.concatenate(sprays),
+        leg=np.concatenate(legs),
+    )
