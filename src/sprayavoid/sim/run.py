@@ -109,13 +109,6 @@ def trajectory_of(result: RunResult) -> Trajectory:
     )
 
 
-def _dense_states(result: RunResult) -> np.ndarray:
-    """The machine state of each dense row (held from the tick before it)."""
-    ticks_t = result.ticks["t"]
-    idx = np.searchsorted(ticks_t, result.dense[:, 0], side="right") - 1
-    return result.ticks["state"][np.clip(idx, 0, len(ticks_t) - 1)]
-
-
 def run_scenario(scenario: Scenario, progress=None) -> RunOutcome:
     """Fly ``scenario`` and compute its summary (nothing is written)."""
     vehicle = flight_vehicle(scenario)
@@ -126,7 +119,8 @@ def run_scenario(scenario: Scenario, progress=None) -> RunOutcome:
     result = simulate(vehicle, world, avoidance, settings, noise=scenario.sensor_noise, progress=progress)
     traj = trajectory_of(result)
     end = result.mission_time_s if math.isfinite(result.mission_time_s) else None
-    metrics = scenario_metrics(traj, scenario, states=_dense_states(result), end_time_s=end)
+    # avoidances are counted from the machine's state per tick (the tick log)
+    metrics = scenario_metrics(traj, scenario, states=result.ticks["state"], end_time_s=end)
     if result.status != "completed":
         metrics["mission_time_s"] = None
     summary: dict[str, Any] = {
