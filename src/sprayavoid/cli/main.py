@@ -6,6 +6,7 @@ import click
 
 from .. import __version__
 from .avoidance import avoidance_group
+from .reproduce import reproduce_command
 from .run import demo, run
 from .sysid import sysid_command
 from .vehicle import vehicle_group
@@ -22,6 +23,7 @@ cli.add_command(sysid_command)
 cli.add_command(avoidance_group)
 cli.add_command(run)
 cli.add_command(demo)
+cli.add_command(reproduce_command)
 
 
 def main() -> None:

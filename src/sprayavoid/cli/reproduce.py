@@ -1,0 +1,91 @@
+"""``sprayavoid reproduce``: run the paper's experiments (SPEC §10) and compare with the paper."""
+
+from __future__ import annotations
+
+import re
+import sys
+from pathlib import Path
+
+import click
+
+from ..experiments.reproduce import DEFAULT_OUT, SEGMENTS, reproduce, segment_specs
+from .common import user_errors
+
+
+class _Bar:
+    """A progress bar on stderr (click's; a plain final line when stderr is not a terminal)."""
+
+    def __init__(self, total: int, enabled: bool):
+        self.enabled = enabled
+        self.done = 0
+        self.bar = None
+        if enabled:
+            self.bar = click.progressbar(
+                length=total, label="reproducing", file=sys.stderr, show_pos=True, show_eta=True, item_show_func=lambda s: s or ""
+            )
+            self.bar.__enter__()
+
+    def __call__(self, done: int, total: int, spec) -> None:
+        if self.bar is not None:
+            self.bar.current_item = f"segment {spec.segment} {spec.run_id}"
+            self.bar.update(done - self.done)
+        self.done = done
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.current_item = ""
+            self.bar.__exit__(None, None, None)
+
+
+def _segments(values: tuple[str, ...]) -> list[int]:
+    if not values or "all" in values:
+        return sorted(SEGMENTS)
+    return sorted({int(v) for v in values})
+
+
+@click.command("reproduce")
+@click.option(
+    "--segment",
+    "segment",
+    type=click.Choice(["1", "2", "3", "4", "all"]),
+    multiple=True,
+    help="segment(s) to run, repeatable  [default: all]",
+)
+@click.option(
+    "--out", "out", type=click.Path(file_okay=False, path_type=Path), default=DEFAULT_OUT, show_default=True, help="output folder"
+)
+@click.option("--workers", type=click.IntRange(min=1), default=None, help="processes to use  [default: all cores]")
+@click.option("--resume", is_flag=True, help="reuse complete stored runs made from the same inputs")
+@click.option("--no-figures", is_flag=True, help="skip the figures")
+@click.option("--quiet", is_flag=True, help="no progress bar and no tables")
+@user_errors
+def reproduce_command(
+    segment: tuple[str, ...], out: Path, workers: int | None, resume: bool, no_figures: bool, quiet: bool
+) -> None:
+    """Reproduce the paper's test segments 1-4 and write, per segment, segmentN.json (one row per run:
+    parameters, our metrics, the paper's values and the difference), segmentN.md (ours beside the
+    paper's) and the figures (in --out/figures), plus reproduce.json (timings) and README.md."""
+    segments = _segments(segment)
+    total = len(segment_specs(segments))
+    if not quiet:
+        click.echo(f"segments {', '.join(map(str, segments))}: {total} runs into {out}", err=True)
+    bar = _Bar(total, enabled=not quiet)
+    try:
+        result = reproduce(segments, out, workers=workers, resume=resume, figures=not no_figures, progress=bar)
+    finally:
+        bar.close()
+    if quiet:
+        return
+    for n in segments:
+        text = SEGMENTS[n].markdown(result["documents"][n], details=False)
+        click.echo(re.sub(r"\n{3,}", "\n\n", text))
+    t = result["timing"]
+    rep = result["report"]
+    click.echo(
+        f"acceptance bands: {rep['checks_passed']} of {rep['checks_total']} checks pass (failing ones listed per segment above)"
+    )
+    click.echo(
+        f"{t['runs']} runs, {t['sim_seconds']:.0f} s simulated in {t['wall_seconds']:.1f} s wall "
+        f"(runs {t['runs_wall_seconds']:.1f} s, figures {t['figures_wall_seconds']:.1f} s)"
+    )
+    click.echo(f"written: {out}/segment[{','.join(map(str, segments))}].json|.md, {out}/figures/, {out}/README.md")
