@@ -48,6 +48,9 @@ class AvoidanceConfig:
     recovery_tolerance_m: m
     safety_layer: stop and re-decide on a new close threat; stop on sensor loss
     steady_sidestep: leave q3/q4 only at ≥ 90 % of v_A laterally (drift = identified d_DR)
+    reaction_time_s: reaction allowance of the trigger distance, s (0: the paper's d_SD + d_S1)
+    braking_gate: leave q1 only at ≤ 1.15 v_A forward
+    edge_trigger: leave q1 also when the threat reaches the FoV edge
     sensor_loss_timeout_s: s
     safety_settle_s: how long the safety layer hovers in q2 before deciding again, s
         (not a scenario option yet; change with ``dataclasses.replace``)
@@ -72,6 +75,9 @@ class AvoidanceConfig:
     recovery_tolerance_m: float
     safety_layer: bool
     steady_sidestep: bool
+    reaction_time_s: float
+    braking_gate: bool
+    edge_trigger: bool
     sensor_loss_timeout_s: float
     gravity_mps2: float
     dry_mass_kg: float
@@ -134,6 +140,9 @@ class AvoidanceConfig:
             recovery_tolerance_m=opts.recovery_tolerance_m,
             safety_layer=opts.safety_layer,
             steady_sidestep=opts.steady_sidestep,
+            reaction_time_s=opts.reaction_time_s,
+            braking_gate=opts.braking_gate,
+            edge_trigger=opts.edge_trigger,
             sensor_loss_timeout_s=opts.sensor_loss_timeout_s,
             gravity_mps2=vehicle.gravity_mps2,
             dry_mass_kg=vehicle.frame.mass_kg,
@@ -161,9 +170,16 @@ class AvoidanceConfig:
         """d_SD = v_D² / (2 g tan θ_max(P_LQ)) (Eq 17) with the effective tilt limit, m."""
         return slowdown_distance(speed_mps, self.tilt_limit_rad(level), self.gravity_mps2)
 
-    def trigger_distance_m(self, level: float, speed_mps: float) -> float:
-        """q0 → q1 threshold d_SD + d_S1, m."""
-        return self.slowdown_distance_m(level, speed_mps) + self.first_safe_distance_m
+    def trigger_distance_m(self, level: float, speed_mps: float, actual_speed_mps: float = 0.0) -> float:
+        """q0 → q1 threshold d_SD + d_S1 (paper) + v · t_reaction (beyond the paper), m.
+
+        d_SD assumes braking at the tilt limit from the instant of detection. A real vehicle
+        sees the obstacle up to one radar period late and needs a moment to tilt back; the
+        reaction allowance covers that distance at the faster of v_D and the actual speed.
+        With ``reaction_time_s = 0`` this is the paper's d_SD + d_S1.
+        """
+        v = max(speed_mps, actual_speed_mps)
+        return self.slowdown_distance_m(level, speed_mps) + self.first_safe_distance_m + v * self.reaction_time_s
 
     def v_a_mps(self, level: float) -> float:
         """v_A at ``level`` (clamped to [0, 1]; NaN → the smallest v_A over [0, 1]), m/s."""
@@ -236,6 +252,7 @@ def avoidance_params(
         "t_tr_s": config.trigger_time_s(v_a),
         "v_a_mps": v_a,
         "trigger_distance_m": d_sd + config.first_safe_distance_m,
+        "reaction_distance_m": v * config.reaction_time_s,
         "liquid_level": p,
         "speed_mps": v,
         "theta_max_deg": math.degrees(config.tilt_limit_rad(p)),

@@ -115,13 +115,14 @@ class Observation:
     data_lost: no radar or laser data for longer than the sensor-loss timeout
     cross_track_m: cross-track error (NaN: no data), m
     v_lat_mps: lateral speed estimate (NaN: no data), m/s
+    v_along_mps: forward speed estimate along the leg (NaN: no data), m/s
     level: liquid level clamped to [0, 1] (NaN: no data)
     v_d_mps: mission speed for d_SD, m/s
     """
 
     __slots__ = (
         "dt_s", "radar_ok", "hit", "at_max", "d", "nearest", "assoc", "avoided_lost",
-        "new_threat", "data_lost", "cross_track_m", "v_lat_mps", "level", "v_d_mps",
+        "new_threat", "data_lost", "cross_track_m", "v_lat_mps", "v_along_mps", "level", "v_d_mps",
     )  # fmt: skip
 
     def __init__(self) -> None:
@@ -137,6 +138,7 @@ class Observation:
         self.data_lost = False
         self.cross_track_m = math.nan
         self.v_lat_mps = math.nan
+        self.v_along_mps = math.nan
         self.level = math.nan
         self.v_d_mps = 0.0
 
@@ -234,6 +236,8 @@ def step(memory: Memory, perception: Perception, config: AvoidanceConfig) -> tup
     obs.cross_track_m = ct if _isfinite(ct) else math.nan
     vl = perception.speed_lateral_mps
     obs.v_lat_mps = vl if _isfinite(vl) else math.nan
+    va = perception.speed_along_mps
+    obs.v_along_mps = va if _isfinite(va) else math.nan
 
     # radar: nearest threat, and the avoided obstacle in this scan
     half_width = cfg.corridor_half_width_m

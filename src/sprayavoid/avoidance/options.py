@@ -26,6 +26,17 @@ class AvoidanceOptions(StrictModel):
         description="leave q3/q4 only once the lateral speed has reached 90 % of v_A, so the stop drifts the identified d_DR "
         "(beyond the paper; False: strict paper)",
     )
+    reaction_time_s: float = Field(
+        0.4, ge=0.0, le=5.0,
+        description="reaction allowance added to the trigger distance as v · t (radar period + tilt-up lag), s "
+        "(beyond the paper; 0: strict paper d_SD + d_S1)",
+    )
+    braking_gate: bool = Field(
+        True, description="leave q1 only once the forward speed is down to 1.15 v_A (beyond the paper; False: strict paper)"
+    )
+    edge_trigger: bool = Field(
+        True, description="leave q1 also when the threat reaches the edge of the radar's FoV (beyond the paper)"
+    )
     safety_layer: bool = Field(True, description="stop and re-decide on a new close threat or sensor loss (beyond the paper)")
     sensor_loss_timeout_s: float = Field(0.5, gt=0.0, le=10.0, description="stop after this long without sensor data, s")
     corridor_half_width_m: float | None = Field(

@@ -18,11 +18,13 @@ the left; "right" is −y. d_b > 0: obstacle on the left.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Literal
 
 if TYPE_CHECKING:
+    from ..messages import RadarTarget
     from .config import AvoidanceConfig
     from .machine import Memory, Observation
 
@@ -124,15 +126,45 @@ def safety_settling(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool
 
 
 def threat_in_range(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
-    """threat with d0 ≤ d_SD + d_S1 (d_SD from the current v_D and P_LQ)"""
+    """threat with d0 ≤ d_SD + d_S1 [+ v t_reaction] (d_SD from the current v_D and P_LQ)"""
     tg = obs.nearest
-    return tg is not None and tg.range_m <= cfg.trigger_distance_m(obs.level, obs.v_d_mps)
+    v = obs.v_along_mps if obs.v_along_mps == obs.v_along_mps else 0.0
+    return tg is not None and tg.range_m <= cfg.trigger_distance_m(obs.level, obs.v_d_mps, abs(v))
+
+
+BRAKED_FRACTION = 1.15  # the forward speed must be down to this multiple of v_A before q1 ends
+
+
+def _braked(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
+    """The slowdown has reached (about) v_A, so a sidestep starts from the speed it was identified at.
+
+    Beyond the paper (``braking_gate``): entering q3/q4 while still fast makes the vehicle coast on
+    toward the obstacle. With the option off, or without a speed estimate, this is always true.
+    """
+    if not cfg.braking_gate or obs.v_along_mps != obs.v_along_mps:
+        return True
+    return obs.v_along_mps <= BRAKED_FRACTION * mem.v_a_mps
+
+
+FOV_EDGE_MARGIN_RAD = math.radians(2.0)  # a threat this close to the FoV edge is about to leave it
+
+
+def _close(tg: RadarTarget, cfg: AvoidanceConfig) -> bool:
+    """d0 ≤ d_S1, or [edge trigger] the threat is at the edge of the radar's FoV.
+
+    Beyond the paper (``edge_trigger``): a threat beside the line (lateral offset just under
+    d_s) leaves the FoV at d0 ≈ d_s / sin φ_max ≈ d_S1 and can slip past without ever reading
+    d0 ≤ d_S1, so it would be passed closer than d_s without an avoidance.
+    """
+    if tg.range_m <= cfg.first_safe_distance_m:
+        return True
+    return cfg.edge_trigger and abs(tg.azimuth_rad) >= cfg.half_fov_rad - FOV_EDGE_MARGIN_RAD
 
 
 def threat_within_s1(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
-    """threat with d0 ≤ d_S1"""
+    """threat with d0 ≤ d_S1 [or at the FoV edge] [and braked to v_A]"""
     tg = obs.nearest
-    return tg is not None and tg.range_m <= cfg.first_safe_distance_m
+    return tg is not None and _close(tg, cfg) and _braked(mem, obs, cfg)
 
 
 def no_threat(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
@@ -322,7 +354,9 @@ def safety_stop(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> Memory:
 def _go(mem: Memory, obs: Observation, right: bool) -> Memory:
     # After a safety stop the manoeuvre restarts around the new obstacle: what the lasers touched
     # before (or while hovering) belongs to the old one, so the touched flags restart from now.
-    touched = obs.hit if mem.safety_stop else mem.touched
+    # The side lasers S2/S4 watch the avoided obstacle while passing it (q6/q7); what they saw
+    # during the slowdown was something else beside the line, so they restart at the decision.
+    touched = obs.hit if mem.safety_stop else (mem.touched[0], obs.hit[1], mem.touched[2], obs.hit[3])
     return replace(mem, right=right, safety_stop=False, touched=touched)
 
 

@@ -36,7 +36,8 @@ GP_K_POS = 8  # position-hold gain, 1/s
 GP_V_POS = 9  # position-hold speed limit, m/s
 GP_POS_TOL = 10  # position tolerance to start a leg, m
 GP_SHAPE_FRAC = 11  # velocity-reference acceleration limit, fraction of g tan(tilt)
-N_GP = 12
+GP_LAG = 12  # response lag the leg-end braking allows for, s
+N_GP = 13
 
 # guidance state
 GS_PHASE, GS_LEG, GS_VRAMP, GS_PREV_MODE, GS_DONE_T = 0, 1, 2, 3, 4
@@ -47,16 +48,17 @@ N_GS = 7
 def guidance_params(
     speed_mps: float,
     hold_s: float = 5.0,
-    accel_fraction: float = 0.7,
+    accel_fraction: float = 0.5,
     approach_speed_mps: float = 0.3,
-    cross_gain: float = 1.0,
+    cross_gain: float = 1.5,
     cross_speed_mps: float = 1.0,
     yaw_tol_deg: float = 2.0,
     z_tol_m: float = 0.1,
     pos_gain: float = 1.0,
     pos_speed_mps: float = 2.0,
-    pos_tol_m: float = 0.3,
+    pos_tol_m: float = 0.1,
     shaping_fraction: float = 1.0,
+    braking_lag_s: float = 0.3,
 ) -> np.ndarray:
     """Pack guidance parameters (SI units, see the ``GP_*`` layout)."""
     g = np.zeros(N_GP)
@@ -72,6 +74,7 @@ def guidance_params(
     g[GP_V_POS] = pos_speed_mps
     g[GP_POS_TOL] = pos_tol_m
     g[GP_SHAPE_FRAC] = shaping_fraction
+    g[GP_LAG] = braking_lag_s
     return g
 
 
@@ -217,7 +220,11 @@ def _raw_reference(t, nav, wp, gp, gs, mode, cmd, g, tan_tilt, dt):
         vx, vy = _hold(px, py, wp[k + 1, 0], wp[k + 1, 1], gp)
         return vx, vy, wp[k + 1, 2], psi, event
     acc = gp[GP_ACC_FRAC] * g * tan_tilt
-    remaining = L - s
+    # brake for the leg end early enough for the vehicle's response lag (it keeps its speed
+    # for about GP_LAG before the braking tilt is reached)
+    remaining = L - s - (v_along if v_along > 0.0 else 0.0) * gp[GP_LAG]
+    if remaining < 0.0:
+        remaining = 0.0
     v_end = gp[GP_V_END]
     v_prof = math.sqrt(v_end * v_end + 2.0 * acc * remaining)
     vd = gp[GP_SPEED]

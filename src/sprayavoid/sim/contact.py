@@ -1,5 +1,10 @@
-"""Collision test of the arm tips against the obstacles, compiled (SPEC §9: a collision is any
-arm tip — l_DA from the centre, in the rotor plane — inside an obstacle)."""
+"""Collision test of the arms against the obstacles, compiled, for stopping a run at contact.
+
+SPEC §9 counts a collision when an arm tip (l_DA from the centre, in the rotor plane) enters an
+obstacle; a thin pole can pass between the tips and through the hub, so the whole arm, from
+the centre to the tip, is tested here (as :mod:`sprayavoid.metrics.safety` does exactly). The
+arms are sampled every ``ARM_SAMPLE_M`` — thinner than any obstacle worth simulating.
+"""
 
 from __future__ import annotations
 
@@ -8,10 +13,22 @@ from numba import njit
 
 from ..world.kernels import distances_kernel
 
+#: spacing of the test points along each arm, m
+ARM_SAMPLE_M = 0.01
+
+
+def arm_points(tips: np.ndarray, spacing_m: float = ARM_SAMPLE_M) -> np.ndarray:
+    """Body-frame (x, y) test points along each arm from the centre (included once) to the tip."""
+    n = max(1, int(np.ceil(np.hypot(*tips[0]) / spacing_m)))
+    f = np.arange(1, n + 1) / n
+    pts = [np.zeros((1, 2))] + [np.outer(f, tip) for tip in tips]
+    return np.ascontiguousarray(np.vstack(pts))
+
 
 @njit(cache=True)
 def arm_tip_points(rows, tips):
-    """World positions (N·4, 3) of the arm tips for dense-log rows (t, x, y, z, vx, vy, vz, qw..qz, ...)."""
+    """World positions (N·M, 3) of M body points (x, y in the rotor plane) for dense-log rows
+    (t, x, y, z, vx, vy, vz, qw..qz, ...)."""
     n = rows.shape[0]
     out = np.empty((n * tips.shape[0], 3))
     for i in range(n):
@@ -28,7 +45,8 @@ def arm_tip_points(rows, tips):
 
 @njit(cache=True)
 def first_contact(rows, tips, obs, edges):
-    """Index of the first row whose arm tips touch or enter an obstacle, or −1."""
+    """Index of the first row whose body points ``tips`` (e.g. :func:`arm_points`) touch or
+    enter an obstacle, or −1."""
     if rows.shape[0] == 0 or obs.shape[0] == 0:
         return -1
     d = distances_kernel(arm_tip_points(rows, tips), obs, edges)

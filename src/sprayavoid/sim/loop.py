@@ -10,7 +10,7 @@ Per outer tick (default 10 Hz, the sensors' rate):
    guidance (q0) or the machine's heading-frame velocity command (q1–q10);
 4. log one row (the run log) and fly the compiled 1 kHz core (physics + guidance + cascade)
    until the next tick;
-5. check the arm tips of the dense trajectory flown since the last tick against the obstacles;
+5. check the arms of the dense trajectory flown since the last tick against the obstacles;
    stop with a status: ``completed``, ``collision``, ``diverged`` or ``timeout``.
 
 The loop is bounded by the scenario's time limit (no ``while True``). Controllers only see the
@@ -36,7 +36,7 @@ from ..vehicle.params import Vehicle
 from ..vehicle.quat import euler_scalar, quat_to_matrix
 from ..vehicle.rotors import rotor_positions
 from ..world.world import World
-from .contact import first_contact
+from .contact import arm_points, first_contact
 from .core import RC_ATTITUDE, RC_DONE, RC_GROUND, RC_NAN
 from .flight import Flight
 
@@ -102,7 +102,7 @@ def simulate(
     radar = Radar(vehicle.sensors.radar)
     lasers = Lasers(vehicle.sensors.lasers, vehicle.frame.arm_length_m, vehicle.arm_angle_rad)
     noise = noise if noise is not None and noise.enabled else None
-    tips = np.ascontiguousarray(rotor_positions(vehicle.frame.arm_length_m, vehicle.arm_angle_rad))
+    arms = arm_points(rotor_positions(vehicle.frame.arm_length_m, vehicle.arm_angle_rad))
     obs, edges = world.packed
     radar_dt = 1.0 / vehicle.sensors.radar.rate_hz
     laser_dt = 1.0 / vehicle.sensors.lasers.rate_hz
@@ -193,9 +193,9 @@ def simulate(
         # --- 5. safety and stop conditions
         dense = flight.log_array()
         start, dense_checked = dense_checked, len(dense)
-        hit = first_contact(dense[start:], tips, obs, edges)
+        hit = first_contact(dense[start:], arms, obs, edges)
         if hit >= 0:
-            status, reason = "collision", f"an arm tip touched an obstacle at t = {dense[start + hit, 0]:.2f} s"
+            status, reason = "collision", f"an arm touched an obstacle at t = {dense[start + hit, 0]:.2f} s"
             break
         if rc in DIVERGED:
             status, reason = "diverged", DIVERGED[rc]

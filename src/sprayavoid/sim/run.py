@@ -121,8 +121,8 @@ def run_scenario(scenario: Scenario, progress=None) -> RunOutcome:
     end = result.mission_time_s if math.isfinite(result.mission_time_s) else None
     # avoidances are counted from the machine's state per tick (the tick log)
     metrics = scenario_metrics(traj, scenario, states=result.ticks["state"], end_time_s=end)
-    if result.status != "completed":
-        metrics["mission_time_s"] = None
+    # the mission time is the flight's own completion instant (exact, not the decimated log's)
+    metrics["mission_time_s"] = result.mission_time_s if result.status == "completed" else None
     summary: dict[str, Any] = {
         "status": result.status,
         "reason": result.reason,

@@ -1,0 +1,144 @@
+"""The closed mission loop end to end (issue 5): Segment 1 behaviour, repeatability, leg
+completion by progress, stop statuses, decimation accuracy."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from sprayavoid.mission.scenario import load_scenario, shipped_scenario_path
+from sprayavoid.sim.loop import TICK_COLUMNS
+from sprayavoid.sim.run import run_scenario
+
+DEMO = shipped_scenario_path("demo")
+
+
+@pytest.fixture(scope="module")
+def demo_outcome():
+    return run_scenario(load_scenario(DEMO))
+
+
+def visited(transitions) -> list[str]:
+    """States in the order visited, q2 included (it is decided within a tick)."""
+    seq = ["q0"]
+    for tr in transitions:
+        for ev in tr["events"]:
+            src = ev.split("_", 1)[0]
+            if src != seq[-1]:
+                seq.append(src)
+        if tr["to"] != seq[-1]:
+            seq.append(tr["to"])
+    return seq
+
+
+def test_segment1_avoids_right_with_the_paper_sequence(demo_outcome):
+    s = demo_outcome.summary
+    assert s["status"] == "completed"
+    assert s["collisions"] == 0
+    assert s["avoidances"] == 1 and s["avoidance_sides"] == ["right"]
+    assert visited(s["transitions"]) == ["q0", "q1", "q2", "q3", "q5", "q6", "q8", "q9", "q0"]
+    assert s["min_clearance_m"] >= 0.9 * 1.0
+    assert 110.0 <= s["y_max_move_cm"] <= 160.0
+    # the vehicle went right (−y) of the pole and came back to the line
+    y = demo_outcome.result.dense[:, 2]
+    assert y.min() < -1.0 and abs(y[-1]) < 0.05
+
+
+def test_tick_log_has_the_required_columns(demo_outcome):
+    ticks = demo_outcome.result.ticks
+    assert tuple(ticks) == TICK_COLUMNS
+    n = len(ticks["t"])
+    assert n == pytest.approx(demo_outcome.result.sim_time_s * 10, abs=2)
+    assert all(len(v) == n for v in ticks.values())
+    d1 = ticks["d1_m"]
+    assert np.all((d1 <= 5.0) & (d1 >= 0.0))
+    assert np.any(d1 == 5.0) and np.any(d1 < 5.0)  # exactly max with no return, less when touched
+    nothing = np.isnan(ticks["d0_m"])
+    assert np.any(nothing) and np.all(np.isnan(ticks["phi_deg"][nothing]))
+
+
+def test_run_is_bit_for_bit_repeatable_with_noise():
+    sets = ["sensor_noise.radar_range_sigma_m=0.05", "sensor_noise.laser_range_sigma_m=0.02", "sensor_noise.dropout_prob=0.02"]
+    a = run_scenario(load_scenario(DEMO, overrides=[*sets, "seed=7"]))
+    b = run_scenario(load_scenario(DEMO, overrides=[*sets, "seed=7"]))
+    c = run_scenario(load_scenario(DEMO, overrides=[*sets, "seed=8"]))
+    assert np.array_equal(a.result.dense, b.result.dense)
+    assert np.array_equal(a.result.ticks["d0_m"], b.result.ticks["d0_m"], equal_nan=True)
+    assert not np.array_equal(a.result.ticks["d0_m"], c.result.ticks["d0_m"], equal_nan=True)
+
+
+def test_leg_ends_by_progress_when_avoidance_overshoots_the_waypoint():
+    # a pole 1.5 m before the goal: the pass carries the vehicle beyond x = 20
+    sc = load_scenario(DEMO, overrides=["obstacles[0].center_m=[18.5, 0.0]"])
+    out = run_scenario(sc)
+    assert out.summary["status"] == "completed"
+    assert out.summary["avoidances"] == 1
+    assert out.result.dense[:, 1].max() > 20.0
+
+
+def test_collision_run_stops_with_status_and_keeps_logs():
+    out = run_scenario(load_scenario(DEMO, overrides=["avoidance.enabled=false"]))
+    assert out.result.status == "collision"
+    assert "arm touched" in out.result.reason
+    assert out.summary["status"] == "collision" and out.summary["collisions"] >= 1
+    assert out.summary["mission_time_s"] is None
+    # the hub met the pole (x = −0.1) in the last tick (≤ 0.1 s at 3.5 m/s)
+    assert -0.1 <= out.result.dense[-1, 1] <= -0.1 + 0.36
+
+
+def test_timeout_status():
+    out = run_scenario(load_scenario(DEMO, overrides=["time_limit_s=8.0"]))
+    assert out.result.status == "timeout"
+    assert out.result.sim_time_s == pytest.approx(8.0, abs=0.11)
+
+
+def test_diverging_run_stops_with_status_and_keeps_logs(tmp_path, vehicle_text):
+    # slow motors (0.5 s lag) under a fast attitude loop: the attitude runs away
+    bad = vehicle_text.replace("time_constant_s = 0.05", "time_constant_s = 0.5")
+    bad += "\n[control]\nrate_kp = [40.0, 40.0, 6.0]\natt_kp = [10.0, 10.0, 2.0]\n"
+    (tmp_path / "v.toml").write_text(bad)
+    # its own profile (the shipped table relabelled): the shipped one would be stale for it
+    from sprayavoid.sysid.profile import default_profile_path
+    from sprayavoid.vehicle.params import default_vehicle, load_vehicle
+
+    sc_text = DEMO.read_text().replace('name = "demo"', 'name = "demo"\nvehicle = "v.toml"\nprofile = "p.toml"')
+    (tmp_path / "s.toml").write_text(sc_text)
+    from sprayavoid.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="profile"):
+        load_scenario(tmp_path / "s.toml")  # the profile file does not exist yet
+    text = default_profile_path().read_text()
+    own_hash = load_vehicle(tmp_path / "v.toml").dynamics_hash()
+    (tmp_path / "p.toml").write_text(text.replace(default_vehicle().dynamics_hash(), own_hash))
+    out = run_scenario(load_scenario(tmp_path / "s.toml"))
+    assert out.summary["status"] == "diverged"
+    assert "attitude" in out.summary["reason"] or "ground" in out.summary["reason"]
+    assert len(out.result.dense) > 1000 and len(out.result.ticks["t"]) > 10
+
+
+def test_obstacle_free_paper_mission_full_coverage():
+    sc = load_scenario(shipped_scenario_path("paper/segment3_gap4"), overrides=["obstacles=[]"], liquid=0.5)
+    s = run_scenario(sc).summary
+    assert s["status"] == "completed"
+    # a real vehicle rounds and slightly overshoots the corners: ≈ 100 % and ≈ 0, not exactly
+    assert s["coverage_pct"] >= 99.5
+    assert s["ideal_length_m"] == pytest.approx(175.0)
+    assert 0.0 <= s["increased_length_m"] < 0.02 * 175.0
+    assert s["avoidances"] == 0
+
+
+def test_dense_log_decimation_loses_no_metric_accuracy(monkeypatch):
+    import sprayavoid.sim.run as run_mod
+
+    sc = load_scenario(DEMO)
+    coarse = run_scenario(sc).summary
+    monkeypatch.setattr(run_mod, "LOG_EVERY", 1)
+    fine = run_scenario(sc).summary
+    assert coarse["coverage_pct"] == pytest.approx(fine["coverage_pct"], abs=0.01)
+    for key in ("actual_length_m", "min_clearance_m"):
+        assert coarse[key] == pytest.approx(fine[key], abs=1e-3)
+    for key in ("y_max_move_cm", "max_z_fall_cm", "avg_z_fall_cm"):
+        assert coarse[key] == pytest.approx(fine[key], abs=0.1)
+    assert math.isclose(coarse["mission_time_s"], fine["mission_time_s"], abs_tol=1e-9)
