@@ -406,3 +406,44 @@ def test_inconsistent_memory_never_commands_zero_or_nan_v_a():
     mem = avoiding_memory("q3", v_a_mps=math.nan)
     _, dec = step(mem, perception(0.02, (tg_at(0.0, 2.0),)), CFG)
     assert dec.command is not None and dec.command.lateral_mps == -CFG.v_a_min_mps
+
+
+# --- beyond-the-paper gates (each switchable back to the strict paper) ---------------------------
+
+
+def test_reaction_allowance_extends_the_trigger_distance():
+    paper = cfg_with(reaction_time_s=0.0)
+    # d_SD + d_S1 = 2.83 m at 10 %, 3.5 m/s; the allowance adds 0.4 s × 3.5 m/s
+    assert paper.trigger_distance_m(0.1, 3.5) == pytest.approx(2.83, abs=0.01)
+    assert CFG.trigger_distance_m(0.1, 3.5) == pytest.approx(2.83 + 1.4, abs=0.01)
+    assert CFG.trigger_distance_m(0.1, 3.5, actual_speed_mps=5.0) == pytest.approx(2.83 + 2.0, abs=0.01)
+    far = perception(0.1, (tg_at(0.0, 3.5),), v_d=3.5, speed=3.5)
+    assert step(initial_memory(), far, CFG)[1].state == "q1"
+    assert step(initial_memory(), far, paper)[1].state == "q0"
+
+
+def test_braking_gate_holds_q1_until_down_to_v_a():
+    mem = avoiding_memory("q1", last_t_s=0.0)
+    close = (tg_at(0.0, 2.0),)
+    fast = perception(0.1, close, speed=2.5)
+    slow = perception(0.1, close, speed=0.95)
+    assert step(mem, fast, CFG)[1].state == "q1"
+    assert step(mem, slow, CFG)[1].state in ("q3", "q4")
+    assert step(mem, fast, cfg_with(braking_gate=False))[1].state in ("q3", "q4")
+
+
+def test_edge_trigger_catches_a_threat_leaving_the_fov():
+    mem = avoiding_memory("q1", last_t_s=0.0)
+    # lateral 0.95 m (inside d_s = 1 m) at azimuth 24° — d0 = 2.34 m > d_S1, about to leave the FoV
+    lat, fwd = 0.95, 0.95 / math.tan(math.radians(24.0))
+    edge = perception(0.1, (tg_at(lat, fwd),), speed=0.9)
+    assert step(mem, edge, CFG)[1].state in ("q3", "q4")
+    assert step(mem, edge, cfg_with(edge_trigger=False))[1].state == "q1"
+
+
+def test_side_lasers_restart_at_the_decision():
+    # S2 saw something during the slowdown: it must not count as having touched the avoided obstacle
+    mem = avoiding_memory("q1", last_t_s=0.0, touched=(False, True, False, True))
+    new, dec = step(mem, perception(0.1, (tg_at(0.0, 2.0),), speed=0.9), CFG)
+    assert dec.state == "q3"
+    assert new.touched[1] is False and new.touched[3] is False

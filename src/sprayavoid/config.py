@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import tomllib
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any, Literal, TypeVar
 
 from pydantic import BaseModel, ConfigDict, ValidationError
 
@@ -66,6 +66,48 @@ def _model_in(annotation: Any) -> type[BaseModel] | None:
     return None
 
 
+def _models_in(annotation: Any) -> list[type[BaseModel]]:
+    """Every BaseModel class inside an annotation (all members of a union)."""
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return [annotation]
+    out: list[type[BaseModel]] = []
+    for arg in getattr(annotation, "__args__", ()) or ():
+        out.extend(_models_in(arg))
+    return out
+
+
+def _tags(model: type[BaseModel]) -> tuple[Any, ...]:
+    """Literal values of a model's fields (the discriminator tags it answers to)."""
+    tags: tuple[Any, ...] = ()
+    for f in model.model_fields.values():
+        if getattr(f.annotation, "__origin__", None) is Literal:
+            tags += tuple(f.annotation.__args__)
+    return tags
+
+
+def _clean_loc(model: type[BaseModel], loc: tuple[Any, ...]) -> tuple[Any, ...]:
+    """Drop the tags pydantic inserts for discriminated unions (``obstacles[0].cylinder.x`` →
+    ``obstacles[0].x``), so the field path is the one written in the file."""
+    out: list[Any] = []
+    candidates: list[type[BaseModel]] = [model]
+    for part in loc:
+        if isinstance(part, int):
+            out.append(part)
+            continue
+        owners = [m for m in candidates if part in m.model_fields]
+        if not owners:
+            tagged = [m for m in candidates if part in _tags(m)]
+            if len(candidates) > 1 and tagged:  # a union tag: narrow to that member, skip the part
+                candidates = tagged
+                continue
+            out.append(part)
+            candidates = []
+            continue
+        out.append(part)
+        candidates = [m for o in owners for m in _models_in(o.model_fields[part].annotation)]
+    return tuple(out)
+
+
 def format_validation_error(
     exc: ValidationError, model: type[BaseModel], file: str | Path | None
 ) -> ConfigError:
@@ -77,7 +119,7 @@ def format_validation_error(
     lines: list[str] = []
     first_field: str | None = None
     for err in exc.errors(include_url=False):
-        loc = tuple(err.get("loc", ()))
+        loc = _clean_loc(model, tuple(err.get("loc", ())))
         field = ".".join(str(p) if not isinstance(p, int) else f"[{p}]" for p in loc)
         field = field.replace(".[", "[")
         etype = err.get("type", "")

@@ -1,0 +1,102 @@
+"""`sprayavoid run` / `sprayavoid demo` end to end: files, figures, overrides, user errors."""
+
+from __future__ import annotations
+
+import json
+
+import pyarrow.parquet as pq
+import pytest
+from click.testing import CliRunner
+
+from sprayavoid.cli.main import cli
+from sprayavoid.metrics.summary import SUMMARY_KEYS
+from sprayavoid.mission.scenario import shipped_scenario_path
+from sprayavoid.sim.loop import TICK_COLUMNS
+
+DEMO = str(shipped_scenario_path("demo"))
+
+
+def invoke(*args):
+    return CliRunner().invoke(cli, list(args))
+
+
+@pytest.fixture(scope="module")
+def demo_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("demo")
+    r = invoke("run", DEMO, "--out", str(out), "--csv")
+    return r, out
+
+
+def test_run_writes_summary_logs_and_figures(demo_run):
+    r, out = demo_run
+    assert r.exit_code == 0, r.output
+    s = json.loads((out / "summary.json").read_text())
+    assert s["status"] == "completed"
+    for key in ("status", *SUMMARY_KEYS, "sim_time_s", "wall_time_s", "rtf", "scenario"):
+        assert key in s
+    assert s["scenario"]["liquid_level"] == pytest.approx(0.1)
+    log = pq.read_table(out / "log.parquet")
+    assert tuple(log.column_names) == TICK_COLUMNS
+    assert log.num_rows > 150
+    assert (out / "log.csv").read_text().splitlines()[0].replace('"', "").split(",") == list(TICK_COLUMNS)
+    assert pq.read_table(out / "trajectory.parquet").num_rows > 3000
+    for fig in ("top_view.png", "timeseries.png"):
+        data = (out / fig).read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 20_000
+    assert "coverage" in r.output and "completed" in r.output
+
+
+def test_run_with_liquid_and_set_overrides(tmp_path):
+    r = invoke("run", DEMO, "--out", str(tmp_path), "--liquid", "0.9", "--set", "mission.speed_mps=2.5", "--no-figures", "--quiet")
+    assert r.exit_code == 0, r.output
+    s = json.loads((tmp_path / "summary.json").read_text())
+    assert s["scenario"]["liquid_level"] == pytest.approx(0.9)
+    assert s["scenario"]["mission"]["speed_mps"] == pytest.approx(2.5)
+    assert not (tmp_path / "top_view.png").exists()
+
+
+def test_collision_run_exits_nonzero_but_keeps_results(tmp_path):
+    r = invoke("run", DEMO, "--out", str(tmp_path), "--set", "avoidance.enabled=false", "--no-figures", "--quiet")
+    assert r.exit_code == 1
+    s = json.loads((tmp_path / "summary.json").read_text())
+    assert s["status"] == "collision"
+    assert (tmp_path / "log.parquet").exists() and (tmp_path / "trajectory.parquet").exists()
+
+
+def expect_user_error(r, *fragments):
+    assert r.exit_code == 2, r.output
+    assert "Traceback" not in r.output
+    for f in fragments:
+        assert f in r.output, r.output
+
+
+@pytest.mark.parametrize(
+    ("extra", "fragments"),
+    [
+        (("--liquid", "1.3"), ("liquid_level", "1")),
+        (("--set", "colour=1"), ("colour", "unknown key")),
+        (("--set", "obstacles[0].diameter_m=-0.2"), ("obstacles[0].diameter_m", "greater than 0")),
+        (("--set", "obstacles[0].type='cone'"), ("obstacles[0]", "cone")),
+        (("--set", "mission.waypoints_m=[[0.0, 0.0, 0.0]]"), ("mission.waypoints_m",)),
+        (("--set", "obstacles[0].center_m=[-20.0, 0.0]"), ("obstacles[0]", "takeoff")),
+        (("--set", "vehicle='missing.toml'"), ("vehicle", "not found")),
+        (("--set", "avoidance.drift_m=0.7"), ("drift_m",)),
+    ],
+)
+def test_bad_scenario_input_is_one_clear_message(tmp_path, extra, fragments):
+    expect_user_error(invoke("run", DEMO, "--out", str(tmp_path), "--quiet", "--no-figures", *extra), *fragments)
+
+
+def test_missing_scenario_file(tmp_path):
+    expect_user_error(invoke("run", str(tmp_path / "nope.toml"), "--out", str(tmp_path)), "nope.toml", "not found")
+
+
+def test_path_gap_must_be_positive(tmp_path):
+    sc = shipped_scenario_path("paper/segment3_gap4")
+    expect_user_error(invoke("run", str(sc), "--out", str(tmp_path), "--set", "mission.boustrophedon.path_gap_m=0.0"), "path_gap_m")
+
+
+def test_demo_command(tmp_path):
+    r = invoke("demo", "--out", str(tmp_path))
+    assert r.exit_code == 0, r.output
+    assert json.loads((tmp_path / "summary.json").read_text())["avoidance_sides"] == ["right"]
