@@ -47,7 +47,8 @@ def test_run_writes_summary_logs_and_figures(demo_run):
 
 
 def test_run_with_liquid_and_set_overrides(tmp_path):
-    r = invoke("run", DEMO, "--out", str(tmp_path), "--liquid", "0.9", "--set", "mission.speed_mps=2.5", "--no-figures", "--quiet")
+    r = invoke("run", DEMO, "--out", str(tmp_path), "--liquid", "0.9", "--set", "mission.speed_mps=2.5",
+               "--no-figures", "--quiet")
     assert r.exit_code == 0, r.output
     s = json.loads((tmp_path / "summary.json").read_text())
     assert s["scenario"]["liquid_level"] == pytest.approx(0.9)
@@ -93,7 +94,8 @@ def test_missing_scenario_file(tmp_path):
 
 def test_path_gap_must_be_positive(tmp_path):
     sc = shipped_scenario_path("paper/segment3_gap4")
-    expect_user_error(invoke("run", str(sc), "--out", str(tmp_path), "--set", "mission.boustrophedon.path_gap_m=0.0"), "path_gap_m")
+    r = invoke("run", str(sc), "--out", str(tmp_path), "--set", "mission.boustrophedon.path_gap_m=0.0")
+    expect_user_error(r, "path_gap_m")
 
 
 def test_demo_command(tmp_path):
