@@ -19,7 +19,7 @@ def run(*args):
 
 
 def test_params_json_hand_values():
-    r = run("params", "--liquid", "0.1", "--speed", "3.5", "--json")
+    r = run("params", "--liquid", "0.1", "--speed", "3.5", "--reference", "--json")
     assert r.exit_code == 0, r.output
     d = json.loads(r.stdout)
     assert all(k in d for k in KEYS)
@@ -30,12 +30,32 @@ def test_params_json_hand_values():
 
 
 def test_params_with_vehicle_file_x_and_drift():
-    r = run("params", str(default_vehicle_path()), "--liquid", "0.5", "--speed", "2.5", "--x", "4", "--d-dr", "1.0", "--json")
+    r = run("params", str(default_vehicle_path()), "--liquid", "0.5", "--speed", "2.5", "--x", "4", "--d-dr", "1.0",
+            "--reference", "--json")
     assert r.exit_code == 0, r.output
     d = json.loads(r.stdout)
     assert d["d_s_m"] == 2.0 and d["d_dr_m"] == 1.0 and d["v_a_mps"] == pytest.approx(1.17)
     assert d["d_dr_max_m"] == pytest.approx(2.0 - 0.5 * 2**-0.5)
     assert "warning" in r.stderr and "0.59" in r.stderr  # paper v_A table is for d_DR = 0.59 m
+
+
+def test_params_take_v_a_from_the_shipped_profile():
+    from sprayavoid.sysid.profile import default_profile
+
+    r = run("params", "--liquid", "0.1", "--speed", "3.5", "--json")
+    assert r.exit_code == 0, r.output
+    d = json.loads(r.stdout)
+    assert d["v_a_mps"] == pytest.approx(default_profile().v_a(0.1))
+    assert d["v_a_mps"] != pytest.approx(0.92)
+    assert "sysid profile" in d["v_a_source"]
+
+
+def test_params_other_vehicle_without_profile_is_a_clear_error(tmp_path):
+    text = default_vehicle_path().read_text().replace("capacity_kg = 32.0", "capacity_kg = 30.0")
+    (tmp_path / "v.toml").write_text(text)
+    r = run("params", str(tmp_path / "v.toml"), "--json")
+    assert r.exit_code == 2 and "Traceback" not in r.output
+    assert "sprayavoid sysid" in r.output
 
 
 def test_params_readable_table():

@@ -17,14 +17,17 @@ from .common import level_option, print_json, print_table, user_errors
 _OPTION_OF_FIELD = {"safe_distance_multiplier": "--x", "drift_m": "--d-dr"}
 
 
-def resolve_velocity(vehicle: Vehicle) -> AvoidanceVelocity:
-    """v_A(P_LQ) for ``vehicle``.
+def resolve_velocity(vehicle: Vehicle, profile_file: str | None = None, reference: bool = False) -> AvoidanceVelocity:
+    """v_A(P_LQ) for ``vehicle``: from ``profile_file``, else from the shipped profile (which only
+    fits the paper's vehicle: any other vehicle gets a clear "run sysid" error), or the paper's
+    reference values with ``reference`` (SPEC §7)."""
+    from ..sysid.profile import default_profile, load_profile
 
-    Until system identification provides profiles, this is the paper reference (SPEC §7).
-    The sysid issue adds a ``--profile PROFILE.toml`` option to ``params`` that loads the
-    vehicle's profile (checking it is not stale) and returns its :class:`TabulatedVelocity`.
-    """
-    return PAPER_REFERENCE
+    if reference:
+        return PAPER_REFERENCE
+    if profile_file is not None:
+        return load_profile(profile_file, vehicle).velocity()
+    return default_profile(vehicle).velocity()
 
 
 def params_summary(
@@ -34,6 +37,8 @@ def params_summary(
     multiplier: float | None = None,
     drift_m: float | None = None,
     velocity: AvoidanceVelocity | None = None,
+    profile_file: str | None = None,
+    reference: bool = False,
 ) -> tuple[dict, list[str]]:
     """What ``avoidance params`` prints: every distance and time of SPEC §6.1 (see :func:`avoidance_params`),
     and warnings for the user."""
@@ -44,7 +49,7 @@ def params_summary(
         raw["safe_distance_multiplier"] = multiplier
     if drift_m is not None:
         raw["drift_m"] = drift_m
-    vel = resolve_velocity(vehicle) if velocity is None else velocity
+    vel = resolve_velocity(vehicle, profile_file, reference) if velocity is None else velocity
     try:
         options = validate(AvoidanceOptions, raw)
         config = AvoidanceConfig.from_vehicle(vehicle, options, vel)
@@ -76,14 +81,19 @@ def avoidance_group() -> None:
 @click.option("--speed", "speed", type=float, default=3.5, show_default=True, help="mission speed v_D, m/s")
 @click.option("--x", "multiplier", type=float, default=None, help="safe-distance multiplier x (d_s = x l_DA); default 2")
 @click.option("--d-dr", "drift_m", type=float, default=None, help="constant drift d_DR, m; default 0.59 (must be < d_DRmax)")
+@click.option("--profile", "profile_file", type=click.Path(dir_okay=False), default=None,
+              help="avoidance profile of the vehicle (default: the shipped profile of the paper vehicle)")
+@click.option("--reference", is_flag=True, help="use the paper's reference v_A values instead of a profile")
 @click.option("--json", "as_json", is_flag=True, help="print a JSON object")
 @user_errors
 def params(
-    vehicle_file: str | None, liquid: float, speed: float, multiplier: float | None, drift_m: float | None, as_json: bool
+    vehicle_file: str | None, liquid: float, speed: float, multiplier: float | None, drift_m: float | None,
+    profile_file: str | None, reference: bool, as_json: bool,
 ) -> None:
     """d_s, d_SD, d_S1, d_DR, d_DRmax, t_TR, v_A and the trigger distance for VEHICLE_FILE
-    (default: the paper's vehicle) at liquid level --liquid and mission speed --speed."""
-    s, warnings = params_summary(vehicle_file, liquid, speed, multiplier, drift_m)
+    (default: the paper's vehicle) at liquid level --liquid and mission speed --speed.
+    v_A comes from the vehicle's avoidance profile (see ``sprayavoid sysid``)."""
+    s, warnings = params_summary(vehicle_file, liquid, speed, multiplier, drift_m, profile_file=profile_file, reference=reference)
     for w in warnings:
         click.echo(f"warning: {w}", err=True)
     if as_json:
@@ -98,6 +108,7 @@ def params(
             ("slowdown distance d_SD (Eq 17)", f"{s['d_sd_m']:.3f} m"),
             ("first safe distance d_S1 (Eq 22)", f"{s['d_s1_m']:.3f} m"),
             ("trigger distance d_SD + d_S1", f"{s['trigger_distance_m']:.3f} m"),
+            ("reaction allowance v · t_r", f"{s['reaction_distance_m']:.3f} m"),
             ("drift d_DR", f"{s['d_dr_m']:.3f} m"),
             ("max drift d_DRmax (Rule 1)", f"{s['d_dr_max_m']:.3f} m"),
             ("avoidance velocity v_A", f"{s['v_a_mps']:.3f} m/s ({s['v_a_source']})"),
