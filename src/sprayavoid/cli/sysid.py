@@ -11,6 +11,7 @@ import click
 
 from ..avoidance.velocity import PAPER_LEVELS, PAPER_V_A_MPS
 from ..errors import ConfigError
+from ..files import write_bytes_atomic
 from ..sysid.identify import (
     DEFAULT_D_DR_M,
     DEFAULT_LEVELS,
@@ -23,7 +24,7 @@ from ..sysid.identify import (
     check_speed_range,
     identify,
 )
-from ..sysid.profile import Profile, atomic_write, drift_csv, drift_table_lines, write_profile
+from ..sysid.profile import Profile, drift_csv, drift_table_lines, write_profile
 from ..vehicle.params import load_vehicle
 from .common import print_json, user_errors
 
@@ -184,7 +185,7 @@ def sysid_command(
         progress=_progress if progress else None, command=cmd,
     )
     write_profile(profile, paths["profile"])
-    atomic_write(paths["drift_csv"], drift_csv(profile))
+    write_bytes_atomic(paths["drift_csv"], drift_csv(profile))
     files = {"profile": str(paths["profile"]), "drift_csv": str(paths["drift_csv"])}
     if not no_figure:
         from ..sysid.figures import save_profile_figure

@@ -16,7 +16,8 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from ..avoidance.velocity import PAPER_LEVELS, PAPER_V_A_MPS
-from .profile import Profile, atomic_write, double_exponential, read_profile
+from ..files import write_bytes_atomic
+from .profile import Profile, double_exponential, read_profile
 
 
 def profile_figure(profile: Profile) -> Figure:
@@ -74,4 +75,4 @@ def save_profile_figure(profile: Profile | str | Path, path: str | Path, dpi: in
     fig = profile_figure(prof)
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=dpi)
-    return atomic_write(path, buf.getvalue())
+    return write_bytes_atomic(path, buf.getvalue())

@@ -27,8 +27,6 @@ import functools
 import hashlib
 import json
 import math
-import os
-import tempfile
 import warnings
 from importlib import resources
 from pathlib import Path
@@ -40,6 +38,7 @@ from pydantic import ConfigDict, Field, PrivateAttr, field_validator, model_vali
 from ..avoidance.velocity import TabulatedVelocity
 from ..config import StrictModel, read_toml, validate
 from ..errors import ConfigError, StaleProfileError
+from ..files import write_bytes_atomic
 from ..vehicle.params import Vehicle
 from .drift import DriftSettings
 
@@ -360,24 +359,9 @@ def drift_table_lines(profile: Profile) -> list[str]:
     return out
 
 
-def atomic_write(path: str | Path, data: bytes | str) -> Path:
-    """Write ``data`` to ``path`` atomically (temporary file in the same folder, then ``os.replace``)."""
-    p = Path(path)
-    p.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data.encode() if isinstance(data, str) else data)
-        os.replace(tmp, p)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return p
-
-
 def write_profile(profile: Profile, path: str | Path) -> Path:
     """Write ``profile`` to ``path`` (TOML, atomically)."""
-    return atomic_write(path, to_toml(profile))
+    return write_bytes_atomic(path, to_toml(profile))
 
 
 def drift_csv(profile: Profile) -> str:
