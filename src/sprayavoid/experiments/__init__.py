@@ -6,7 +6,7 @@ the saved results by :mod:`sprayavoid.report.paper_figures`.
 """
 
 from . import paper
-from .reproduce import DEFAULT_OUT, SEGMENTS, reproduce, segment_specs, write_segment
+from .reproduce import DEFAULT_OUT, SEGMENTS, reproduce, segment_specs, summary_markdown, write_segment
 from .runner import RunSpec, execute, load_record, run_all
 from .states import avoidance_timeline, event_source, first_entry_times, state_sequence
 
@@ -24,5 +24,6 @@ __all__ = [
     "run_all",
     "segment_specs",
     "state_sequence",
+    "summary_markdown",
     "write_segment",
 ]

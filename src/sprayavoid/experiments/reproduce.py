@@ -11,6 +11,7 @@ figures (drawn from the saved results only), plus ``reproduce.json`` (timings) a
 from __future__ import annotations
 
 import json
+import re
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -18,7 +19,8 @@ from types import ModuleType
 from typing import Any
 
 from .. import __version__
-from ..sim.outputs import atomic_write, write_json
+from ..files import atomic_write
+from ..sim.outputs import write_json
 from . import segment1, segment2, segment3, segment4
 from .runner import RunSpec, run_all
 
@@ -43,6 +45,17 @@ def write_segment(n: int, records: Sequence[dict[str, Any]], out_dir: Path) -> d
     text = mod.markdown(json.loads((out_dir / f"segment{n}.json").read_text()))
     atomic_write(out_dir / f"segment{n}.md", lambda p: p.write_text(text))
     return doc
+
+
+def summary_markdown(out_dir: Path, segments: Sequence[int] = (1, 2, 3, 4), heading: str = "###") -> str:
+    """The segments' tables from a reproduction's ``segmentN.json`` without the per-run sweep
+    table, with ``heading`` for the segment titles (for README-style summaries)."""
+    parts = []
+    for n in segments:
+        doc = json.loads((Path(out_dir) / f"segment{n}.json").read_text())
+        text = SEGMENTS[n].markdown(doc, details=False)
+        parts.append(re.sub(r"^## ", heading + " ", text, flags=re.M))
+    return re.sub(r"\n{3,}", "\n\n", "\n".join(parts))
 
 
 def reproduce(
