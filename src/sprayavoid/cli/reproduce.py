@@ -35,6 +35,12 @@ class _Bar:
         if self.bar is not None:
             self.bar.current_item = ""
             self.bar.__exit__(None, None, None)
+            self.bar = None
+
+    def stage(self, name: str) -> None:
+        self.close()
+        if self.enabled and name == "figures":
+            click.echo("drawing the figures from the saved results ...", err=True)
 
 
 def _segments(values: tuple[str, ...]) -> list[int]:
@@ -71,7 +77,7 @@ def reproduce_command(
         click.echo(f"segments {', '.join(map(str, segments))}: {total} runs into {out}", err=True)
     bar = _Bar(total, enabled=not quiet)
     try:
-        result = reproduce(segments, out, workers=workers, resume=resume, figures=not no_figures, progress=bar)
+        result = reproduce(segments, out, workers=workers, resume=resume, figures=not no_figures, progress=bar, stage=bar.stage)
     finally:
         bar.close()
     if quiet:

@@ -65,20 +65,29 @@ def reproduce(
     resume: bool = False,
     figures: bool = True,
     progress: Callable[[int, int, RunSpec], None] | None = None,
+    stage: Callable[[str], None] | None = None,
 ) -> dict[str, Any]:
-    """Run the segments into ``out_dir``; return ``{"documents": {n: doc}, "timing": ..., "figures": ...}``."""
+    """Run the segments into ``out_dir``; return ``{"documents": {n: doc}, "timing": ..., "figures": ...}``.
+
+    ``progress(done, total, spec)`` is called after each run, ``stage(name)`` when the tables and
+    the figures start.
+    """
     out_dir = Path(out_dir)
     segments = sorted(set(segments))
     specs = segment_specs(segments)
     t0 = time.perf_counter()
     records = run_all(specs, out_dir, workers=workers, resume=resume, progress=progress)
     t_runs = time.perf_counter() - t0
+    if stage:
+        stage("tables")
     docs = {n: write_segment(n, [r for r in records if r["segment"] == n], out_dir) for n in segments}
     t_docs = time.perf_counter() - t0 - t_runs
     figs: dict[str, str] = {}
     if figures:
         from ..report.paper_figures import segment_figures
 
+        if stage:
+            stage("figures")
         for n in segments:
             figs.update({k: str(v) for k, v in segment_figures(n, out_dir).items()})
     t_all = time.perf_counter() - t0
