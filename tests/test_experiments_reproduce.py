@@ -42,15 +42,15 @@ HOLES = (
     "leaving a d_s-sized hole the neighbouring line cannot fill"
 )
 S3_COVERAGE_XFAIL = {
-    (2.0, 0.10): f"ours 95.44 % vs paper 98.05 % (band ≥ 97 %): {HOLES}",
-    (2.0, 0.25): f"ours 94.80 % vs paper 98.08 %: {HOLES}",
-    (2.0, 0.50): f"ours 94.42 % vs paper 98.02 %: {HOLES}",
-    (2.0, 0.75): f"ours 94.52 % vs paper 98.13 %: {HOLES}",
-    (2.0, 1.00): f"ours 94.97 % vs paper 98.47 %: {HOLES}",
+    (2.0, 0.10): f"ours ≈ 95.5 % vs paper 98.05 % (band ≥ 97 %): {HOLES}",
+    (2.0, 0.25): f"ours ≈ 94.9 % vs paper 98.08 %: {HOLES}",
+    (2.0, 0.50): f"ours ≈ 94.5 % vs paper 98.02 %: {HOLES}",
+    (2.0, 0.75): f"ours ≈ 94.6 % vs paper 98.13 %: {HOLES}",
+    (2.0, 1.00): f"ours ≈ 95.0 % vs paper 98.47 %: {HOLES}",
 }
 S3_MEAN_COVERAGE_XFAIL = {
-    3.0: "ours 97.59 % vs paper 98.46 % (band ≥ 98 %): each sidestep leaves a d_s-sized unsprayed hole behind the obstacle",
-    2.0: f"ours 94.83 % vs paper 98.15 % (band ≥ 98 %): {HOLES}",
+    3.0: "ours ≈ 97.7 % vs paper 98.46 % (band ≥ 98 %): each sidestep leaves a d_s-sized unsprayed hole behind the obstacle",
+    2.0: f"ours ≈ 94.9 % vs paper 98.15 % (band ≥ 98 %): {HOLES}",
 }
 S3_INCREASE_XFAIL = {
     4.0: "ours 7.93 m vs paper 2.58 m (band 1.29–5.16 m): our sidesteps are full v_A·t_TR rectangles (≈ 1.2–1.4 m out "
@@ -59,10 +59,11 @@ S3_INCREASE_XFAIL = {
     "≈ 2–3 m of extra path",
 }
 S4_COVERAGE_XFAIL = {
-    0.10: "ours 91.40 % vs paper 95.41 % (band ≥ 93 %): with d_s = 2 m each sidestep moves ≥ 2 m off the 3 m line, "
-    "and lines 0 and −6 also avoid the 2 × 2 m pillar, leaving larger holes than the paper's",
-    0.50: "ours 90.12 % vs paper 94.87 % (band ≥ 93 %): as at 10 %",
-    1.00: "ours 90.74 % vs paper 95.35 % (band ≥ 93 %): as at 10 %",
+    0.10: "ours ≈ 91.5 % vs paper 95.41 % (band ≥ 93 %): with d_s = 2 m each sidestep moves ≥ 2 m off a 3 m-spaced line; "
+    "the lines exactly d_s from the 2 × 2 m pillar (y = 0 and y = −6) avoid it too, and the y = −6 detour runs into "
+    "obstacle 4's corridor and avoids again, so the holes are larger than the paper's",
+    0.50: "ours ≈ 90.2 % vs paper 94.87 % (band ≥ 93 %): as at 10 %",
+    1.00: "ours ≈ 90.7 % vs paper 95.35 % (band ≥ 93 %): as at 10 % (without the second detour at y = −6)",
 }
 S2_SHORTER_XFAIL = {
     ("box", -0.10): "line y = +0.10: shorter side left (0.395 vs 0.595 m) but the lasers' d3 ≥ d1 rule (SPEC §6.3 q2) "
