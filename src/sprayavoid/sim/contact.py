@@ -46,14 +46,37 @@ def arm_tip_points(rows, tips):
 @njit(cache=True)
 def first_contact(rows, tips, obs, edges):
     """Index of the first row whose body points ``tips`` (e.g. :func:`arm_points`) touch or
-    enter an obstacle, or −1."""
-    if rows.shape[0] == 0 or obs.shape[0] == 0:
+    enter an obstacle, or −1.
+
+    Rows whose centre is farther than the farthest body point from every obstacle cannot touch
+    and are skipped before the body points are tested.
+    """
+    n = rows.shape[0]
+    if n == 0 or obs.shape[0] == 0:
         return -1
-    d = distances_kernel(arm_tip_points(rows, tips), obs, edges)
+    reach = 0.0
+    for j in range(tips.shape[0]):
+        r = np.sqrt(tips[j, 0] ** 2 + tips[j, 1] ** 2)
+        if r > reach:
+            reach = r
+    centres = np.empty((n, 3))
+    for i in range(n):
+        centres[i, 0] = rows[i, 1]
+        centres[i, 1] = rows[i, 2]
+        centres[i, 2] = rows[i, 3]
+    dc = distances_kernel(centres, obs, edges)
     m = tips.shape[0]
-    for i in range(rows.shape[0]):
+    for i in range(n):
+        near = False
+        for k in range(obs.shape[0]):
+            if dc[i, k] <= reach:
+                near = True
+                break
+        if not near:
+            continue
+        d = distances_kernel(arm_tip_points(rows[i : i + 1], tips), obs, edges)
         for j in range(m):
             for k in range(obs.shape[0]):
-                if d[i * m + j, k] <= 0.0:
+                if d[j, k] <= 0.0:
                     return i
     return -1
