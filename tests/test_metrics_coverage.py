@@ -337,3 +337,43 @@ def test_coverage_is_translation_invariant(dx: float, dy: float, gap: float) -> 
     b = coverage(m2, path + [dx, dy], np.ones(len(path), bool)).coverage_pct
     assert a == pytest.approx(b, abs=1e-6)
     assert math.isfinite(a)
+
+
+def _hairpin(r: float) -> np.ndarray:
+    """Out along y = 0 to x = 10, a half loop of radius r in ~1 mm steps past x = 10, back along y = 2 r."""
+    out = np.column_stack((np.linspace(0.0, 10.0, 1001), np.zeros(1001)))
+    th = np.linspace(-np.pi / 2, np.pi / 2, max(8, int(np.pi * r / 1e-3)))
+    loop = np.column_stack((10.0 + r * np.cos(th), r + r * np.sin(th)))
+    back = np.column_stack((np.linspace(10.0, 0.0, 1001), np.full(1001, 2 * r)))
+    return np.vstack((out, loop, back))
+
+
+@pytest.mark.parametrize("tol", [0.0, 1e-3])
+def test_tight_hairpin_is_a_reversal_with_square_caps(tol: float) -> None:
+    # a 1 cm overshoot loop at a 2 m swath is a stop and reverse: square caps d past the tip
+    r = 0.01
+    g = sprayed_region(_hairpin(r), np.ones(2002 + int(np.pi * r / 1e-3), bool), 2.0, tolerance_m=tol)
+    minx, miny, maxx, maxy = g.bounds
+    assert maxx == pytest.approx(10.0 + r + 1.0, abs=2e-3)
+    assert g.area == pytest.approx((11.0 + r + 1.0) * (2.0 + 2 * r), rel=1e-4)  # the full rectangle
+
+
+@pytest.mark.parametrize(("r", "tol"), [(0.05, 0.0), (0.05, 1e-3), (0.2, 1e-3)])
+def test_wider_loops_are_smooth_turns_without_spikes(r: float, tol: float) -> None:
+    # a loop several times GEOS's simplification scale is a smooth U-turn: its outer edge is
+    # round (radius r + d), never a mitre spike
+    xy = _hairpin(r)
+    g = sprayed_region(xy, np.ones(len(xy), bool), 2.0, tolerance_m=tol)
+    maxx = g.bounds[2]
+    assert maxx == pytest.approx(10.0 + r + 1.0, abs=5e-3)
+    half_disc = 0.5 * np.pi * (1.0 + r) ** 2
+    assert g.area == pytest.approx(11.0 * (2.0 + 2 * r) + half_disc, rel=1e-3)
+
+
+def test_doctests_of_the_coverage_module() -> None:
+    import doctest
+
+    import sprayavoid.metrics.coverage as mod
+
+    result = doctest.testmod(mod)
+    assert result.attempted > 0 and result.failed == 0

@@ -323,7 +323,7 @@ def test_not_toml(tmp_path: Path) -> None:
         ("speed_mps = 3.5", "speed_mps = 3.5\nswath_width_m = -3", "mission.swath_width_m", ("greater than 0",)),
         ("liquid_level = 0.25", "liquid_level = 0.25\nseed = -1", "seed", ("greater than or equal to 0",)),
         ("liquid_level = 0.25", "liquid_level = 0.25\ntime_limit_s = 0", "time_limit_s", ("greater than 0",)),
-        ("height_m = 6.0", "height_m = 6.0\nheight = 3", "obstacles[0].cylinder.height", ("unknown key",)),
+        ("height_m = 6.0", "height_m = 6.0\nheight = 3", "obstacles[0].height", ("unknown key",)),
     ],
 )  # fmt: skip
 def test_more_bad_values(tmp_path: Path, old: str, new: str, field: str, words: tuple[str, ...]) -> None:
@@ -472,3 +472,27 @@ def test_override_cannot_place_obstacle_on_takeoff(tmp_path: Path) -> None:
     p = write(tmp_path, BASIC)
     err = error_of(p, overrides=["obstacles[0].center_m=[-20.0, 0.1]"])
     assert err.field == "obstacles[0]" and "takeoff" in str(err)
+
+
+# --- the format documentation covers every field -----------------------------------------
+def _documented_fields() -> dict[str, list[str]]:
+    from sprayavoid.avoidance.options import AvoidanceOptions
+    from sprayavoid.mission.scenario import BoustrophedonSpec, MissionSpec, ScenarioFile, SimOptions
+    from sprayavoid.sensors.noise import SensorNoise
+    from sprayavoid.world.specs import BoxSpec, CylinderSpec, FieldSpec, PolygonSpec
+
+    models = [ScenarioFile, MissionSpec, BoustrophedonSpec, SimOptions, AvoidanceOptions, SensorNoise]
+    models += [CylinderSpec, BoxSpec, PolygonSpec, FieldSpec]
+    return {m.__name__: list(m.model_fields) for m in models}
+
+
+def test_docs_describe_every_scenario_field() -> None:
+    text = (REPO / "docs" / "scenarios.md").read_text()
+    forms = ("`{}", "`[{}]`", "`[[{}]]`")  # a key, a table or an array of tables
+    missing = [
+        f"{model}.{name}"
+        for model, names in _documented_fields().items()
+        for name in names
+        if not any(f.format(name) in text for f in forms)
+    ]
+    assert not missing, f"docs/scenarios.md does not describe: {missing}"

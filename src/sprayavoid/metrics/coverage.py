@@ -8,19 +8,33 @@ Rules that make the swath well defined for real (dense, noisy) trajectories:
 
 - The sprayed region is the union of the swaths of the *spraying runs* — maximal stretches of
   consecutive samples with the sprayer on. A run of one sample is a square of side L_SP.
-- A path that turns by more than 90° at a vertex (a stop and reverse) is split there, and each
-  side gets a square cap. A mitre join would otherwise shoot a spike up to GEOS's mitre limit
-  (5 × L_SP/2) past a near-reversal, and an exact reversal would get no cap at all. At exactly
-  90° both give the same square corner, so the rule is continuous; for turns up to 90° the
-  mitre ratio is at most √2, well below the mitre limit.
-- Dense trajectories (1 kHz, ~400 k points for a 390 s mission) are decimated first with the
-  Douglas–Peucker algorithm (``shapely.simplify``) at ``tolerance_m`` (default 1 mm): every
-  dropped sample lies within the tolerance of the kept polyline, so the swath boundary moves
-  by at most the tolerance and the area error is bounded by tolerance × swath perimeter
-  (in practice far below it: the deviations have both signs and straight stretches collapse
-  exactly). Measured on a synthetic 390 s, 1 kHz, 2 m-gap mission with rounded corners and
-  sidesteps, the covered area differs from the undecimated result by about 2e-5 m²
-  (3e-6 % of the 588 m² ideal area).
+- A path that turns by more than 90° (a stop and reverse) is split there and each side gets a
+  square cap. The turn is measured both at each vertex and between the chords to the points
+  L_SP/40 (5 × GEOS's internal 1 % input simplification of L_SP/2) back and ahead, so a
+  hairpin spread over many millimetre segments — a vehicle overshooting a waypoint and
+  coming back — counts as one reversal. Without this, a mitre join would shoot a spike up
+  to the mitre limit past a near-reversal, and an exact reversal would get no cap at all. At
+  exactly 90° both rules give the same square corner, so the rule is continuous; joins
+  sharper than that never reach GEOS, and a mitre limit of 2 bounds any leftover. (Outside
+  the ideal region, where nothing is counted, the unclipped ``sprayed`` geometry may keep
+  small leftovers of this kind around the vehicle's corner manoeuvres.)
+- Dense trajectories (1 kHz, ~300–400 k points for the longest paper mission) are decimated
+  first: a vectorised chunk pass, then Douglas–Peucker (``shapely.simplify``), each at half of
+  ``tolerance_m`` (default 1 mm). Every dropped sample lies within the tolerance of the kept
+  polyline, so the swath boundary moves by at most the tolerance; the area error is bounded
+  by tolerance × boundary length and is far below it in practice (deviations have both signs,
+  straight stretches collapse exactly).
+
+Measured accuracy and speed (2 cores, shared):
+
+- closed-loop 2 m-gap mission at 100 % liquid, 297 459 samples at 1 kHz (297 s): covered area
+  557.2845 m² decimated vs 557.2866 m² undecimated (−0.002 m², 4e-4 % of A_CI); 16 ms vs 1.5 s
+  (tolerances from 0.1 to 10 mm all agree within 0.004 m²);
+- synthetic 390 s, 1 kHz (390 000 samples) 2 m-gap route with rounded corners and sidesteps:
+  +0.0005 m² (1e-4 % of A_CI) in 14 ms; with a 2 cm, 3 s cross-track wobble added, +0.044 m²
+  (0.008 %) in 20 ms;
+- against an independent 5 cm raster of the same rule, cell by cell identical, and the area
+  within 0.02 % (the raster's own sampling error) on rotated scenes (tests/test_metrics_coverage.py).
 
 >>> import numpy as np
 >>> from sprayavoid.mission import boustrophedon_mission, rectangle
@@ -43,6 +57,10 @@ from ..mission.waypoints import Mission
 DEFAULT_TOLERANCE_M = 1e-3
 #: Turns sharper than this (cosine of the turn angle below it) split a run: 90° plus a hair.
 _SPLIT_COS = -1e-9
+#: Scale of the hairpin test, as a fraction of the swath width (5 × GEOS's 1 % input simplification of d).
+_SHARP_SCALE = 0.025
+#: Mitre limit: a 90° corner needs √2; anything sharper has been split, this only bounds leftovers.
+_MITRE_LIMIT = 2.0
 #: Consecutive samples closer than this are merged before building lines, m.
 _DUP_M = 1e-9
 
@@ -103,17 +121,64 @@ def _chunk_decimate(xy: np.ndarray, tolerance_m: float, chunk: int = 32) -> np.n
     return xy[keep]
 
 
-def _split_sharp(xy: np.ndarray) -> list[np.ndarray]:
-    """Split a polyline at vertices where it turns by more than 90°."""
-    if len(xy) < 3:
+def _split_sharp(xy: np.ndarray, scale_m: float) -> list[np.ndarray]:
+    """Split a polyline where it reverses: turns by more than 90° at a vertex or within ``scale_m``.
+
+    A vertex is sharp when the turn between its adjacent segments, or between the chords to
+    the points ``scale_m`` back and ahead along the path, exceeds 90°: the second test finds
+    stop-and-reverse hairpins spread over many short segments, which GEOS's own input
+    simplification (at 1 % of the buffer distance) would otherwise fold into a sharp
+    reversal with a long mitre spike. Each run of sharp vertices joined by segments no longer
+    than 2 ``scale_m`` (the hairpin) is removed:
+    the piece before it is extended straight along its last direction to the hairpin's
+    farthest reach, the piece after it likewise backwards, and each gets its own square cap.
+    For a single sharp vertex this is just a split at that vertex.
+    """
+    n = len(xy)
+    if n < 3:
         return [xy]
     d = np.diff(xy, axis=0)
-    cos = np.einsum("ij,ij->i", d[:-1], d[1:])  # sign of cos(turn) at vertices 1..n-2
-    cut = np.flatnonzero(cos < _SPLIT_COS * np.hypot(*d[:-1].T) * np.hypot(*d[1:].T)) + 1
-    if cut.size == 0:
+    seg = np.hypot(d[:, 0], d[:, 1])
+    s = np.concatenate(([0.0], np.cumsum(seg)))
+    cos_v = np.einsum("ij,ij->i", d[:-1], d[1:]) / (seg[:-1] * seg[1:])  # vertices 1 … n−2
+    si = s[1:-1]
+    sb = np.maximum(si - scale_m, 0.0)
+    sf = np.minimum(si + scale_m, s[-1])
+    back = np.column_stack((np.interp(sb, s, xy[:, 0]), np.interp(sb, s, xy[:, 1])))
+    fwd = np.column_stack((np.interp(sf, s, xy[:, 0]), np.interp(sf, s, xy[:, 1])))
+    u = xy[1:-1] - back
+    v = fwd - xy[1:-1]
+    nu, nv = np.hypot(u[:, 0], u[:, 1]), np.hypot(v[:, 0], v[:, 1])
+    cos_c = np.einsum("ij,ij->i", u, v) / np.maximum(nu * nv, 1e-300)
+    sharp = np.minimum(cos_v, cos_c) < _SPLIT_COS
+    if not sharp.any():
         return [xy]
-    bounds = np.concatenate(([0], cut, [len(xy) - 1]))
-    return [xy[a : b + 1] for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
+    # runs of sharp vertices joined by short segments (≤ 2 scale): one hairpin each
+    idx = np.flatnonzero(sharp) + 1  # sharp vertices, as indices into xy
+    new_run = np.ones(len(idx), dtype=bool)
+    new_run[1:] = (np.diff(idx) > 1) | (seg[idx[:-1]] > 2.0 * scale_m)
+    firsts = idx[new_run]
+    lasts = idx[np.concatenate((new_run[1:], [True]))]
+    pieces: list[np.ndarray] = []
+    head: np.ndarray | None = None  # moved start point of the current piece, if any
+    start = 0
+    short = 2.0 * scale_m
+    for f, la in zip(firsts, lasts, strict=True):
+        # the hairpin's entry and exit vertices: a long segment into or out of it is kept
+        i0 = f - 1 if seg[f - 1] <= short else f
+        i1 = la + 1 if seg[la] <= short else la
+        i0 = max(i0, start)
+        tip = xy[i0 + 1 : i1]  # the dropped vertices (possibly none)
+        u1 = d[i0 - 1] / seg[i0 - 1] if i0 >= 1 else d[i0] / seg[i0]
+        reach = max(0.0, float(np.max((tip - xy[i0]) @ u1))) if len(tip) else 0.0
+        body = xy[start : i0 + 1] if head is None else np.vstack((head, xy[start : i0 + 1]))
+        pieces.append(np.vstack((body, xy[i0] + reach * u1)))
+        u2 = d[i1] / seg[i1] if i1 <= n - 2 else d[i1 - 1] / seg[i1 - 1]
+        reach = max(0.0, float(np.max((xy[i1] - tip) @ u2))) if len(tip) else 0.0
+        head = xy[i1] - reach * u2
+        start = i1
+    pieces.append(np.vstack((head, xy[start:])))
+    return pieces
 
 
 def swath(paths_xy: list[np.ndarray], width_m: float, tolerance_m: float = 0.0) -> BaseGeometry:
@@ -139,10 +204,17 @@ def swath(paths_xy: list[np.ndarray], width_m: float, tolerance_m: float = 0.0) 
         if len(xy) == 1:
             geoms.append(shapely.points(xy[0]))
             continue
-        geoms.extend(shapely.linestrings(piece) for piece in _split_sharp(xy))
+        for piece in _split_sharp(xy, _SHARP_SCALE * width_m):
+            piece = _dedup(piece)
+            geoms.append(shapely.points(piece[0]) if len(piece) == 1 else shapely.linestrings(piece))
     if not geoms:
         return shapely.Polygon()
-    buffers = shapely.buffer(np.asarray(geoms, dtype=object), 0.5 * width_m, cap_style="square", join_style="mitre")
+    # GEOS may raise floating-point flags on near-degenerate input (e.g. a segment 1e-80 m off
+    # axis); they carry no error information, the result is valid
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore", under="ignore"):
+        buffers = shapely.buffer(
+            np.asarray(geoms, dtype=object), 0.5 * width_m, cap_style="square", join_style="mitre", mitre_limit=_MITRE_LIMIT
+        )
     return shapely.union_all(buffers)
 
 

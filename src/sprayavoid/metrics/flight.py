@@ -50,7 +50,8 @@ def path_length(pos: np.ndarray) -> float:
     p = np.asarray(pos, dtype=float)
     if len(p) < 2:
         return 0.0
-    return float(np.sum(np.linalg.norm(np.diff(p, axis=0), axis=1)))
+    d = np.diff(p, axis=0)
+    return float(np.sum(np.sqrt(np.einsum("ij,ij->i", d, d))))
 
 
 def sample_weights(t: np.ndarray, mask: np.ndarray | None = None) -> np.ndarray:
@@ -73,18 +74,29 @@ def sample_weights(t: np.ndarray, mask: np.ndarray | None = None) -> np.ndarray:
 
 
 def _leg_arrays(traj: Trajectory, mission: Mission) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(valid mask, cross-track m, reference z m) per sample, from each sample's leg."""
+    """(valid mask, cross-track m, reference z m) per sample, from each sample's leg.
+
+    Works on the runs of equal leg index (a handful per mission) with array slices.
+    """
     n = len(traj)
-    valid = (traj.leg >= 1) & (traj.leg <= len(mission.legs))
+    legs = mission.legs
+    valid = (traj.leg >= 1) & (traj.leg <= len(legs))
     cross = np.zeros(n)
     zref = np.full(n, np.nan)
-    for leg in mission.legs:
-        sel = traj.leg == leg.index
-        if not np.any(sel):
+    if not legs:
+        return valid, cross, zref
+    bounds = np.concatenate(([0], np.flatnonzero(np.diff(traj.leg)) + 1, [n]))
+    x, y = traj.pos[:, 0], traj.pos[:, 1]
+    for a, b in zip(bounds[:-1], bounds[1:], strict=True):
+        k = int(traj.leg[a])
+        if not 1 <= k <= len(legs):
             continue
-        xy = traj.xy[sel]
-        cross[sel] = leg.cross_track(xy)
-        zref[sel] = leg.reference_z(xy)
+        leg = legs[k - 1]
+        ux, uy = leg.direction_xy
+        rx, ry = x[a:b] - leg.start[0], y[a:b] - leg.start[1]
+        cross[a:b] = -rx * uy + ry * ux
+        frac = np.clip((rx * ux + ry * uy) / leg.horizontal_length_m, 0.0, 1.0)
+        zref[a:b] = leg.start[2] + frac * (leg.end[2] - leg.start[2])
     return valid, cross, zref
 
 
@@ -113,15 +125,17 @@ def flight_metrics(traj: Trajectory, mission: Mission, end_time_s: float | None 
     actual = path_length(traj.pos)
     ideal = mission.ideal_length_m
 
-    fall, fmask = z_fall_m(traj, mission)
+    valid, cross, zref = _leg_arrays(traj, mission)
+    fmask = valid & traj.spraying
+    fall = np.zeros(len(traj))
+    fall[fmask] = np.maximum(0.0, zref[fmask] - traj.pos[fmask, 2])
     if np.any(fmask):
         w = sample_weights(traj.t, fmask)
         avg = float(np.sum(w * fall) / np.sum(w)) if np.sum(w) > 0.0 else float(np.mean(fall[fmask]))
         mx = float(np.max(fall[fmask]))
     else:
         avg = mx = 0.0
-    cross, cmask = cross_track_m(traj, mission)
-    y_max = float(np.max(np.abs(cross[cmask]))) if np.any(cmask) else 0.0
+    y_max = float(np.max(np.abs(cross[valid]))) if np.any(valid) else 0.0
     roll = traj.euler[:, 0]
     roll_pos = max(0.0, float(np.max(roll)))
     roll_neg = max(0.0, -float(np.min(roll)))

@@ -181,6 +181,15 @@ def _arms_touch(poly: Polygon, height_m: float, centre: np.ndarray, tips: np.nda
     return hit.reshape(n, 4).any(axis=1)
 
 
+def _touching(poly: Polygon, h: float, p: np.ndarray, e: np.ndarray, near: np.ndarray, arm: float, alpha: float) -> np.ndarray:
+    """(len(near),) contact of the samples ``near`` with one obstacle."""
+    if near.size == 0:
+        return np.zeros(0, dtype=bool)
+    shapely.prepare(poly)
+    tips = arm_tips(p[near], e[near], arm, alpha)
+    return _arms_touch(poly, h, p[near], tips)
+
+
 def contact(
     pos: np.ndarray,
     euler: np.ndarray,
@@ -193,13 +202,10 @@ def contact(
     e = np.asarray(euler, dtype=float).reshape(-1, 3)
     out = np.zeros((len(p), len(obstacles)), dtype=bool)
     for j, (poly, h) in enumerate(obstacles):
-        shapely.prepare(poly)
         cx, cy, R = _bounding_circle(poly)
-        near = np.flatnonzero(np.hypot(p[:, 0] - cx, p[:, 1] - cy) - R <= arm_length_m * (1.0 + 1e-9))
-        if near.size == 0:
-            continue
-        tips = arm_tips(p[near], e[near], arm_length_m, arm_angle_rad)
-        out[near, j] = _arms_touch(poly, h, p[near], tips)
+        reach = (arm_length_m * (1.0 + 1e-9) + R) ** 2
+        near = np.flatnonzero((p[:, 0] - cx) ** 2 + (p[:, 1] - cy) ** 2 <= reach)
+        out[near, j] = _touching(poly, h, p, e, near, arm_length_m, arm_angle_rad)
     return out
 
 
@@ -228,22 +234,39 @@ def safety_metrics(
         return SafetyResult(math.inf, math.nan, -1, 0, None, (), safe_distance_m, 0.0, 0.0)
 
     best, best_i, best_j = math.inf, -1, -1
+    z_max = float(np.max(p[:, 2]))
     violation = np.zeros(len(p), dtype=bool)
+    touching = np.zeros((len(p), len(obstacles)), dtype=bool)
+    tol = 1e-12
     for j, (poly, h) in enumerate(obstacles):
         cx, cy, R = _bounding_circle(poly)
-        dc = np.hypot(p[:, 0] - cx, p[:, 1] - cy)
-        dz = np.maximum(0.0, p[:, 2] - h)
-        lower = np.hypot(np.maximum(0.0, dc - R), dz)
-        upper = np.hypot(dc, dz)  # the centre point lies in the footprint
-        limit = max(float(np.min(upper)), safe_distance_m)
-        cand = np.flatnonzero(lower <= limit * (1.0 + 1e-12) + 1e-12)
+        dx, dy = p[:, 0] - cx, p[:, 1] - cy
+        d2 = dx * dx + dy * dy  # squared distance to a point inside the footprint
+        # contact is only possible within arm reach of the bounding circle
+        near = np.flatnonzero(d2 <= (arm_length_m * (1.0 + 1e-9) + R) ** 2)
+        touching[near, j] = _touching(poly, h, p, e, near, arm_length_m, arm_angle_rad)
+        # clearance: bounding-circle bounds pick the samples that can be nearest or inside d_s
+        if z_max <= h:  # the usual case: the whole flight below the obstacle's top
+            limit = max(math.sqrt(float(np.min(d2))), safe_distance_m)
+            cand = np.flatnonzero(d2 <= (limit * (1.0 + tol) + tol + R) ** 2)
+            if len(cand) > 512:  # tighten the bound with exact distances of every 16th candidate
+                limit = max(float(np.min(prism_distance(poly, h, p[cand[::16]]))), safe_distance_m)
+                cand = cand[d2[cand] <= (limit * (1.0 + tol) + tol + R) ** 2]
+        else:
+            dc = np.sqrt(d2)
+            dz = np.maximum(0.0, p[:, 2] - h)
+            lower = np.hypot(np.maximum(0.0, dc - R), dz)
+            limit = max(float(np.min(np.hypot(dc, dz))), safe_distance_m)
+            cand = np.flatnonzero(lower <= limit * (1.0 + tol) + tol)
+            if len(cand) > 512:
+                limit = max(float(np.min(prism_distance(poly, h, p[cand[::16]]))), safe_distance_m)
+                cand = cand[lower[cand] <= limit * (1.0 + tol) + tol]
         d = prism_distance(poly, h, p[cand])
         k = int(np.argmin(d))
         if d[k] < best:
             best, best_i, best_j = float(d[k]), int(cand[k]), j
         violation[cand[d < safe_distance_m]] = True
 
-    touching = contact(p, e, obstacles, arm_length_m, arm_angle_rad)
     anyc = touching.any(axis=1)
     starts, _ = _runs(anyc)
     hit_obstacles = tuple(int(j) for j in np.flatnonzero(touching.any(axis=0)))
