@@ -447,3 +447,12 @@ def test_side_lasers_restart_at_the_decision():
     new, dec = step(mem, perception(0.1, (tg_at(0.0, 2.0),), speed=0.9), CFG)
     assert dec.state == "q3"
     assert new.touched[1] is False and new.touched[3] is False
+
+
+def test_sidestep_ends_early_when_the_stop_already_keeps_d_s():
+    # the obstacle is 0.95 m aside: stopping now (0.3 v_A) still ends ≥ d_s = 1 m beside it
+    mem = avoiding_memory("q3", last_t_s=0.0, avoided_lateral_m=0.95, right=True)
+    assert step(mem, perception(0.1, (tg_at(0.95, 2.0),), lateral_speed=-0.3 * 0.92), CFG)[1].state == "q5"
+    # 0.5 m aside it must run up to v_A first
+    mem = avoiding_memory("q3", last_t_s=0.0, avoided_lateral_m=0.5, right=True)
+    assert step(mem, perception(0.1, (tg_at(0.5, 2.0),), lateral_speed=-0.3 * 0.92), CFG)[1].state == "q3"

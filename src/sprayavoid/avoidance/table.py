@@ -212,9 +212,32 @@ def _steady(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
     return abs(obs.v_lat_mps) >= STEADY_FRACTION * mem.v_a_mps
 
 
+def _stop_keeps_d_s(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
+    """[steady sidestep] At (nearly) v_A, or stopping now still ends at least d_s beside the obstacle.
+
+    Predicted final offset = the obstacle's smallest lateral offset + t_TR v_A (q5) + d_DR (v_lat /
+    v_A)² (the braking distance grows with the square of the speed; d_DR is the identified drift
+    at v_A). So a sidestep around an obstacle that is already nearly d_s aside ends early instead
+    of always running up to v_A (less detour, more coverage), while a corner beside the arm tip
+    still gets the full sidestep.
+    """
+    if _steady(mem, obs, cfg):
+        return True
+    tg = obs.assoc
+    if tg is None or mem.v_a_mps <= 0.0:
+        return False
+    ratio = min(abs(obs.v_lat_mps) / mem.v_a_mps, 1.0)
+    predicted = tg.min_abs_lateral_m + mem.t_tr_s * mem.v_a_mps + cfg.drift_m * ratio * ratio
+    return predicted >= cfg.safe_distance_m
+
+
 def q3_corner_clear(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
-    """S1 never touched and (d_b ≥ l_DA sin α or the radar no longer sees the obstacle) [and at v_A]"""
-    return not mem.touched[0] and (obs.avoided_lost or mem.avoided_lateral_m >= cfg.arm_tip_lateral_m) and _steady(mem, obs, cfg)
+    """S1 never touched and (d_b ≥ l_DA sin α or the radar no longer sees the obstacle) [and the stop keeps d_s]"""
+    return (
+        not mem.touched[0]
+        and (obs.avoided_lost or mem.avoided_lateral_m >= cfg.arm_tip_lateral_m)
+        and _stop_keeps_d_s(mem, obs, cfg)
+    )
 
 
 def s1_clear(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
@@ -223,8 +246,12 @@ def s1_clear(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
 
 
 def q4_corner_clear(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
-    """S3 never touched and (−d_b ≥ l_DA sin α or the radar no longer sees the obstacle) [and at v_A]"""
-    return not mem.touched[2] and (obs.avoided_lost or -mem.avoided_lateral_m >= cfg.arm_tip_lateral_m) and _steady(mem, obs, cfg)
+    """S3 never touched and (−d_b ≥ l_DA sin α or the radar no longer sees the obstacle) [and the stop keeps d_s]"""
+    return (
+        not mem.touched[2]
+        and (obs.avoided_lost or -mem.avoided_lateral_m >= cfg.arm_tip_lateral_m)
+        and _stop_keeps_d_s(mem, obs, cfg)
+    )
 
 
 def s3_clear(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
