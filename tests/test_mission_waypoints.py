@@ -89,3 +89,13 @@ def test_malformed_missions(wp: list, msg: str) -> None:
 def test_bad_scalars(speed: float, gap: float, hold: float) -> None:
     with pytest.raises(ValueError):
         Mission(SEG1, speed, gap, hold)
+
+
+@pytest.mark.parametrize("module", ["waypoints", "boustrophedon", "scenario"])
+def test_docstring_examples_run(module: str) -> None:
+    import doctest
+    import importlib
+
+    mod = importlib.import_module(f"sprayavoid.mission.{module}")
+    result = doctest.testmod(mod)
+    assert result.attempted > 0 and result.failed == 0

@@ -196,7 +196,8 @@ def swath(paths_xy: list[np.ndarray], width_m: float, tolerance_m: float = 0.0) 
             continue
         if tolerance_m > 0.0 and len(xy) > 2:
             xy = _chunk_decimate(xy, 0.5 * tolerance_m)
-            line = shapely.simplify(shapely.linestrings(xy), 0.5 * tolerance_m, preserve_topology=False)
+            with np.errstate(divide="ignore", invalid="ignore", over="ignore", under="ignore"):  # see below
+                line = shapely.simplify(shapely.linestrings(xy), 0.5 * tolerance_m, preserve_topology=False)
             simplified = shapely.get_coordinates(line)
             if len(simplified) >= 2:
                 xy = simplified

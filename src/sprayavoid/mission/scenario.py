@@ -276,16 +276,16 @@ def apply_overrides(
         node: Any = out
         for i, part in enumerate(path):
             last = i == len(path) - 1
-            where = ".".join(str(p) for p in path[: i + 1])
+            parent = ".".join(str(p) for p in path[:i]) or "the top level"
             if isinstance(part, int):
                 if not isinstance(node, list):
-                    raise ConfigError(f"--set {item!r}: {where} is not a list", file=file, field=key)
+                    raise ConfigError(f"--set {item!r}: {parent} is not a list", file=file, field=key)
                 if not 0 <= part < len(node):
                     raise ConfigError(
                         f"--set {item!r}: index {part} out of range (the list has {len(node)} items)", file=file, field=key
                     )
             elif not isinstance(node, dict):
-                raise ConfigError(f"--set {item!r}: {where.rsplit('.', 1)[0]} is a value, not a table", file=file, field=key)
+                raise ConfigError(f"--set {item!r}: {parent} is a value, not a table", file=file, field=key)
             if last:
                 node[part] = value
             else:
