@@ -84,8 +84,9 @@ def test_collision_run_stops_with_status_and_keeps_logs():
     assert "arm touched" in out.result.reason
     assert out.summary["status"] == "collision" and out.summary["collisions"] >= 1
     assert out.summary["mission_time_s"] is None
-    # the hub met the pole (x = −0.1) in the last tick (≤ 0.1 s at 3.5 m/s)
-    assert -0.1 <= out.result.dense[-1, 1] <= -0.1 + 0.36
+    # an arm met the pole (surface at x = −0.1) in the last tick (≤ 0.1 s at 3.5 m/s); the arms reach
+    # l_DA cos α = 0.354 m ahead of the hub
+    assert -0.1 - 0.36 <= out.result.dense[-1, 1] <= -0.1 + 0.36
 
 
 def test_timeout_status():
