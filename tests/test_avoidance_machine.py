@@ -456,3 +456,12 @@ def test_sidestep_ends_early_when_the_stop_already_keeps_d_s():
     # 0.5 m aside it must run up to v_A first
     mem = avoiding_memory("q3", last_t_s=0.0, avoided_lateral_m=0.5, right=True)
     assert step(mem, perception(0.1, (tg_at(0.5, 2.0),), lateral_speed=-0.3 * 0.92), CFG)[1].state == "q3"
+
+
+def test_edge_trigger_does_not_wait_for_the_braking_gate():
+    # a threat at the FoV edge is beside the vehicle: sidestep now, even if still fast
+    mem = avoiding_memory("q1", last_t_s=0.0)
+    lat, fwd = 0.95, 0.95 / math.tan(math.radians(24.0))
+    assert step(mem, perception(0.1, (tg_at(lat, fwd),), speed=2.5), CFG)[1].state in ("q3", "q4")
+    # straight ahead within d_S1 but still fast: keep braking
+    assert step(mem, perception(0.1, (tg_at(0.0, 2.0),), speed=2.5), CFG)[1].state == "q1"

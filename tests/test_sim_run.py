@@ -70,8 +70,8 @@ def test_run_is_bit_for_bit_repeatable_with_noise():
 
 
 def test_leg_ends_by_progress_when_avoidance_overshoots_the_waypoint():
-    # a pole 1.5 m before the goal: the pass carries the vehicle beyond x = 20
-    sc = load_scenario(DEMO, overrides=["obstacles[0].center_m=[18.5, 0.0]"])
+    # a pole 0.5 m before the goal: the pass carries the vehicle beyond x = 20
+    sc = load_scenario(DEMO, overrides=["obstacles[0].center_m=[19.5, 0.0]"])
     out = run_scenario(sc)
     assert out.summary["status"] == "completed"
     assert out.summary["avoidances"] == 1

@@ -149,22 +149,23 @@ def _braked(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
 FOV_EDGE_MARGIN_RAD = math.radians(2.0)  # a threat this close to the FoV edge is about to leave it
 
 
-def _close(tg: RadarTarget, cfg: AvoidanceConfig) -> bool:
-    """d0 ≤ d_S1, or [edge trigger] the threat is at the edge of the radar's FoV.
+def _at_edge(tg: RadarTarget, cfg: AvoidanceConfig) -> bool:
+    """[edge trigger] The threat is at the edge of the radar's FoV, about to leave it.
 
-    Beyond the paper (``edge_trigger``): a threat beside the line (lateral offset just under
-    d_s) leaves the FoV at d0 ≈ d_s / sin φ_max ≈ d_S1 and can slip past without ever reading
-    d0 ≤ d_S1, so it would be passed closer than d_s without an avoidance.
+    Beyond the paper (``edge_trigger``): a threat beside the line (lateral offset under d_s)
+    leaves the FoV at d0 ≈ |d_b| / sin φ_max and can slip past without ever reading d0 ≤ d_S1,
+    so it would be passed closer than d_s without an avoidance. Such a threat is beside the
+    vehicle, not ahead, so the sidestep starts without waiting for the braking gate.
     """
-    if tg.range_m <= cfg.first_safe_distance_m:
-        return True
     return cfg.edge_trigger and abs(tg.azimuth_rad) >= cfg.half_fov_rad - FOV_EDGE_MARGIN_RAD
 
 
 def threat_within_s1(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
-    """threat with d0 ≤ d_S1 [or at the FoV edge] [and braked to v_A]"""
+    """threat with d0 ≤ d_S1 [and braked to v_A], or [edge trigger] at the FoV edge"""
     tg = obs.nearest
-    return tg is not None and _close(tg, cfg) and _braked(mem, obs, cfg)
+    if tg is None:
+        return False
+    return (tg.range_m <= cfg.first_safe_distance_m and _braked(mem, obs, cfg)) or _at_edge(tg, cfg)
 
 
 def no_threat(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:

@@ -37,12 +37,14 @@ GP_V_POS = 9  # position-hold speed limit, m/s
 GP_POS_TOL = 10  # position tolerance to start a leg, m
 GP_SHAPE_FRAC = 11  # velocity-reference acceleration limit, fraction of g tan(tilt)
 GP_LAG = 12  # response lag the leg-end braking allows for, s
-N_GP = 13
+GP_MODEL_TAU = 13  # acceleration lag of the response model (attitude + motors), s
+N_GP = 14
 
 # guidance state
 GS_PHASE, GS_LEG, GS_VRAMP, GS_PREV_MODE, GS_DONE_T = 0, 1, 2, 3, 4
 GS_VX_REF, GS_VY_REF = 5, 6  # shaped horizontal velocity reference (world), m/s
-N_GS = 7
+GS_VX_MOD, GS_VY_MOD, GS_AX_MOD, GS_AY_MOD = 7, 8, 9, 10  # response model: velocity, acceleration
+N_GS = 11
 
 
 def guidance_params(
@@ -59,6 +61,7 @@ def guidance_params(
     pos_tol_m: float = 0.1,
     shaping_fraction: float = 1.0,
     braking_lag_s: float = 0.3,
+    model_tau_s: float = 0.25,
 ) -> np.ndarray:
     """Pack guidance parameters (SI units, see the ``GP_*`` layout)."""
     g = np.zeros(N_GP)
@@ -75,6 +78,7 @@ def guidance_params(
     g[GP_POS_TOL] = pos_tol_m
     g[GP_SHAPE_FRAC] = shaping_fraction
     g[GP_LAG] = braking_lag_s
+    g[GP_MODEL_TAU] = model_tau_s
     return g
 
 
@@ -158,7 +162,18 @@ def guidance_step(t, nav, wp, gp, gs, mode, cmd, g, tan_tilt, dt):
             dy *= lim / dn
     gs[GS_VX_REF] = ox + dx
     gs[GS_VY_REF] = oy + dy
-    return ox + dx, oy + dy, dx / dt, dy / dt, z_ref, yaw_ref, event
+    # Two-degree-of-freedom tracking: the shaped slope is the acceleration feed-forward, and the
+    # velocity feedback compares against a response model — the velocity the vehicle reaches
+    # when its acceleration follows the feed-forward with the attitude loop's lag — instead of
+    # the shaped reference itself. Otherwise the feedback adds to the feed-forward while the tilt
+    # builds up and the speed overshoots at the end of every speed-up.
+    ffx, ffy = dx / dt, dy / dt
+    k = dt / gp[GP_MODEL_TAU]
+    gs[GS_AX_MOD] += (ffx - gs[GS_AX_MOD]) * k
+    gs[GS_AY_MOD] += (ffy - gs[GS_AY_MOD]) * k
+    gs[GS_VX_MOD] += gs[GS_AX_MOD] * dt
+    gs[GS_VY_MOD] += gs[GS_AY_MOD] * dt
+    return gs[GS_VX_MOD], gs[GS_VY_MOD], ffx, ffy, z_ref, yaw_ref, event
 
 
 @njit(cache=True)
