@@ -31,6 +31,7 @@ import shapely
 
 from .. import __version__
 from ..metrics.coverage import coverage
+from ..metrics.summary import SUMMARY_KEYS
 from ..mission.scenario import load_scenario, shipped_scenario_path
 from ..sim.outputs import write_json, write_table
 from ..sim.run import RunOutcome, dense_columns, run_scenario
@@ -47,31 +48,7 @@ RECORD_VERSION = 1
 
 #: Summary keys copied into a record (the rest of the summary, e.g. the resolved scenario, is kept
 #: under ``scenario``).
-METRIC_KEYS = (
-    "status",
-    "reason",
-    "mission_time_s",
-    "actual_length_m",
-    "ideal_length_m",
-    "increased_length_m",
-    "coverage_pct",
-    "coverage_area_m2",
-    "ideal_area_m2",
-    "avg_z_fall_cm",
-    "max_z_fall_cm",
-    "y_max_move_cm",
-    "roll_max_pos_deg",
-    "roll_max_neg_deg",
-    "min_clearance_m",
-    "collisions",
-    "safe_distance_shortfall_m",
-    "avoidances",
-    "avoidance_sides",
-    "sim_time_s",
-    "wall_time_s",
-    "rtf",
-    "v_a_source",
-)
+METRIC_KEYS = ("status", "reason", *SUMMARY_KEYS, "sim_time_s", "wall_time_s", "rtf", "v_a_source")
 
 
 @dataclass(frozen=True)
