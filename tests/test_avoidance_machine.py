@@ -413,11 +413,11 @@ def test_inconsistent_memory_never_commands_zero_or_nan_v_a():
 
 def test_reaction_allowance_extends_the_trigger_distance():
     paper = cfg_with(reaction_time_s=0.0)
-    # d_SD + d_S1 = 2.83 m at 10 %, 3.5 m/s; the allowance adds 0.4 s × 3.5 m/s
+    # d_SD + d_S1 = 2.83 m at 10 %, 3.5 m/s; the allowance adds 0.7 s × 3.5 m/s
     assert paper.trigger_distance_m(0.1, 3.5) == pytest.approx(2.83, abs=0.01)
-    assert CFG.trigger_distance_m(0.1, 3.5) == pytest.approx(2.83 + 1.4, abs=0.01)
-    assert CFG.trigger_distance_m(0.1, 3.5, actual_speed_mps=5.0) == pytest.approx(2.83 + 2.0, abs=0.01)
-    far = perception(0.1, (tg_at(0.0, 3.5),), v_d=3.5, speed=3.5)
+    assert CFG.trigger_distance_m(0.1, 3.5) == pytest.approx(2.83 + 2.45, abs=0.01)
+    assert CFG.trigger_distance_m(0.1, 3.5, actual_speed_mps=5.0) == pytest.approx(2.83 + 3.5, abs=0.01)
+    far = perception(0.1, (tg_at(0.0, 4.0),), v_d=3.5, speed=3.5)
     assert step(initial_memory(), far, CFG)[1].state == "q1"
     assert step(initial_memory(), far, paper)[1].state == "q0"
 

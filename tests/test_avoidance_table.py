@@ -83,8 +83,8 @@ def _new_threat(state: str) -> tuple[Case, Case]:
 
 
 SCENARIOS: dict[str, Callable[[], tuple[Case, Case]]] = {
-    # d_SD + d_S1 = 2.83 m at 10 %, 3.5 m/s, plus the reaction allowance 0.4 s × 3.5 m/s = 1.4 m
-    "q0_threat_in_range": lambda: (case("q0", targets=(tgt(0.0, 4.2),)), case("q0", targets=(tgt(0.0, 4.3),))),
+    # d_SD + d_S1 = 2.83 m at 10 %, 3.5 m/s, plus the reaction allowance 0.7 s × 3.5 m/s = 2.45 m
+    "q0_threat_in_range": lambda: (case("q0", targets=(tgt(0.0, 5.2),)), case("q0", targets=(tgt(0.0, 5.35),))),
     "q1_threat_within_s1": lambda: (case("q1", targets=(tgt(0.0, 2.1),)), case("q1", targets=(tgt(0.0, 2.2),))),
     "q1_no_threat": lambda: (case("q1", targets=(tgt(1.2, 2.0),)), case("q1", targets=(), radar_valid=False)),
     "q2_safety_settle": lambda: (

@@ -27,8 +27,9 @@ class AvoidanceOptions(StrictModel):
         "(beyond the paper; False: strict paper)",
     )
     reaction_time_s: float = Field(
-        0.4, ge=0.0, le=5.0,
-        description="reaction allowance added to the trigger distance as v · t (radar period + tilt-up lag), s "
+        0.7, ge=0.0, le=5.0,
+        description="reaction allowance added to the trigger distance as v · t (radar period + tilt-up lag + velocity-loop "
+        "settling), s "
         "(beyond the paper; 0: strict paper d_SD + d_S1)",
     )
     braking_gate: bool = Field(
