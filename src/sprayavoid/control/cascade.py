@@ -74,7 +74,7 @@ def _clamp(v, lo, hi):
     return lo if v < lo else (hi if v > hi else v)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def velocity_stage(vx_ref, vy_ref, ax_ff, ay_ff, z_ref, vx, vy, z, vz, g, tan_tilt, mem, gains, dt):
     """Velocity + altitude loops → desired world acceleration (ax, ay, az), m/s².
 
@@ -115,9 +115,9 @@ def velocity_stage(vx_ref, vy_ref, ax_ff, ay_ff, z_ref, vx, vy, z, vz, g, tan_ti
     return ax, ay, az
 
 
-@njit(cache=True)
-def attitude_target(ax, ay, az, yaw_ref, g, mass, qw, qx, qy, qz):
-    """Acceleration + yaw → desired attitude quaternion and collective thrust (N).
+@njit(cache=True, inline="always")
+def attitude_target(ax, ay, az, cos_yaw, sin_yaw, g, mass, qw, qx, qy, qz):
+    """Acceleration + heading (its cosine and sine) → desired attitude quaternion and collective thrust (N).
 
     b3_des is the direction of the demanded specific force (a + g e3); b1_des is the heading
     projected onto the plane normal to b3_des. Thrust is the demanded force projected onto the
@@ -126,7 +126,7 @@ def attitude_target(ax, ay, az, yaw_ref, g, mass, qw, qx, qy, qz):
     fx, fy, fz = ax, ay, az + g
     fn = math.sqrt(fx * fx + fy * fy + fz * fz)
     b3x, b3y, b3z = fx / fn, fy / fn, fz / fn
-    cx, cy = math.cos(yaw_ref), math.sin(yaw_ref)
+    cx, cy = cos_yaw, sin_yaw
     # b2 = b3 × c / |b3 × c| with c = (cx, cy, 0)
     b2x = -b3z * cy
     b2y = b3z * cx
@@ -161,7 +161,7 @@ def attitude_target(ax, ay, az, yaw_ref, g, mass, qw, qx, qy, qz):
     return dw, dx, dy, dz, thrust
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def attitude_stage(qw, qx, qy, qz, dw, dx, dy, dz, yaw_acc, gains):
     """Quaternion error q_e = q* ⊗ q_des → body-rate demand 2 K_att q_e,vec (rad/s), limited.
 
@@ -183,7 +183,7 @@ def attitude_stage(qw, qx, qy, qz, dw, dx, dy, dz, yaw_acc, gains):
     return rx, ry, rz
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def rate_stage(rx, ry, rz, wx, wy, wz, jx, jy, jz, mem, gains, dt):
     """Body-rate PI in angular-acceleration units, then τ = J α + ω × J ω (N m)."""
     ilim = gains[G_RATE_ILIM]
@@ -202,8 +202,8 @@ def rate_stage(rx, ry, rz, wx, wy, wz, jx, jy, jz, mem, gains, dt):
     return tx, ty, tz
 
 
-@njit(cache=True)
-def control_step(nav, vx_ref, vy_ref, ax_ff, ay_ff, z_ref, yaw_ref, model, mixer, mem, gains, dt, u_out):
+@njit(cache=True, inline="always")
+def control_step(nav, vx_ref, vy_ref, ax_ff, ay_ff, z_ref, cos_yaw, sin_yaw, model, mixer, mem, gains, dt, u_out):
     """One pass of the whole cascade → rotor thrust commands in ``u_out`` (N).
 
     ``nav`` is the navigation estimate: [x, y, z (drone centre), vx, vy, vz, qw, qx, qy, qz,
@@ -213,7 +213,7 @@ def control_step(nav, vx_ref, vy_ref, ax_ff, ay_ff, z_ref, yaw_ref, model, mixer
     ax, ay, az = velocity_stage(
         vx_ref, vy_ref, ax_ff, ay_ff, z_ref, nav[3], nav[4], nav[2], nav[5], g, model[C_TAN_TILT], mem, gains, dt
     )
-    dw, dx, dy, dz, thrust = attitude_target(ax, ay, az, yaw_ref, g, model[C_MASS], nav[6], nav[7], nav[8], nav[9])
+    dw, dx, dy, dz, thrust = attitude_target(ax, ay, az, cos_yaw, sin_yaw, g, model[C_MASS], nav[6], nav[7], nav[8], nav[9])
     rx, ry, rz = attitude_stage(nav[6], nav[7], nav[8], nav[9], dw, dx, dy, dz, model[C_YAW_ACC], gains)
     tx, ty, tz = rate_stage(rx, ry, rz, nav[10], nav[11], nav[12], model[C_JX], model[C_JY], model[C_JZ], mem, gains, dt)
     mix(mixer, thrust, tx, ty, tz, model[C_UMAX], u_out)

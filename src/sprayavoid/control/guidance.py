@@ -99,6 +99,22 @@ def leg_frame(wp, k):
     return ax, ay, az, dx / L, dy / L, L, math.atan2(dy, dx)
 
 
+# leg-table columns (one row per waypoint k: the leg k → k+1; the last row is unused)
+LT_AX, LT_AY, LT_AZ, LT_UX, LT_UY, LT_L, LT_PSI, LT_COS, LT_SIN = range(9)
+N_LT = 9
+
+
+def leg_table(wp: np.ndarray) -> np.ndarray:
+    """Per-leg geometry, computed once per flight so the 1 kHz guidance does no trigonometry:
+    start (x, y, z), unit direction, horizontal length, heading ψ and its cosine and sine."""
+    wp = np.asarray(wp, dtype=float)
+    out = np.zeros((len(wp), N_LT))
+    for k in range(len(wp) - 1):
+        ax, ay, az, ux, uy, L, psi = leg_frame(wp, k)
+        out[k] = (ax, ay, az, ux, uy, L, psi, math.cos(psi), math.sin(psi))
+    return out
+
+
 @njit(cache=True)
 def leg_coordinates(wp, k, x, y):
     """Along-track progress s and cross-track error e (positive left) on leg k, m."""
@@ -132,8 +148,8 @@ def _wrap(a):
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
-@njit(cache=True)
-def guidance_step(t, nav, wp, gp, gs, mode, cmd, g, tan_tilt, dt):
+@njit(cache=True, inline="always")
+def guidance_step(t, nav, wp, legs, gp, gs, mode, cmd, g, tan_tilt, dt):
     """One guidance update → (vx_ref, vy_ref, ax_ff, ay_ff, z_ref, yaw_ref, event).
 
     The raw horizontal velocity reference is shaped so that it changes no faster than the
@@ -141,14 +157,15 @@ def guidance_step(t, nav, wp, gp, gs, mode, cmd, g, tan_tilt, dt):
     distance of Eq 17 assumes); the shaping slope is passed on as acceleration feed-forward.
     ``event``: 0 nothing, 1 a new leg started its alignment, 2 the mission is complete.
     """
-    vx, vy, z_ref, yaw_ref, event = _raw_reference(t, nav, wp, gp, gs, mode, cmd, g, tan_tilt, dt)
+    vx, vy, z_ref, yaw_ref, event = _raw_reference(t, nav, wp, legs, gp, gs, mode, cmd, g, tan_tilt, dt)
     lim = gp[GP_SHAPE_FRAC] * g * tan_tilt * dt
     ox, oy = gs[GS_VX_REF], gs[GS_VY_REF]
     dx, dy = vx - ox, vy - oy
     if mode == MODE_VELOCITY:
         # heading frame, lateral first: stopping a sidestep has priority over speeding up along
         # the leg, so a lateral stop drifts as far as the identified (pure lateral) drift test
-        c, sn = math.cos(yaw_ref), math.sin(yaw_ref)
+        kk = int(gs[GS_LEG])
+        c, sn = legs[kk, LT_COS], legs[kk, LT_SIN]
         df = dx * c + dy * sn
         dl = -dx * sn + dy * c
         dl = -lim if dl < -lim else (lim if dl > lim else dl)
@@ -169,15 +186,18 @@ def guidance_step(t, nav, wp, gp, gs, mode, cmd, g, tan_tilt, dt):
     # builds up and the speed overshoots at the end of every speed-up.
     ffx, ffy = dx / dt, dy / dt
     k = dt / gp[GP_MODEL_TAU]
-    gs[GS_AX_MOD] += (ffx - gs[GS_AX_MOD]) * k
-    gs[GS_AY_MOD] += (ffy - gs[GS_AY_MOD]) * k
+    amx = gs[GS_AX_MOD] + (ffx - gs[GS_AX_MOD]) * k
+    amy = gs[GS_AY_MOD] + (ffy - gs[GS_AY_MOD]) * k
+    # flush the decaying tail to zero: subnormal numbers make every later operation ~100× slower
+    gs[GS_AX_MOD] = amx if abs(amx) > 1e-200 else 0.0
+    gs[GS_AY_MOD] = amy if abs(amy) > 1e-200 else 0.0
     gs[GS_VX_MOD] += gs[GS_AX_MOD] * dt
     gs[GS_VY_MOD] += gs[GS_AY_MOD] * dt
     return gs[GS_VX_MOD], gs[GS_VY_MOD], ffx, ffy, z_ref, yaw_ref, event
 
 
-@njit(cache=True)
-def _raw_reference(t, nav, wp, gp, gs, mode, cmd, g, tan_tilt, dt):
+@njit(cache=True, inline="always")
+def _raw_reference(t, nav, wp, legs, gp, gs, mode, cmd, g, tan_tilt, dt):
     """Unshaped references (vx, vy, z, yaw, event) of the current phase."""
     px, py, pz = nav[0], nav[1], nav[2]
     phase = int(gs[GS_PHASE])
@@ -199,7 +219,8 @@ def _raw_reference(t, nav, wp, gp, gs, mode, cmd, g, tan_tilt, dt):
     if phase == PH_DONE:
         vx, vy = _hold(px, py, wp[n_wp - 1, 0], wp[n_wp - 1, 1], gp)
         return vx, vy, wp[n_wp - 1, 2], _yaw(nav), 0
-    ax, ay, az, ux, uy, L, psi = leg_frame(wp, k)
+    lg = legs[k]
+    ax, ay, az, ux, uy, L, psi = lg[LT_AX], lg[LT_AY], lg[LT_AZ], lg[LT_UX], lg[LT_UY], lg[LT_L], lg[LT_PSI]
     if phase == PH_ALIGN:
         vx, vy = _hold(px, py, ax, ay, gp)
         dpx, dpy = ax - px, ay - py
@@ -217,7 +238,7 @@ def _raw_reference(t, nav, wp, gp, gs, mode, cmd, g, tan_tilt, dt):
     v_along = nav[3] * ux + nav[4] * uy
     if mode == MODE_VELOCITY:
         gs[GS_PREV_MODE] = MODE_VELOCITY
-        c, sn = math.cos(psi), math.sin(psi)
+        c, sn = lg[LT_COS], lg[LT_SIN]
         return cmd[0] * c - cmd[1] * sn, cmd[0] * sn + cmd[1] * c, z_ref, psi, 0
     if gs[GS_PREV_MODE] == MODE_VELOCITY:
         # back from an avoidance: resume the speed profile from the current speed

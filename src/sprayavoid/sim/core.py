@@ -37,7 +37,7 @@ CRASH_SPEED_MPS = 1.0  # touching the ground faster than this is a crash
 MAX_TILT_RAD = math.radians(80.0)  # beyond this the attitude has run away
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def navigation(x, comz, nav):
     """Navigation estimate of the drone centre from the plant state (ideal sensors).
 
@@ -69,7 +69,7 @@ def navigation(x, comz, nav):
 
 
 @njit(cache=True)
-def fly(x, plant, model, mixer, gains, ctrl_mem, wp, gp, gs, mode, cmd, t0, n_steps, dt,
+def fly(x, plant, model, mixer, gains, ctrl_mem, wp, legs, gp, gs, mode, cmd, t0, n_steps, dt,
         log, log_row, log_every, step0, work, nav, u):
     """Run up to ``n_steps`` physics steps from time ``t0``.
 
@@ -82,11 +82,16 @@ def fly(x, plant, model, mixer, gains, ctrl_mem, wp, gp, gs, mode, cmd, t0, n_st
     g = model[C_G]
     tan_tilt = model[C_TAN_TILT]
     n_log = log.shape[0]
+    last_yaw = math.nan
+    cos_yaw, sin_yaw = 1.0, 0.0
     for i in range(n_steps):
         t = t0 + i * dt
         navigation(x, comz, nav)
-        vx_ref, vy_ref, ax_ff, ay_ff, z_ref, yaw_ref, event = guidance_step(t, nav, wp, gp, gs, mode, cmd, g, tan_tilt, dt)
-        control_step(nav, vx_ref, vy_ref, ax_ff, ay_ff, z_ref, yaw_ref, model, mixer, ctrl_mem, gains, dt, u)
+        vx_ref, vy_ref, ax_ff, ay_ff, z_ref, yaw_ref, event = guidance_step(t, nav, wp, legs, gp, gs, mode, cmd, g, tan_tilt, dt)
+        if yaw_ref != last_yaw:  # the heading changes rarely: no trigonometry per step
+            last_yaw = yaw_ref
+            cos_yaw, sin_yaw = math.cos(yaw_ref), math.sin(yaw_ref)
+        control_step(nav, vx_ref, vy_ref, ax_ff, ay_ff, z_ref, cos_yaw, sin_yaw, model, mixer, ctrl_mem, gains, dt, u)
         rk4_step(x, u, plant, dt, work)
         # ground contact: the centre cannot go below z = 0
         zc = x[2] - comz * (1.0 - 2.0 * (x[7] * x[7] + x[8] * x[8]))

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..control.cascade import N_CTRL_STATE, controller_model
-from ..control.guidance import MODE_GUIDE, PH_TRACK, guidance_params, new_guidance_state
+from ..control.guidance import MODE_GUIDE, PH_TRACK, guidance_params, leg_table, new_guidance_state
 from ..vehicle.dynamics import hover_state, new_work, plant_params
 from ..vehicle.params import Vehicle
 from ..vehicle.rotors import mixer_matrix
@@ -52,6 +52,7 @@ class Flight:
 
     def __post_init__(self) -> None:
         self.waypoints = np.ascontiguousarray(self.waypoints, dtype=float)
+        self.legs = np.ascontiguousarray(leg_table(self.waypoints))
         v = self.vehicle
         self.plant = plant_params(v, self.level, self.wind_mps, self.external_force_n)
         self.model = controller_model(v, self.level)
@@ -106,7 +107,7 @@ class Flight:
         rc = RC_OK
         while remaining > 0:
             rc, done, self.log_row = fly(
-                self.x, self.plant, self.model, self.mixer, self.gains, self.ctrl_mem, self.waypoints,
+                self.x, self.plant, self.model, self.mixer, self.gains, self.ctrl_mem, self.waypoints, self.legs,
                 self.gp, self.gs, self.mode, self.cmd, self.t, remaining, self.dt,
                 self.log, self.log_row, self.log_every, self.step, self._work, self._nav, self._u,
             )

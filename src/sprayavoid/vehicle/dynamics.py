@@ -34,6 +34,7 @@ from .rotors import SPIN, rotor_positions
 from .tank import mass_properties
 
 N_STATE = 17
+TINY = 1e-200  # magnitudes below this are flushed to zero (see rk4_step)
 S_P, S_V, S_Q, S_W, S_T = 0, 3, 6, 10, 13
 
 # plant parameter layout
@@ -168,7 +169,7 @@ def _axpy(s, h, k):
     )
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def rk4_step(x, u, p, dt, work=None):
     """Advance ``x`` in place by one classical RK4 step of ``dt`` s, rotor commands ``u`` held.
 
@@ -186,7 +187,10 @@ def rk4_step(x, u, p, dt, work=None):
     k4 = _f(_axpy(s, dt, k3), u0, u1, u2, u3, c)
     w = dt / 6.0
     for i in range(N_STATE):
-        x[i] = s[i] + w * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+        xi = s[i] + w * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+        # flush values that decay towards zero (body rates, tilt in steady flight) before they
+        # become subnormal: subnormal arithmetic is ~100× slower (no effect above 1e-200)
+        x[i] = xi if abs(xi) > TINY else 0.0
     qn = math.sqrt(x[6] * x[6] + x[7] * x[7] + x[8] * x[8] + x[9] * x[9])
     for i in range(6, 10):
         x[i] /= qn

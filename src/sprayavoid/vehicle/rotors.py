@@ -43,7 +43,7 @@ def mixer_matrix(arm_length_m: float, arm_angle_rad: float, drag_ratio_m: float)
     return np.linalg.inv(A)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def mix(M, thrust, tx, ty, tz, u_max, out):
     """Rotor thrust commands for a wrench, within [0, u_max] (N).
 
