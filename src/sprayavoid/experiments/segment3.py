@@ -79,13 +79,18 @@ def _row(rec: dict[str, Any]) -> dict[str, Any]:
         "ideal_length_m": paper.SEGMENT3_GAPS[gap].ideal_length_m,
         "ideal_area_m2": paper.SEGMENT3_GAPS[gap].ideal_area_m2,
     }
+    return mission_row(rec, gap, ours, pap)
+
+
+def mission_row(rec: dict[str, Any], gap: float, ours: dict[str, Any], pap: dict[str, Any]) -> dict[str, Any]:
+    """One JSON row of a spray mission (Segments 3 and 4): parameters, ours, paper's, differences."""
     d, dp = diff(ours, pap)
     return {
         "run_id": rec["run_id"],
         "params": {
             "path_gap_m": gap,
             "speed_mps": rec["speed_mps"],
-            "liquid_level": lv,
+            "liquid_level": rec["liquid_level"],
             "safe_distance_m": rec["safe_distance_m"],
         },
         "ours": ours,

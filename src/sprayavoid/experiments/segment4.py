@@ -8,8 +8,8 @@ from typing import Any
 
 from . import paper
 from .runner import RunSpec
-from .segment3 import mission_checks
-from .tables import checks_markdown, diff, fmt, md_table, pair
+from .segment3 import mission_checks, mission_row
+from .tables import checks_markdown, fmt, md_table, pair
 
 SEGMENT = 4
 TITLE = "Segment 4: scalability, d_s = 2 m (Fig. 16)"
@@ -48,22 +48,7 @@ def document(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
         lv = rec["liquid_level"]
         ours = {k: rec["metrics"].get(k) for k in OURS_KEYS}
         pap = {"coverage_pct": paper.SEGMENT4_COVERAGE_PCT[lv]}
-        d, dp = diff(ours, pap)
-        rows.append(
-            {
-                "run_id": rec["run_id"],
-                "params": {
-                    "path_gap_m": rec["path_gap_m"],
-                    "speed_mps": rec["speed_mps"],
-                    "liquid_level": lv,
-                    "safe_distance_m": rec["safe_distance_m"],
-                },
-                "ours": ours,
-                "paper": pap,
-                "diff": d,
-                "diff_pct": dp,
-            }
-        )
+        rows.append(mission_row(rec, rec["path_gap_m"], ours, pap))
     return {
         "segment": SEGMENT,
         "title": TITLE,
