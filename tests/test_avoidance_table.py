@@ -120,6 +120,15 @@ SCENARIOS: dict[str, Callable[[], tuple[Case, Case]]] = {
         case("q6", {"touched": (False, True, False, False)}),
         case("q6", {"touched": (False, True, False, False)}, laser={"d2": 0.6}),
     ),
+    # the avoided obstacle 1.6 m behind (d_s + l_DA = 1.5 m) by dead reckoning; 1.4 m behind: not yet
+    "q6_passed_by_dead_reckoning": lambda: (
+        case("q6", {"avoided_forward_m": -1.6}, targets=()),
+        case("q6", {"avoided_forward_m": -1.4}, targets=()),
+    ),
+    "q7_passed_by_dead_reckoning": lambda: (
+        case("q7", {"avoided_forward_m": -1.6}, targets=()),
+        case("q7", {"avoided_forward_m": -1.4}, targets=()),
+    ),
     "q7_s4_passed": lambda: (
         case("q7", {"touched": (False, False, False, True)}),
         case("q7", {"touched": (False, False, False, True)}, laser={"d4": 0.6}),

@@ -144,3 +144,15 @@ def test_dense_log_decimation_loses_no_metric_accuracy(monkeypatch):
     for key in ("y_max_move_cm", "max_z_fall_cm", "avg_z_fall_cm"):
         assert coarse[key] == pytest.approx(fine[key], abs=0.1)
     assert math.isclose(coarse["mission_time_s"], fine["mission_time_s"], abs_tol=1e-9)
+
+
+def test_low_obstacle_the_side_laser_never_sees_ends_the_pass_by_dead_reckoning():
+    # 2.9 m tall: the radar (rays down to −10°) sees it, the lasers in the rotor plane at 3 m do not
+    low = ["obstacles[0].height_m=2.9", "obstacles[0].diameter_m=0.6", "time_limit_s=60.0"]
+    out = run_scenario(load_scenario(DEMO, overrides=low))
+    assert out.summary["status"] == "completed"
+    assert any(tr["name"] == "q6_passed_by_dead_reckoning" for tr in out.summary["transitions"])
+    # the paper's machine alone waits in q6 for the side laser forever
+    strict = run_scenario(load_scenario(DEMO, overrides=[*low, "avoidance.safety_layer=false"]))
+    assert strict.summary["status"] == "timeout"
+    assert strict.result.ticks["state"][-1] == "q6"

@@ -273,6 +273,11 @@ def step(memory: Memory, perception: Perception, config: AvoidanceConfig) -> tup
         obs.assoc = assoc
         if assoc is None:
             obs.avoided_lost = True
+            # not seen: dead-reckon its forward distance with the vehicle's own speed along the leg
+            # (the lateral reading is kept as the paper's d_b)
+            va = perception.speed_along_mps
+            if _isfinite(va) and dt > 0.0:
+                av_fwd -= va * dt
         else:
             av_lat = assoc.lateral_m
             av_fwd = assoc.forward_m

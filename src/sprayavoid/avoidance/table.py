@@ -275,6 +275,14 @@ def s2_passed(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
     return mem.touched[1] and obs.at_max[1]
 
 
+def passed_by_dead_reckoning(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
+    """[safety] the avoided obstacle is d_s + l_DA behind by dead reckoning and the side laser never saw it pass"""
+    # Beyond the paper: an obstacle lower than the flight altitude, or beyond the laser's range,
+    # never touches S2/S4 and q6/q7 would fly on forever. Once the obstacle's forward distance,
+    # dead-reckoned from the last radar reading, is well behind the vehicle, the pass is over.
+    return cfg.safety_layer and mem.avoided_forward_m < -(cfg.safe_distance_m + cfg.arm_length_m)
+
+
 def s4_passed(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
     """S4 touched and d4 = max"""
     return mem.touched[3] and obs.at_max[3]
@@ -451,9 +459,15 @@ def _build() -> tuple[Transition, ...]:
         T("q5_t_tr_from_left", "q5", t_tr_elapsed_went_left, "q7", "forward"),
     ]
     rows += _safety_rows("q6", True)
-    rows += [T("q6_s2_passed", "q6", s2_passed, "q8", "forward")]
+    rows += [
+        T("q6_s2_passed", "q6", s2_passed, "q8", "forward"),
+        T("q6_passed_by_dead_reckoning", "q6", passed_by_dead_reckoning, "q8", "forward", layer="safety"),
+    ]
     rows += _safety_rows("q7", True)
-    rows += [T("q7_s4_passed", "q7", s4_passed, "q8", "forward")]
+    rows += [
+        T("q7_s4_passed", "q7", s4_passed, "q8", "forward"),
+        T("q7_passed_by_dead_reckoning", "q7", passed_by_dead_reckoning, "q8", "forward", layer="safety"),
+    ]
     rows += _safety_rows("q8", True)
     rows += [
         T("q8_t_tr_return_left", "q8", t_tr_elapsed_line_left, "q9", "left"),
