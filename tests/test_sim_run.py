@@ -156,3 +156,41 @@ def test_low_obstacle_the_side_laser_never_sees_ends_the_pass_by_dead_reckoning(
     strict = run_scenario(load_scenario(DEMO, overrides=[*low, "avoidance.safety_layer=false"]))
     assert strict.summary["status"] == "timeout"
     assert strict.result.ticks["state"][-1] == "q6"
+
+
+def test_tank_drain_empties_the_tank_while_spraying():
+    sets = ["sim.tank_drain=true", "sim.application_rate_l_per_ha=200.0"]
+    out = run_scenario(load_scenario(shipped_scenario_path("paper/segment3_gap4"), liquid=0.5, overrides=sets))
+    assert out.summary["status"] == "completed"
+    level = out.result.ticks["liquid_level"]
+    assert level[0] == pytest.approx(0.5)
+    assert np.all(np.diff(level) <= 1e-12)  # never refills
+    # 200 L/ha on a 4 m swath = 0.08 kg per metre sprayed; ≈ 180 m sprayed of a 32 kg tank
+    assert 0.5 - level[-1] == pytest.approx(0.08 * 180.0 / 32.0, rel=0.1)
+
+
+def test_wind_needs_drag(tmp_path, vehicle_text):
+    from sprayavoid.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="drag") as exc:
+        run_scenario(load_scenario(DEMO, overrides=["sim.wind_mps=[0.0, 3.0, 0.0]"]))
+    assert exc.value.field == "sim.wind_mps"
+    # with drag coefficients the side wind pushes the vehicle off the line and it holds on
+    draggy = vehicle_text + "\n[drag]\nlinear_ns_per_m = [2.0, 2.0, 2.0]\n"
+    (tmp_path / "v.toml").write_text(draggy)
+    from sprayavoid.sysid.profile import default_profile_path
+    from sprayavoid.vehicle.params import default_vehicle, load_vehicle
+
+    own = load_vehicle(tmp_path / "v.toml").dynamics_hash()
+    (tmp_path / "p.toml").write_text(default_profile_path().read_text().replace(default_vehicle().dynamics_hash(), own))
+    sc_text = DEMO.read_text().replace('name = "demo"', 'name = "demo"\nvehicle = "v.toml"\nprofile = "p.toml"')
+    (tmp_path / "s.toml").write_text(sc_text)
+    calm = run_scenario(load_scenario(tmp_path / "s.toml", overrides=["sim.drag=true"]))
+    windy = run_scenario(load_scenario(tmp_path / "s.toml", overrides=["sim.drag=true", "sim.wind_mps=[0.0, 3.0, 0.0]"]))
+    assert calm.summary["status"] == windy.summary["status"] == "completed"
+    # a 6 N side force on 23 kg: tracked by the cross-track loop, but visibly
+    def off_line(out):  # largest |y| before the avoidance (t < 9 s)
+        d = out.result.dense
+        return np.abs(d[d[:, 0] < 9.0, 2]).max()
+
+    assert off_line(windy) > off_line(calm) + 0.005

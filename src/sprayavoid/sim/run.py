@@ -40,8 +40,20 @@ class RunOutcome:
 
 
 def flight_vehicle(scenario: Scenario) -> Vehicle:
-    """The scenario's vehicle with the body drag switched off unless ``[sim] drag = true``."""
+    """The scenario's vehicle with the body drag switched off unless ``[sim] drag = true``.
+
+    Wind acts only through drag, so a wind without drag would be silently ignored: that is an
+    error naming ``sim.wind_mps``.
+    """
     v = scenario.vehicle
+    has_drag = scenario.sim.drag and any(c > 0.0 for c in (*v.drag.linear_ns_per_m, *v.drag.quadratic_ns2_per_m2))
+    if any(w != 0.0 for w in scenario.sim.wind_mps) and not has_drag:
+        raise ConfigError(
+            "wind acts on the vehicle only through body drag: set `sim.drag = true` and give non-zero "
+            "`[drag]` coefficients in the vehicle file (the paper's vehicle has none)",
+            file=scenario.file,
+            field="sim.wind_mps",
+        )
     if scenario.sim.drag:
         return v
     return v.model_copy(update={"drag": v.drag.model_copy(update={"linear_ns_per_m": (0.0, 0.0, 0.0),
