@@ -8,6 +8,7 @@ from .. import __version__
 from .avoidance import avoidance_group
 from .reproduce import reproduce_command
 from .run import demo, run
+from .sweep import sweep
 from .sysid import sysid_command
 from .vehicle import vehicle_group
 
@@ -23,6 +24,7 @@ cli.add_command(sysid_command)
 cli.add_command(avoidance_group)
 cli.add_command(run)
 cli.add_command(demo)
+cli.add_command(sweep)
 cli.add_command(reproduce_command)
 
 

@@ -77,6 +77,7 @@ class RunSpec:
     save_ticks: bool = True
     save_coverage: bool = False
     cost: float = 1.0
+    folder: str = ""  # the runs' sub-folder (default ``segment<N>``)
 
     def key(self) -> str:
         """Fingerprint of everything that determines the run's result (for ``resume``)."""
@@ -93,7 +94,7 @@ class RunSpec:
         return p if p.suffix == ".toml" and p.is_file() else shipped_scenario_path(self.scenario)
 
     def run_dir(self, out_dir: Path) -> Path:
-        return Path(out_dir) / "runs" / f"segment{self.segment}" / self.run_id
+        return Path(out_dir) / "runs" / (self.folder or f"segment{self.segment}") / self.run_id
 
 
 # --- one run -------------------------------------------------------------------------------

@@ -1,0 +1,41 @@
+"""``sprayavoid sweep``: fly one scenario over a grid of parameters, on all cores, resumable."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import click
+
+from ..experiments.sweep import run_sweep
+from .common import print_table, user_errors
+
+
+@click.command("sweep")
+@click.argument("sweep_file", type=click.Path(dir_okay=False, path_type=Path))
+@click.option("--out", "out", type=click.Path(file_okay=False, path_type=Path), required=True, help="output folder")
+@click.option("--workers", type=int, default=None, help="processes (default: all cores)")
+@click.option("--fresh", is_flag=True, help="redo every run (default: reuse finished runs with the same inputs)")
+@click.option("--quiet", is_flag=True)
+@user_errors
+def sweep(sweep_file: Path, out: Path, workers: int | None, fresh: bool, quiet: bool) -> None:
+    """Fly the scenario of SWEEP_FILE at every grid point; write results.parquet/.csv and sweep.json to --out."""
+
+    def progress(done: int, total: int, spec) -> None:
+        if not quiet and sys.stderr.isatty():
+            click.echo(f"\r  {done}/{total} runs", nl=False, err=True)
+
+    s = run_sweep(sweep_file, out, workers=workers, fresh=fresh, progress=progress)
+    if not quiet:
+        if sys.stderr.isatty():
+            click.echo("", err=True)
+        print_table(
+            [
+                ("runs", str(s["runs"])),
+                ("status", ", ".join(f"{k} {v}" for k, v in sorted(s["status_counts"].items()))),
+                ("collisions", str(s["collisions"])),
+                ("simulated / wall", f"{s['sim_seconds']:.0f} s / {s['wall_seconds']:.1f} s"),
+                ("results", s["results"]),
+            ],
+            title=f"sweep {s['name']}",
+        )

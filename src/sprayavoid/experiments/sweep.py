@@ -1,0 +1,157 @@
+"""Parameter sweeps: one scenario flown over a grid of overrides (and seeds), on all cores,
+resumable, with one results table.
+
+A sweep file (TOML, validated on load)::
+
+    scenario = "scenarios/paper/segment3_gap3.toml"   # relative to this file, or a shipped name
+    name = "gap3-levels-speeds"                       # optional
+    repeats = 2                                       # runs per grid point, seeds seed … seed+repeats−1
+    seed = 0
+    save_ticks = false                                # keep each run's tick log
+
+    [grid]                                            # cartesian product; keys as for `run --set`
+    liquid_level = [0.1, 0.5, 1.0]
+    "mission.speed_mps" = [2.5, 3.5]
+    "avoidance.safe_distance_multiplier" = [2.0, 3.0]
+
+Every grid point is validated as a scenario before anything runs, so a bad key or value is one
+clear message naming the sweep file and the grid key. Results: ``DIR/results.parquet`` (and
+``results.csv``), one row per run with the grid values, the seed and the summary metrics;
+``DIR/sweep.json`` with the counts per status. Finished runs are reused when the sweep is run
+again into the same folder with the same inputs (SPEC §11: an interrupted sweep resumes).
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import time
+from collections import Counter
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from pydantic import Field, field_validator
+
+from ..config import StrictModel, load_model
+from ..errors import ConfigError
+from ..metrics.summary import SUMMARY_KEYS
+from ..mission.scenario import load_scenario, shipped_scenario_path
+from ..sim.outputs import write_json, write_table
+from .runner import RunSpec, run_all
+
+MAX_RUNS = 100_000
+SWEEP_FOLDER = "sweep"
+
+
+class SweepFile(StrictModel):
+    """A sweep file (see the module docstring)."""
+
+    scenario: str = Field(min_length=1, description="scenario file (relative to the sweep file) or shipped name")
+    name: str = Field("", max_length=200)
+    repeats: int = Field(1, ge=1, le=10_000, description="runs per grid point (seeds seed … seed + repeats − 1)")
+    seed: int = Field(0, ge=0, le=2**62)
+    save_ticks: bool = False
+    grid: dict[str, list[Any]] = Field(default_factory=dict, description="dotted scenario key → values")
+
+    @field_validator("grid")
+    @classmethod
+    def _grid(cls, grid: dict[str, list[Any]]) -> dict[str, list[Any]]:
+        for key, values in grid.items():
+            if key in ("seed",):
+                raise ValueError("'seed' is set by `seed` and `repeats`, not by the grid")
+            if len(values) == 0:
+                raise ValueError(f"grid key '{key}' needs at least one value")
+        return grid
+
+
+def _toml_literal(v: Any) -> str:
+    """A value as a TOML literal for a ``--set`` override."""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return json.dumps(v)
+    if isinstance(v, list | tuple):
+        return "[" + ", ".join(_toml_literal(x) for x in v) + "]"
+    if isinstance(v, float):
+        return repr(v)
+    return str(v)
+
+
+def _scenario_path(sweep_file: Path, scenario: str) -> Path:
+    p = (sweep_file.parent / scenario).resolve()
+    if p.is_file():
+        return p
+    try:
+        return shipped_scenario_path(scenario)
+    except ConfigError:
+        raise ConfigError(f"scenario file not found: {p} (nor a shipped scenario of that name)", file=sweep_file,
+                          field="scenario") from None
+
+
+def plan(sweep_file: str | Path) -> tuple[SweepFile, list[RunSpec], list[dict[str, Any]]]:
+    """Validate a sweep file and every scenario it makes; the run specs and their grid values."""
+    path = Path(sweep_file)
+    sweep = load_model(SweepFile, path)
+    scen = _scenario_path(path, sweep.scenario)
+    keys = list(sweep.grid)
+    combos = list(itertools.product(*(sweep.grid[k] for k in keys))) if keys else [()]
+    n = len(combos) * sweep.repeats
+    if n > MAX_RUNS:
+        raise ConfigError(f"{n} runs: allowed at most {MAX_RUNS}", file=path, field="grid")
+    specs: list[RunSpec] = []
+    values: list[dict[str, Any]] = []
+    for i, combo in enumerate(combos):
+        base = [f"{k}={_toml_literal(v)}" for k, v in zip(keys, combo, strict=True)]
+        try:  # the grid point must be a valid scenario (checked once, before any run)
+            sc = load_scenario(scen, overrides=base)
+        except ConfigError as exc:
+            raise ConfigError(f"grid point {dict(zip(keys, combo, strict=True))}: {exc.format()}", file=path,
+                              field=f"grid.{exc.field}" if exc.field else "grid") from None
+        for r in range(sweep.repeats):
+            seed = sweep.seed + r
+            specs.append(RunSpec(
+                segment=0, run_id=f"run{i:05d}-s{seed}", scenario=str(scen), liquid_level=sc.liquid_level,
+                overrides=(*base, f"seed={seed}"), save_ticks=sweep.save_ticks, folder=SWEEP_FOLDER,
+                cost=sc.mission().ideal_length_m / sc.mission().speed_mps,
+            ))
+            values.append({**dict(zip(keys, combo, strict=True)), "seed": seed})
+    return sweep, specs, values
+
+
+def run_sweep(
+    sweep_file: str | Path,
+    out_dir: str | Path,
+    workers: int | None = None,
+    fresh: bool = False,
+    progress: Callable[[int, int, RunSpec], None] | None = None,
+) -> dict[str, Any]:
+    """Run (or resume) a sweep; write ``results.parquet``/``.csv`` and ``sweep.json``; return the summary."""
+    out = Path(out_dir)
+    sweep, specs, values = plan(sweep_file)
+    t0 = time.perf_counter()
+    records = run_all(specs, out, workers=workers, resume=not fresh, progress=progress)
+    wall = time.perf_counter() - t0
+    rows: dict[str, list[Any]] = {"run_id": [r["run_id"] for r in records]}
+    for key in values[0]:
+        col = [v[key] for v in values]
+        rows[key] = [json.dumps(c) if isinstance(c, list | dict) else c for c in col]
+    for key in ("status", "reason", *SUMMARY_KEYS, "sim_time_s", "wall_time_s"):
+        col = [r["metrics"].get(key) for r in records]
+        if key == "avoidance_sides":
+            col = [",".join(c or []) for c in col]
+        rows[key] = [np.nan if c is None else c for c in col]
+    write_table(out / "results.parquet", {k: np.asarray(v) for k, v in rows.items()}, csv=True)
+    summary = {
+        "sweep_file": str(Path(sweep_file)),
+        "name": sweep.name or Path(sweep_file).stem,
+        "runs": len(records),
+        "status_counts": dict(Counter(r["metrics"]["status"] for r in records)),
+        "collisions": int(sum((r["metrics"].get("collisions") or 0) for r in records)),
+        "wall_seconds": wall,
+        "sim_seconds": float(sum(r["metrics"].get("sim_time_s") or 0.0 for r in records)),
+        "results": str(out / "results.parquet"),
+    }
+    write_json(out / "sweep.json", summary)
+    return summary
