@@ -4,8 +4,8 @@ Loop order inside one physics step of ``dt`` (STYLE: the loop order is written d
 
 1. navigation estimate from the state (ideal RTK-GNSS/INS: the drone centre's position and
    velocity, attitude and body rates) — the controller sees only this;
-2. guidance (or the avoidance machine's held velocity command) → velocity, altitude and
-   heading references;
+2. every ``GUIDANCE_EVERY`` steps (500 Hz): guidance (or the avoidance machine's held velocity
+   command) → velocity, altitude and heading references, held in between;
 3. the control cascade → rotor thrust commands;
 4. RK4 step of the plant with those commands held;
 5. ground contact and divergence checks; log a row every ``log_every`` steps.
@@ -33,6 +33,9 @@ LOG_COLUMNS = (
 N_LOG = len(LOG_COLUMNS)
 N_NAV = 13
 
+#: mission guidance (references, speed profile, leg completion) runs every this many physics
+#: steps (500 Hz); the cascade, the mixer and the physics run every step (1 kHz)
+GUIDANCE_EVERY = 2
 CRASH_SPEED_MPS = 1.0  # touching the ground faster than this is a crash
 MAX_TILT_RAD = math.radians(80.0)  # beyond this the attitude has run away
 
@@ -84,10 +87,16 @@ def fly(x, plant, model, mixer, gains, ctrl_mem, wp, legs, gp, gs, mode, cmd, t0
     n_log = log.shape[0]
     last_yaw = math.nan
     cos_yaw, sin_yaw = 1.0, 0.0
+    dt_g = GUIDANCE_EVERY * dt
+    vx_ref = vy_ref = ax_ff = ay_ff = z_ref = yaw_ref = 0.0
     for i in range(n_steps):
         t = t0 + i * dt
         navigation(x, comz, nav)
-        vx_ref, vy_ref, ax_ff, ay_ff, z_ref, yaw_ref, event = guidance_step(t, nav, wp, legs, gp, gs, mode, cmd, g, tan_tilt, dt)
+        event = 0
+        if i == 0 or (step0 + i) % GUIDANCE_EVERY == 0:  # guidance at 1 kHz / GUIDANCE_EVERY
+            vx_ref, vy_ref, ax_ff, ay_ff, z_ref, yaw_ref, event = guidance_step(
+                t, nav, wp, legs, gp, gs, mode, cmd, g, tan_tilt, dt_g
+            )
         if yaw_ref != last_yaw:  # the heading changes rarely: no trigonometry per step
             last_yaw = yaw_ref
             cos_yaw, sin_yaw = math.cos(yaw_ref), math.sin(yaw_ref)
