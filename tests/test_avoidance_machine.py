@@ -465,3 +465,21 @@ def test_edge_trigger_does_not_wait_for_the_braking_gate():
     assert step(mem, perception(0.1, (tg_at(lat, fwd),), speed=2.5), CFG)[1].state in ("q3", "q4")
     # straight ahead within d_S1 but still fast: keep braking
     assert step(mem, perception(0.1, (tg_at(0.0, 2.0),), speed=2.5), CFG)[1].state == "q1"
+
+
+@pytest.mark.parametrize(("state", "touched"), [("q6", (False, True, False, False)), ("q7", (False, False, False, True))])
+def test_a_side_laser_echo_does_not_end_the_pass_while_the_obstacle_is_ahead(state, touched):
+    # the side laser was touched (e.g. a false echo) and reads max again, but the radar still has the
+    # avoided obstacle 1.5 m ahead: the safety layer keeps passing; the strict paper machine ends the pass
+    right = state == "q6"
+    mem = avoiding_memory(state, last_t_s=0.0, touched=touched, right=right, avoided_forward_m=1.5,
+                          avoided_lateral_m=0.9 if right else -0.9)
+    target = (tg_at(0.9 if right else -0.9, 1.5),)
+    assert step(mem, perception(0.1, target), CFG)[1].state == state
+    assert step(mem, perception(0.1, target), cfg_with(safety_layer=False))[1].state == "q8"
+    beside = replace_mem(mem, avoided_forward_m=0.0)
+    assert step(beside, perception(0.1, (tg_at(0.9 if right else -0.9, 0.0),)), CFG)[1].state == "q8"
+
+
+def replace_mem(mem, **kw):
+    return dataclasses.replace(mem, **kw)

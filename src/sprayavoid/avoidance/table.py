@@ -270,9 +270,21 @@ def t_tr_elapsed_went_left(mem: Memory, obs: Observation, cfg: AvoidanceConfig) 
     return mem.state_time_s >= mem.t_tr_s and not mem.right
 
 
+PASS_AHEAD_M = 0.5  # [safety] the avoided obstacle's nearest return may be at most this far ahead of the radar
+
+
+def _not_ahead(mem: Memory, cfg: AvoidanceConfig) -> bool:
+    """[safety] The avoided obstacle is beside or behind the vehicle (radar reading, dead-reckoned).
+
+    Beyond the paper: a single spurious side-laser return (a false echo, spray drift) would
+    otherwise end the pass while the obstacle is still ahead, and the return would cut into it.
+    """
+    return not cfg.safety_layer or mem.avoided_forward_m <= PASS_AHEAD_M
+
+
 def s2_passed(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
-    """S2 touched and d2 = max"""
-    return mem.touched[1] and obs.at_max[1]
+    """S2 touched and d2 = max [and the obstacle is not ahead any more]"""
+    return mem.touched[1] and obs.at_max[1] and _not_ahead(mem, cfg)
 
 
 def passed_by_dead_reckoning(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
@@ -284,8 +296,8 @@ def passed_by_dead_reckoning(mem: Memory, obs: Observation, cfg: AvoidanceConfig
 
 
 def s4_passed(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
-    """S4 touched and d4 = max"""
-    return mem.touched[3] and obs.at_max[3]
+    """S4 touched and d4 = max [and the obstacle is not ahead any more]"""
+    return mem.touched[3] and obs.at_max[3] and _not_ahead(mem, cfg)
 
 
 def _line_is_left(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
@@ -396,6 +408,14 @@ def _go(mem: Memory, obs: Observation, right: bool) -> Memory:
     return replace(mem, right=right, safety_stop=False, touched=touched)
 
 
+def start_pass(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> Memory:
+    """The side lasers S2/S4 watch the obstacle from now on (what they saw while sidestepping was not the pass)."""
+    # A side laser touched during the sidestep (the obstacle's flank seen from behind the arm)
+    # and clear again when q6/q7 starts would end the pass at once, beside a deep obstacle.
+    t = mem.touched
+    return replace(mem, touched=(t[0], obs.hit[1], t[2], obs.hit[3]))
+
+
 def go_right(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> Memory:
     """Remember the side: right (q3); after a safety stop, touched flags restart."""
     return _go(mem, obs, True)
@@ -455,8 +475,8 @@ def _build() -> tuple[Transition, ...]:
     ]
     rows += _safety_rows("q5", True)
     rows += [
-        T("q5_t_tr_from_right", "q5", t_tr_elapsed_went_right, "q6", "forward"),
-        T("q5_t_tr_from_left", "q5", t_tr_elapsed_went_left, "q7", "forward"),
+        T("q5_t_tr_from_right", "q5", t_tr_elapsed_went_right, "q6", "forward", start_pass),
+        T("q5_t_tr_from_left", "q5", t_tr_elapsed_went_left, "q7", "forward", start_pass),
     ]
     rows += _safety_rows("q6", True)
     rows += [
