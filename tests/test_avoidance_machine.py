@@ -218,15 +218,34 @@ def test_v_a_frozen_at_q1_entry_and_refrozen_next_avoidance():
 
 
 def test_touched_flags_accumulate_during_the_avoidance_and_reset_in_q0():
+    paper = cfg_with(safety_layer=False)  # the paper's rule: one reading below max touches
     mem = initial_memory()
-    mem, _ = step(mem, perception(0.0, (), lasers(0.0, d2=1.0)), CFG)
+    mem, _ = step(mem, perception(0.0, (), lasers(0.0, d2=1.0)), paper)
     assert mem.touched == (False,) * 4  # q0: nothing is tracked
-    mem, _ = step(mem, perception(0.1, (tg_at(0.0, 2.5),), lasers(0.1, d4=1.0)), CFG)
+    mem, _ = step(mem, perception(0.1, (tg_at(0.0, 2.5),), lasers(0.1, d4=1.0)), paper)
     assert mem.state == "q1" and mem.touched == (False, False, False, True)
-    mem, _ = step(mem, perception(0.2, (tg_at(0.0, 2.4),), lasers(0.2, d1=2.0)), CFG)
+    mem, _ = step(mem, perception(0.2, (tg_at(0.0, 2.4),), lasers(0.2, d1=2.0)), paper)
     assert mem.touched == (True, False, False, True)
-    mem, dec = step(mem, perception(0.3, ()), CFG)  # no threat any more → q0
+    mem, dec = step(mem, perception(0.3, ()), paper)  # no threat any more → q0
     assert dec.state == "q0" and mem.touched == (False,) * 4
+
+
+def test_safety_layer_needs_two_readings_for_a_laser_return():
+    mem = initial_memory()
+    mem, _ = step(mem, perception(0.1, (tg_at(0.0, 2.5),), lasers(0.1, d4=1.0)), CFG)
+    assert mem.state == "q1" and mem.touched == (False,) * 4  # one echo: not touched
+    mem, _ = step(mem, perception(0.2, (tg_at(0.0, 2.45),), lasers(0.2, d1=2.0)), CFG)
+    assert mem.touched == (False,) * 4  # S4 gone, S1 new: still nothing confirmed
+    mem, _ = step(mem, perception(0.3, (tg_at(0.0, 2.4),), lasers(0.3, d1=1.9)), CFG)
+    assert mem.touched == (True, False, False, False)  # S1 on two readings
+
+
+def test_a_single_front_laser_echo_does_not_decide_the_side():
+    # obstacle on the right (d_b < 0) → left; a one-reading echo on S1 would say "d3 ≥ d1 → right"
+    mem = avoiding_memory("q1", last_t_s=0.0, raw_hits=(False,) * 4)
+    p = perception(0.1, (tg_at(-0.3, 2.0),), lasers(0.1, d1=4.6), speed=0.9)
+    assert step(mem, p, CFG)[1].state == "q4"
+    assert step(mem, p, cfg_with(safety_layer=False))[1].state == "q3"
 
 
 def test_touched_flags_ignore_nan_and_negative_readings():

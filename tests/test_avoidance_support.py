@@ -86,6 +86,9 @@ def avoiding_memory(state: str, **kw) -> Memory:
         known_ids=frozenset({1}) if state not in ("q0", "q1") else frozenset(),
         last_t_s=0.0,
         last_data_t_s=0.0,
+        # every laser returned at the previous reading too, so one reading is enough here (the
+        # safety layer's two-reading confirmation is tested on its own)
+        raw_hits=(True, True, True, True),
     )
     base.update(kw)
     return Memory(**base)

@@ -194,3 +194,20 @@ def test_wind_needs_drag(tmp_path, vehicle_text):
         return np.abs(d[d[:, 0] < 9.0, 2]).max()
 
     assert off_line(windy) > off_line(calm) + 0.005
+
+
+NOISY = [
+    "sensor_noise.radar_range_sigma_m=0.05", "sensor_noise.radar_azimuth_sigma_deg=0.5",
+    "sensor_noise.laser_range_sigma_m=0.02", "sensor_noise.dropout_prob=0.05", "sensor_noise.false_return_prob=0.02",
+    "sensor_noise.stuck_prob=0.01", "sensor_noise.stuck_duration_s=0.3",
+]
+
+
+@pytest.mark.parametrize(("gap", "seed"), [(4, 2), (3, 0), (2, 1), (2, 3)])
+def test_spray_missions_with_sensor_noise_and_faults_do_not_collide(gap, seed):
+    # these seeds collided before the safety layer confirmed laser returns on two readings
+    sc = load_scenario(shipped_scenario_path(f"paper/segment3_gap{gap}"), overrides=[*NOISY, f"seed={seed}"], liquid=0.25)
+    s = run_scenario(sc).summary
+    assert s["status"] == "completed"
+    assert s["collisions"] == 0
+    assert s["min_clearance_m"] > 0.5

@@ -73,6 +73,8 @@ class Memory:
     hover: the last decision commanded a hover (timers of the manoeuvre do not advance)
     last_t_s: time of the last step, s (None before the first)
     last_data_t_s: time of the last radar or laser data, s
+    raw_hits: S1..S4 returned less than max at the last step (unconfirmed; see the safety layer's
+        laser confirmation in :func:`step`)
     """
 
     state: str = "q0"
@@ -91,6 +93,7 @@ class Memory:
     hover: bool = False
     last_t_s: float | None = None
     last_data_t_s: float | None = None
+    raw_hits: tuple[bool, bool, bool, bool] = _NO_HITS
 
     @property
     def lateral_timer_s(self) -> float:
@@ -222,6 +225,16 @@ def step(memory: Memory, perception: Perception, config: AvoidanceConfig) -> tup
         obs.d = tuple(d)
         if any_data and _isfinite(lasers.t_s) and (data_t is None or lasers.t_s > data_t):
             data_t = lasers.t_s
+    raw_hits = obs.hit
+    if cfg.safety_layer and (raw_hits[0] or raw_hits[1] or raw_hits[2] or raw_hits[3]):
+        # Beyond the paper: a laser return counts only when it is confirmed by the previous
+        # reading too, so one spurious echo (spray, dust, a false return) can neither decide the
+        # side in q2 nor mark a laser as touched. A real obstacle in a laser's beam gives returns
+        # on consecutive readings.
+        p = mem.raw_hits
+        ok = (raw_hits[0] and p[0], raw_hits[1] and p[1], raw_hits[2] and p[2], raw_hits[3] and p[3])
+        obs.hit = ok
+        obs.d = tuple(obs.d[i] if ok[i] else _INF for i in range(4))
     if data_t is None and _isfinite(t):
         data_t = t  # start the sensor-loss clock at the first tick
     obs.data_lost = data_t is not None and _isfinite(t) and (t - data_t) > cfg.sensor_loss_timeout_s
@@ -286,7 +299,7 @@ def step(memory: Memory, perception: Perception, config: AvoidanceConfig) -> tup
 
     mem = Memory(
         state, mem.right, offset, state_time, touched, v_a, mem.t_tr_s, mem.avoided, mem.avoided_id,
-        av_lat, av_fwd, mem.known_ids, mem.safety_stop, hovering, new_last_t, data_t,
+        av_lat, av_fwd, mem.known_ids, mem.safety_stop, hovering, new_last_t, data_t, raw_hits,
     )  # fmt: skip
 
     # --- 3. transitions --------------------------------------------------------------------
