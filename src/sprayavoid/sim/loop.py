@@ -28,7 +28,7 @@ import numpy as np
 
 from ..avoidance.config import AvoidanceConfig
 from ..avoidance.machine import initial_memory, step
-from ..control.guidance import MODE_GUIDE, MODE_VELOCITY, PH_ALIGN, PH_TRACK, leg_frame
+from ..control.guidance import LT_AX, LT_AY, LT_PSI, LT_UX, LT_UY, MODE_GUIDE, MODE_VELOCITY, PH_ALIGN, PH_TRACK
 from ..messages import LaserFrame, Perception, RadarFrame
 from ..sensors.laser import Lasers
 from ..sensors.radar import Radar
@@ -98,7 +98,6 @@ def simulate(
         dt=1.0 / settings.physics_hz, log_every=settings.log_every,
         max_time_s=settings.time_limit_s + 1.0, hold_s=settings.takeoff_hold_s, wind_mps=settings.wind_mps,
     )
-    wp = flight.waypoints
     radar = Radar(vehicle.sensors.radar)
     lasers = Lasers(vehicle.sensors.lasers, vehicle.frame.arm_length_m, vehicle.arm_angle_rad)
     noise = noise if noise is not None and noise.enabled else None
@@ -126,7 +125,8 @@ def simulate(
         c0 = time.perf_counter()
         # --- 2. sensors at their own rates
         leg = int(flight.gs[1])
-        psi = leg_frame(wp, leg)[6] if leg >= 1 else None
+        lg = flight.legs[leg]  # the leg's geometry, computed once per flight
+        psi = lg[LT_PSI] if leg >= 1 else None
         if t + 1e-9 >= next_radar:
             radar_frame = radar.scan(world, nav[:3], R, t, rng=rng, noise=noise, heading_yaw_rad=psi)
             next_radar += radar_dt
@@ -138,8 +138,8 @@ def simulate(
         phase = int(flight.gs[0])
         cmd_f = cmd_l = float("nan")
         if leg >= 1:
-            _, _, _, ux, uy, _, psi = leg_frame(wp, leg)
-            ax, ay = wp[leg, 0], wp[leg, 1]
+            ux, uy, psi = lg[LT_UX], lg[LT_UY], lg[LT_PSI]
+            ax, ay = lg[LT_AX], lg[LT_AY]
             cross = -(nav[0] - ax) * uy + (nav[1] - ay) * ux
             v_along = nav[3] * ux + nav[4] * uy
             v_lat = -nav[3] * uy + nav[4] * ux
