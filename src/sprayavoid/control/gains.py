@@ -12,10 +12,6 @@ from pydantic import Field
 
 from ..config import StrictModel
 
-#: Version of the control law and guidance code. Part of a vehicle's dynamics identity, so
-#: avoidance profiles identified with an older control law are detected as stale.
-CONTROL_LAW_VERSION = "2"
-
 
 class ControlGains(StrictModel):
     """Gains of every stage of the cascade, SI units."""

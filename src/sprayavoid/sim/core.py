@@ -73,7 +73,7 @@ def navigation(x, comz, nav):
 
 @njit(cache=True)
 def fly(x, plant, model, mixer, gains, ctrl_mem, wp, legs, gp, gs, mode, cmd, t0, n_steps, dt,
-        log, log_row, log_every, step0, work, nav, u):
+        log, log_row, log_every, step0, nav, u):
     """Run up to ``n_steps`` physics steps from time ``t0``.
 
     Returns ``(rc, steps_done, log_row)``; ``rc`` is ``RC_OK`` when all steps ran, ``RC_EVENT``
@@ -101,7 +101,7 @@ def fly(x, plant, model, mixer, gains, ctrl_mem, wp, legs, gp, gs, mode, cmd, t0
             last_yaw = yaw_ref
             cos_yaw, sin_yaw = math.cos(yaw_ref), math.sin(yaw_ref)
         control_step(nav, vx_ref, vy_ref, ax_ff, ay_ff, z_ref, cos_yaw, sin_yaw, model, mixer, ctrl_mem, gains, dt, u)
-        rk4_step(x, u, plant, dt, work)
+        rk4_step(x, u, plant, dt)
         # ground contact: the centre cannot go below z = 0
         zc = x[2] - comz * (1.0 - 2.0 * (x[7] * x[7] + x[8] * x[8]))
         if zc < 0.0:

@@ -14,7 +14,7 @@ import numpy as np
 
 from ..control.cascade import N_CTRL_STATE, controller_model
 from ..control.guidance import MODE_GUIDE, PH_TRACK, guidance_params, leg_table, new_guidance_state
-from ..vehicle.dynamics import hover_state, new_work, plant_params
+from ..vehicle.dynamics import hover_state, plant_params
 from ..vehicle.params import Vehicle
 from ..vehicle.rotors import mixer_matrix
 from .core import LOG_COLUMNS, N_LOG, N_NAV, RC_DONE, RC_EVENT, RC_OK, fly, navigation
@@ -68,7 +68,6 @@ class Flight:
         self.mode = MODE_GUIDE
         self.log = np.full((int(self.max_time_s / (self.dt * self.log_every)) + 2, N_LOG), np.nan)
         self.log_row = 0
-        self._work = new_work()
         self._nav = np.zeros(N_NAV)
         self._u = np.zeros(4)
 
@@ -109,7 +108,7 @@ class Flight:
             rc, done, self.log_row = fly(
                 self.x, self.plant, self.model, self.mixer, self.gains, self.ctrl_mem, self.waypoints, self.legs,
                 self.gp, self.gs, self.mode, self.cmd, self.t, remaining, self.dt,
-                self.log, self.log_row, self.log_every, self.step, self._work, self._nav, self._u,
+                self.log, self.log_row, self.log_every, self.step, self._nav, self._u,
             )
             self.step += done
             self.t = self.step * self.dt

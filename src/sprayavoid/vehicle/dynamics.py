@@ -170,11 +170,11 @@ def _axpy(s, h, k):
 
 
 @njit(cache=True, inline="always")
-def rk4_step(x, u, p, dt, work=None):
+def rk4_step(x, u, p, dt):
     """Advance ``x`` in place by one classical RK4 step of ``dt`` s, rotor commands ``u`` held.
 
     The state lives in registers as a tuple during the step, so nothing is allocated. The
-    quaternion is renormalised afterwards. ``work`` is accepted for API compatibility and unused.
+    quaternion is renormalised afterwards.
     """
     umax = p[P_UMAX]
     u0, u1, u2, u3 = _clip(u[0], umax), _clip(u[1], umax), _clip(u[2], umax), _clip(u[3], umax)
@@ -194,8 +194,3 @@ def rk4_step(x, u, p, dt, work=None):
     qn = math.sqrt(x[6] * x[6] + x[7] * x[7] + x[8] * x[8] + x[9] * x[9])
     for i in range(6, 10):
         x[i] /= qn
-
-
-def new_work() -> np.ndarray:
-    """Scratch space for :func:`rk4_step`."""
-    return np.zeros((5, N_STATE))

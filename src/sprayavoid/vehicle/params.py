@@ -15,7 +15,7 @@ from pathlib import Path
 from pydantic import Field, model_validator
 
 from ..config import StrictModel, load_model
-from ..control.gains import CONTROL_LAW_VERSION, ControlGains
+from ..control.gains import ControlGains
 from ..errors import ConfigError
 from ..sensors.config import SensorsConfig
 
@@ -118,11 +118,10 @@ class Vehicle(StrictModel):
         """Identity of everything that affects the vehicle's dynamics and control.
 
         Used by avoidance profiles to detect that they are stale (SPEC §7). The name and the
-        sensors do not change the drift, so they are excluded; the version of the control law
-        code is included.
+        sensors do not change the drift, so they are excluded. Changes to the loop's *code* are
+        detected separately by the profile's loop hash (:func:`sprayavoid.sysid.profile.loop_code_hash`).
         """
         payload = self.model_dump(include={"gravity_mps2", "frame", "rotors", "tank", "limits", "drag", "control"})
-        payload["control_law_version"] = CONTROL_LAW_VERSION
         blob = json.dumps(payload, sort_keys=True, separators=(",", ":")).encode()
         return hashlib.sha256(blob).hexdigest()[:16]
 
