@@ -6,6 +6,7 @@ import click
 
 from .. import __version__
 from .avoidance import avoidance_group
+from .fields import fields_group
 from .reproduce import reproduce_command
 from .run import demo, run
 from .sweep import sweep
@@ -26,6 +27,7 @@ cli.add_command(run)
 cli.add_command(demo)
 cli.add_command(sweep)
 cli.add_command(reproduce_command)
+cli.add_command(fields_group)
 
 
 def main() -> None:
