@@ -80,3 +80,107 @@ def test_bad_sweep_files(tmp_path, text, fragments):
         assert f in msg, msg
     r = CliRunner().invoke(cli, ["sweep", str(p), "--out", str(tmp_path / "o")])
     assert r.exit_code == 2 and "Traceback" not in r.output
+
+
+# --- obstacles in the grid, and sweeps over scenario files -----------------------------------
+OBSTACLE_GRID = """scenario = "demo"
+[grid]
+obstacles = [
+    [{type = "cylinder", name = "thick", center_m = [0.0, 0.0], diameter_m = 0.8, height_m = 6.0}],
+    [{type = "box", center_m = [0.0, 0.0], length_m = 1.0, width_m = 0.5, height_m = 6.0, yaw_deg = 30.0},
+     {type = "cylinder", center_m = [10.0, 0.0], diameter_m = 0.2, height_m = 6.0}],
+    [],
+]
+"""
+
+
+def test_a_grid_of_obstacle_lists_becomes_the_scenarios_obstacles(tmp_path):
+    from sprayavoid.mission.scenario import load_scenario
+
+    sweep, specs, values = plan(write(tmp_path, OBSTACLE_GRID))
+    assert len(specs) == 3
+    flown = [load_scenario(s.scenario_path(), overrides=list(s.overrides)).obstacles for s in specs]
+    assert [len(o) for o in flown] == [1, 2, 0]
+    assert flown[0][0].diameter_m == 0.8 and flown[0][0].name == "thick"
+    assert flown[1][0].type == "box" and flown[1][0].yaw_deg == 30.0 and flown[1][1].center_m == (10.0, 0.0)
+    assert values[1]["obstacles"][1]["diameter_m"] == 0.2
+
+
+def test_a_bad_obstacle_table_in_the_grid_names_the_grid_key(tmp_path):
+    p = write(tmp_path, OBSTACLE_GRID.replace("diameter_m = 0.8", "diameter_m = -0.8"))
+    with pytest.raises(ConfigError) as exc:
+        plan(p)
+    assert exc.value.field == "grid.obstacles[0].diameter_m"
+    assert "greater than 0" in exc.value.format()
+
+
+def test_inline_tables_with_nested_values_round_trip_through_the_override(tmp_path):
+    from sprayavoid.experiments.sweep import _toml_literal
+    from sprayavoid.mission.scenario import apply_overrides
+
+    value = [{"type": "cylinder", "center_m": [1.5, -2.0], "name": 'a "q" b', "odd key": True}]
+    assert apply_overrides({}, [f"obstacles={_toml_literal(value)}"])["obstacles"] == value
+
+
+def _scenario_files(tmp_path, n=3):
+    from sprayavoid.mission.fields import FieldOptions, write_fields
+
+    return write_fields(tmp_path / "fields", n, 4, FieldOptions(size_x_m=12.0, size_y_m=6.0, obstacles=(1, 1),
+                                                                 min_spacing_m=1.0, takeoff_clear_m=2.0, margin_m=0.0))
+
+
+@pytest.mark.parametrize("entry", ['"fields/*.toml"', '"fields"', '"fields/"'])
+def test_scenarios_as_a_pattern_or_a_folder_fly_every_file_at_every_grid_point(tmp_path, entry):
+    files = _scenario_files(tmp_path)
+    p = write(tmp_path, f'scenarios = [{entry}]\nrepeats = 2\n[grid]\nliquid_level = [0.1, 1.0]\n')
+    sweep, specs, values = plan(p)
+    assert len(specs) == 3 * 2 * 2
+    assert sorted({s.scenario for s in specs}) == sorted(str(f.resolve()) for f in files)
+    assert {v["scenario"] for v in values} == {f"fields/{f.name}" for f in files}
+    assert len({s.run_id for s in specs}) == len(specs)
+    assert specs[0].run_id == "fields__field_00000-run00000-s0"
+
+
+def test_scenarios_lists_each_file_once_and_accepts_shipped_names(tmp_path):
+    files = _scenario_files(tmp_path, 2)
+    p = write(tmp_path, 'scenarios = ["fields/*.toml", "fields/field_00001.toml", "demo"]\n')
+    _, specs, values = plan(p)
+    assert [v["scenario"] for v in values][:2] == [f"fields/{f.name}" for f in files]
+    assert len(specs) == 3 and specs[2].scenario.endswith("demo.toml")
+
+
+def test_a_scenarios_sweep_runs_and_has_a_scenario_column(tmp_path):
+    _scenario_files(tmp_path, 2)
+    p = write(tmp_path, 'scenarios = ["fields"]\n')
+    out = tmp_path / "out"
+    s = run_sweep(p, out, workers=1)
+    assert s["runs"] == 2 and s["scenarios"] == 2
+    table = pq.read_table(out / "results.parquet").to_pydict()
+    assert table["scenario"] == ["fields/field_00000.toml", "fields/field_00001.toml"]
+    assert all(st in ("completed", "collision", "timeout", "blocked") for st in table["status"])
+
+
+@pytest.mark.parametrize(
+    ("text", "field", "fragment"),
+    [
+        ('scenarios = ["nothing/*.toml"]\n', "scenarios[0]", "matches no scenario file"),
+        ('scenarios = []\n', "scenarios", "at least one"),
+        ('scenario = "demo"\nscenarios = ["demo"]\n', None, "either scenario"),
+        ("repeats = 1\n", None, "either scenario"),
+        ('scenarios = ["fields"]\n[grid]\nliquid_level = [2.0]\n', "grid.liquid_level", "field_00000.toml"),
+    ],
+)
+def test_bad_scenarios_entries(tmp_path, text, field, fragment):
+    _scenario_files(tmp_path, 1)
+    p = write(tmp_path, text)
+    with pytest.raises(ConfigError) as exc:
+        plan(p)
+    assert exc.value.field == field and fragment in exc.value.format(), exc.value.format()
+
+
+def test_a_bad_file_among_the_scenarios_is_named(tmp_path):
+    files = _scenario_files(tmp_path, 2)
+    files[1].write_text(files[1].read_text().replace("liquid_level = 0.1", "liquid_level = 7.0"))
+    with pytest.raises(ConfigError) as exc:
+        plan(write(tmp_path, 'scenarios = ["fields"]\n'))
+    assert exc.value.field == "scenarios" and "field_00001.toml" in exc.value.format()
