@@ -6,6 +6,7 @@ import click
 
 from .. import __version__
 from .avoidance import avoidance_group
+from .campaign import campaign
 from .fields import fields_group
 from .reproduce import reproduce_command
 from .run import demo, run
@@ -28,6 +29,7 @@ cli.add_command(demo)
 cli.add_command(sweep)
 cli.add_command(reproduce_command)
 cli.add_command(fields_group)
+cli.add_command(campaign)
 
 
 def main() -> None:

@@ -49,6 +49,8 @@ RECORD_VERSION = 1
 #: Summary keys copied into a record (the rest of the summary, e.g. the resolved scenario, is kept
 #: under ``scenario``).
 METRIC_KEYS = ("status", "reason", *SUMMARY_KEYS, "sim_time_s", "wall_time_s", "rtf", "v_a_source")
+#: Summary keys copied into a record only when the summary has them (features that may be off).
+OPTIONAL_METRIC_KEYS = ("shield_interventions",)
 
 
 @dataclass(frozen=True)
@@ -65,6 +67,7 @@ class RunSpec:
     params: the run's parameters as reported in the segment's table (name → JSON value)
     save_ticks: write the tick log (sensor readings, commands, states)
     save_coverage: write the coverage geometry
+    save_trajectory: write the 20 Hz trajectory (large campaigns keep only the records)
     cost: relative run time estimate (longest runs are started first)
     """
 
@@ -76,14 +79,18 @@ class RunSpec:
     params: dict[str, Any] = field(default_factory=dict, hash=False, compare=False)
     save_ticks: bool = True
     save_coverage: bool = False
+    save_trajectory: bool = True
     cost: float = 1.0
     folder: str = ""  # the runs' sub-folder (default ``segment<N>``)
 
     def key(self) -> str:
         """Fingerprint of everything that determines the run's result (for ``resume``)."""
         path = self.scenario_path()
+        fields = asdict(self)
+        if fields["save_trajectory"]:  # the default: keys of runs stored before the option existed stay valid
+            del fields["save_trajectory"]
         text = json.dumps(
-            {**asdict(self), "cost": None, "version": __version__, "record": RECORD_VERSION, "file": path.read_text()},
+            {**fields, "cost": None, "version": __version__, "record": RECORD_VERSION, "file": path.read_text()},
             sort_keys=True,
             default=str,
         )
@@ -144,8 +151,10 @@ def execute(spec: RunSpec, out_dir: Path) -> dict[str, Any]:
     outcome = run_scenario(scenario)
     run_dir = spec.run_dir(out_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
-    files = {"trajectory": "trajectory.parquet"}
-    write_table(run_dir / files["trajectory"], decimated_trajectory(outcome))
+    files: dict[str, str] = {}
+    if spec.save_trajectory:
+        files["trajectory"] = "trajectory.parquet"
+        write_table(run_dir / files["trajectory"], decimated_trajectory(outcome))
     if spec.save_ticks:
         files["ticks"] = "ticks.parquet"
         write_table(run_dir / files["ticks"], outcome.result.ticks)
@@ -164,7 +173,7 @@ def execute(spec: RunSpec, out_dir: Path) -> dict[str, Any]:
         "liquid_level": spec.liquid_level,
         "overrides": list(spec.overrides),
         "params": dict(spec.params),
-        "metrics": {k: s.get(k) for k in METRIC_KEYS},
+        "metrics": {**{k: s.get(k) for k in METRIC_KEYS}, **{k: s[k] for k in OPTIONAL_METRIC_KEYS if k in s}},
         "safe_distance_m": scenario.safe_distance_m,
         "speed_mps": scenario.mission().speed_mps,
         "path_gap_m": scenario.mission().path_gap_m,
