@@ -34,8 +34,19 @@ ISSUE5_KEYS = [
 ]
 
 
-def test_keys_are_the_issue5_keys() -> None:
-    assert list(SUMMARY_KEYS) == ISSUE5_KEYS
+#: keys added by issue 15 (whole-body contact and clearance), after the issue-5 keys
+ISSUE15_KEYS = [
+    "contact_part",
+    "contact_obstacle",
+    "min_body_clearance_m",
+    "min_body_clearance_part",
+    "min_body_clearance_obstacle",
+    "min_clearance_obstacle",
+]
+
+
+def test_keys_are_the_issue5_keys_then_issue15() -> None:
+    assert list(SUMMARY_KEYS) == ISSUE5_KEYS + ISSUE15_KEYS
 
 
 @pytest.mark.parametrize(("gap", "length", "area"), [(4, 175.0, 704.0), (3, 215.0, 645.0), (2, 295.0, 588.0)])

@@ -81,12 +81,14 @@ def test_leg_ends_by_progress_when_avoidance_overshoots_the_waypoint():
 def test_collision_run_stops_with_status_and_keeps_logs():
     out = run_scenario(load_scenario(DEMO, overrides=["avoidance.enabled=false"]))
     assert out.result.status == "collision"
-    assert "arm touched" in out.result.reason
+    # the whole body counts (issue 15): the pole on the flight line passes between the rotor discs
+    # and meets the tank's front face (0.2 m ahead of the centre, below the arms' hub)
+    assert "the tank touched obstacle" in out.result.reason
     assert out.summary["status"] == "collision" and out.summary["collisions"] >= 1
+    assert out.summary["contact_part"] == "tank" and out.summary["min_body_clearance_m"] == 0.0
     assert out.summary["mission_time_s"] is None
-    # an arm met the pole (surface at x = −0.1) in the last tick (≤ 0.1 s at 3.5 m/s); the arms reach
-    # l_DA cos α = 0.354 m ahead of the hub
-    assert -0.1 - 0.36 <= out.result.dense[-1, 1] <= -0.1 + 0.36
+    # the tank met the pole (surface at x = −0.1) in the last tick (≤ 0.1 s at 3.5 m/s)
+    assert -0.1 - 0.2 - 0.36 <= out.result.dense[-1, 1] <= -0.1 - 0.2 + 0.36
 
 
 def test_timeout_status():

@@ -6,13 +6,18 @@ the ground, z ∈ [0, height] — so this module does not depend on the world mo
 the caller's polygon (an inscribed n-gon), so clearances to it are exact to the n-gon:
 r (1 − cos(π/n)), 0.03 mm for a 0.75 m cylinder as a 128-gon.
 
-- Clearance: 3-D distance from the vehicle centre to the nearest obstacle prism; 0 when the
-  centre is inside one.
+- Clearance (the paper's): 3-D distance from the vehicle centre to the nearest obstacle
+  prism; 0 when the centre is inside one.
 - Collision: the vehicle touches an obstacle when any of its four arms — the segments from
   the centre to the arm tips at l_DA, at ±α and 180° ± α from body x in the rotor plane,
   turned by the attitude — meets an obstacle prism. That includes every arm tip inside an
-  obstacle (SPEC §9) and also a thin pole passing between the tips. ``collisions`` counts
-  contact episodes (maximal runs of consecutive samples in contact).
+  obstacle (SPEC §9) and also a thin pole passing between the tips. Given the whole vehicle
+  body (``body=``, :func:`sprayavoid.sim.contact.body_model`: arms, rotor discs, tank, landing
+  gear, spray boom; issue 15), a touch of any part counts too, in 3-D: a part above an
+  obstacle's top does not touch it. ``collisions`` counts contact episodes (maximal runs of
+  consecutive samples in contact), ``collisions_by_part`` those of each part.
+- Body clearance: smallest 3-D distance from any sample point of the body (the arms alone
+  without ``body=``) to any obstacle prism, exact to the body's sample spacing (1 cm).
 - Safe-distance shortfall: ``max(0, d_s − min clearance)``.
 
 Everything is vectorised: cheap bounding-circle bounds select the few samples that can
@@ -23,13 +28,21 @@ from __future__ import annotations
 
 import math
 import re
-from collections.abc import Iterable, Sequence
-from dataclasses import dataclass
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
 
 import numpy as np
 import shapely
 from shapely.geometry import Polygon
 
+from ..sim.contact import (
+    PART_ARM,
+    PART_NAMES,
+    BodyModel,
+    arms_body,
+    body_clearance_kernel,
+    body_contact_kernel,
+)
 from .flight import sample_weights
 
 ObstacleGeometry = tuple[Polygon, float]
@@ -52,6 +65,16 @@ class SafetyResult:
     safe_distance_m: d_s used for the shortfall, m
     safe_distance_shortfall_m: ``max(0, d_s − min_clearance_m)``, m
     safe_distance_violation_s: total time with clearance < d_s, s
+    collisions_by_part: contact episodes of each body part (every name of
+        :data:`~sprayavoid.sim.contact.PART_NAMES`, 0 for a part the body does not have)
+    first_collision_part: the part touching at the start of the first contact (the first in
+        part order if several do), None if none
+    first_collision_obstacle: index of the obstacle it touches (the lowest if several), −1 if none
+    min_body_clearance_m: smallest distance from the body to an obstacle, m (0 in contact, inf
+        without obstacles; in contact, the next three describe the first contact)
+    min_body_clearance_t_s: when it happened, s (NaN without obstacles)
+    min_body_clearance_obstacle: index of that obstacle (−1 without obstacles)
+    min_body_clearance_part: the body part nearest to it (None without obstacles)
     """
 
     min_clearance_m: float
@@ -63,6 +86,13 @@ class SafetyResult:
     safe_distance_m: float
     safe_distance_shortfall_m: float
     safe_distance_violation_s: float
+    collisions_by_part: Mapping[str, int] = field(default_factory=lambda: dict.fromkeys(PART_NAMES, 0))
+    first_collision_part: str | None = None
+    first_collision_obstacle: int = -1
+    min_body_clearance_m: float = math.inf
+    min_body_clearance_t_s: float = math.nan
+    min_body_clearance_obstacle: int = -1
+    min_body_clearance_part: str | None = None
 
     @property
     def collided(self) -> bool:
@@ -148,6 +178,45 @@ def clearance(pos: np.ndarray, obstacles: Sequence[ObstacleGeometry]) -> np.ndar
     return out
 
 
+def _convex_pieces(poly: Polygon) -> list[Polygon]:
+    """The polygon itself if convex, else its constrained Delaunay triangles (holes respected)."""
+    if not poly.interiors and poly.convex_hull.area - poly.area <= 1e-12 * max(1.0, poly.area):
+        return [poly]
+    tris = shapely.constrained_delaunay_triangles(poly)
+    return [t for t in tris.geoms if t.area > 0.0]
+
+
+def pack_footprints(obstacles: Sequence[ObstacleGeometry]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Pack ``(footprint, height)`` pairs into the compiled kernels' layout
+    (:mod:`sprayavoid.world.kernels`): ``(obs, edges, owner)``.
+
+    A non-convex footprint is split into convex pieces (triangles), each packed as a convex
+    polygon of the obstacle's height; ``owner`` (n_pieces,) gives each piece's obstacle index.
+    The distance to an obstacle is the smallest over its pieces, so it stays exact.
+    """
+    obs_rows: list[tuple[float, ...]] = []
+    edge_rows: list[np.ndarray] = []
+    owner: list[int] = []
+    n_edges = 0
+    for j, (poly, h) in enumerate(obstacles):
+        for piece in _convex_pieces(poly):
+            ring = np.asarray(shapely.orient_polygons(piece).exterior.coords)[:-1]
+            keep = np.any(ring != np.roll(ring, -1, axis=0), axis=1)  # drop repeated vertices
+            v = ring[keep]
+            e = np.roll(v, -1, axis=0) - v
+            normals = np.column_stack((e[:, 1], -e[:, 0])) / np.hypot(e[:, 0], e[:, 1])[:, None]
+            offsets = np.einsum("ij,ij->i", normals, v)
+            c = v.mean(axis=0)
+            r = float(np.max(np.hypot(v[:, 0] - c[0], v[:, 1] - c[1])))
+            obs_rows.append((1.0, c[0], c[1], r * (1.0 + 1e-9) + 1e-9, float(h), n_edges, len(v)))
+            edge_rows.append(np.column_stack((normals, offsets, v)))
+            n_edges += len(v)
+            owner.append(j)
+    obs = np.array(obs_rows, dtype=np.float64).reshape(-1, 7)
+    edges = np.concatenate(edge_rows) if edge_rows else np.zeros((0, 5))
+    return np.ascontiguousarray(obs), np.ascontiguousarray(edges), np.array(owner, dtype=np.int64)
+
+
 def _arms_touch(poly: Polygon, height_m: float, centre: np.ndarray, tips: np.ndarray) -> np.ndarray:
     """(n,) whether any arm (centre (n, 3) → tips (n, 4, 3)) meets the prism."""
     n = len(centre)
@@ -223,8 +292,14 @@ def safety_metrics(
     arm_length_m: float,
     safe_distance_m: float,
     arm_angle_rad: float = math.pi / 4,
+    body: BodyModel | None = None,
 ) -> SafetyResult:
-    """Clearance, collisions and safe-distance shortfall of a sampled flight."""
+    """Clearance, collisions and safe-distance shortfall of a sampled flight.
+
+    ``body`` (e.g. :func:`sprayavoid.sim.contact.body_model`) is the vehicle's whole body for
+    contact and body clearance; without it the body is the arms (l_DA, α) alone. The arms are
+    always tested exactly as well, so a body never counts fewer collisions than its arms.
+    """
     t = np.asarray(t, dtype=float).reshape(-1)
     p = np.asarray(pos, dtype=float).reshape(-1, 3)
     e = np.asarray(euler, dtype=float).reshape(-1, 3)
@@ -267,10 +342,36 @@ def safety_metrics(
             best, best_i, best_j = float(d[k]), int(cand[k]), j
         violation[cand[d < safe_distance_m]] = True
 
+    # whole body: part bit masks per sample and obstacle, with the exact arm test folded in
+    if body is None:
+        body = arms_body(arm_length_m, arm_angle_rad)
+    obs, edges, owner = pack_footprints(obstacles)
+    masks = np.zeros((len(p), len(obstacles)), dtype=np.int64)
+    piece_masks = body_contact_kernel(p, e, body.points, body.prims, body.reach_m, obs, edges)
+    for q, j in enumerate(owner):
+        masks[:, j] |= piece_masks[:, q]
+    masks[touching] |= 1 << PART_ARM
+    touching = masks != 0
+
     anyc = touching.any(axis=1)
     starts, _ = _runs(anyc)
     hit_obstacles = tuple(int(j) for j in np.flatnonzero(touching.any(axis=0)))
     first = float(t[starts[0]]) if starts.size else None
+    by_part = {}
+    for code, name in enumerate(PART_NAMES):
+        part_starts, _ = _runs(np.any(masks & (1 << code), axis=1))
+        by_part[name] = int(part_starts.size)
+    first_part, first_obstacle = None, -1
+    if starts.size:
+        row = masks[starts[0]]
+        code = min(c for c in range(len(PART_NAMES)) if np.any(row & (1 << c)))
+        first_part = PART_NAMES[code]
+        first_obstacle = int(np.flatnonzero(row & (1 << code))[0])
+    if starts.size:  # in contact: clearance 0, reported at the first contact
+        bd, bi, bk, bp = 0.0, int(starts[0]), first_obstacle, PART_NAMES.index(first_part)
+    else:
+        bd, bi, bk, bp = body_clearance_kernel(p, e, body.points, body.prims, body.reach_m, obs, edges)
+        bk = int(owner[bk]) if bk >= 0 else -1
     w = sample_weights(t, violation)
     return SafetyResult(
         min_clearance_m=best,
@@ -282,6 +383,13 @@ def safety_metrics(
         safe_distance_m=float(safe_distance_m),
         safe_distance_shortfall_m=max(0.0, float(safe_distance_m) - best),
         safe_distance_violation_s=float(np.sum(w)),
+        collisions_by_part=by_part,
+        first_collision_part=first_part,
+        first_collision_obstacle=first_obstacle,
+        min_body_clearance_m=float(bd),
+        min_body_clearance_t_s=float(t[bi]) if bi >= 0 else math.nan,
+        min_body_clearance_obstacle=bk,
+        min_body_clearance_part=PART_NAMES[bp] if bp >= 0 else None,
     )
 
 

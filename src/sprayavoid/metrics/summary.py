@@ -19,11 +19,22 @@ y_max_move_cm               largest |cross-track| from the current leg line, cm
 roll_max_pos_deg            largest roll to the right-wing-down (positive) side, deg
 roll_max_neg_deg            largest roll to the negative side, as a magnitude, deg
 min_clearance_m             smallest centre-to-obstacle distance, m (null without obstacles)
-collisions                  number of contact episodes (an arm meets an obstacle)
+collisions                  number of contact episodes (a body part meets an obstacle; the
+                            arms alone without a body model)
 safe_distance_shortfall_m   max(0, d_s − min clearance), m
 avoidances                  number of avoidances (first sidestep … back in q0)
 avoidance_sides             side of each avoidance, "left" / "right"
+contact_part                part touching at the first contact: "arm", "rotor", "tank",
+                            "gear", "boom" (null without contact)
+contact_obstacle            the obstacle it touches: its name, or its index if unnamed (null)
+min_body_clearance_m        smallest 3-D distance from the whole body to an obstacle, m (0 in
+                            contact; null without obstacles)
+min_body_clearance_part     the body part at that distance (null without obstacles)
+min_body_clearance_obstacle the obstacle at that distance: name or index (null)
+min_clearance_obstacle      the obstacle at min_clearance_m (centre): name or index (null)
 =========================== ======================================================
+
+Obstacles are named by their ``name`` when they have one, else by their index (an integer).
 
 Non-finite numbers (NaN, inf) become ``None`` so that the dictionary is valid JSON.
 """
@@ -35,6 +46,7 @@ from collections.abc import Iterable, Sequence
 from typing import TYPE_CHECKING, Any
 
 from ..mission.waypoints import Mission
+from ..sim.contact import BodyModel, body_model
 from .coverage import DEFAULT_TOLERANCE_M, coverage
 from .flight import flight_metrics
 from .safety import ObstacleGeometry, avoidance_events, safety_metrics
@@ -63,11 +75,26 @@ SUMMARY_KEYS = (
     "safe_distance_shortfall_m",
     "avoidances",
     "avoidance_sides",
+    "contact_part",
+    "contact_obstacle",
+    "min_body_clearance_m",
+    "min_body_clearance_part",
+    "min_body_clearance_obstacle",
+    "min_clearance_obstacle",
 )
 
 
 def _finite(v: float) -> float | None:
     return float(v) if math.isfinite(v) else None
+
+
+def _label(index: int, names: Sequence[str] | None) -> str | int | None:
+    """An obstacle's name, or its index if it has none; None for index −1."""
+    if index < 0:
+        return None
+    if names is not None and index < len(names) and names[index]:
+        return str(names[index])
+    return int(index)
 
 
 def compute_metrics(
@@ -81,6 +108,8 @@ def compute_metrics(
     states: Iterable[object] | None = None,
     end_time_s: float | None = None,
     coverage_tolerance_m: float = DEFAULT_TOLERANCE_M,
+    body: BodyModel | None = None,
+    obstacle_names: Sequence[str] | None = None,
 ) -> dict[str, Any]:
     """The ``summary.json`` metrics of a flight.
 
@@ -95,6 +124,9 @@ def compute_metrics(
         avoidance count and sides; ``None`` → 0 avoidances
     end_time_s: completion time of the last leg, s; later samples are ignored (default: all)
     coverage_tolerance_m: decimation tolerance of the coverage computation, m
+    body: the vehicle's whole body for contact and body clearance
+        (:func:`sprayavoid.sim.contact.body_model`); ``None`` → the arms alone
+    obstacle_names: name of each obstacle ("" for none), for the obstacle keys
     """
     if end_time_s is not None:
         traj = traj.until(end_time_s)
@@ -108,6 +140,7 @@ def compute_metrics(
         arm_length_m=arm_length_m,
         safe_distance_m=safe_distance_m,
         arm_angle_rad=arm_angle_rad,
+        body=body,
     )
     n_av, sides = avoidance_events(states) if states is not None else (0, [])
     out: dict[str, Any] = {
@@ -128,6 +161,12 @@ def compute_metrics(
         "safe_distance_shortfall_m": _finite(saf.safe_distance_shortfall_m),
         "avoidances": int(n_av),
         "avoidance_sides": list(sides),
+        "contact_part": saf.first_collision_part,
+        "contact_obstacle": _label(saf.first_collision_obstacle, obstacle_names),
+        "min_body_clearance_m": _finite(saf.min_body_clearance_m),
+        "min_body_clearance_part": saf.min_body_clearance_part,
+        "min_body_clearance_obstacle": _label(saf.min_body_clearance_obstacle, obstacle_names),
+        "min_clearance_obstacle": _label(saf.min_clearance_obstacle, obstacle_names),
     }
     assert tuple(out) == SUMMARY_KEYS
     return out
@@ -140,7 +179,8 @@ def scenario_metrics(
     states: Iterable[object] | None = None,
     end_time_s: float | None = None,
 ) -> dict[str, Any]:
-    """:func:`compute_metrics` with the mission, obstacles, arm geometry and d_s taken from a scenario."""
+    """:func:`compute_metrics` with the mission, obstacles (and names), the vehicle's arm geometry
+    and whole body, and d_s taken from a scenario."""
     v = scenario.vehicle
     return compute_metrics(
         traj,
@@ -151,4 +191,6 @@ def scenario_metrics(
         safe_distance_m=scenario.safe_distance_m,
         states=states,
         end_time_s=end_time_s,
+        body=body_model(v),
+        obstacle_names=[o.name for o in scenario.obstacles],
     )

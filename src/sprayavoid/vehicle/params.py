@@ -78,6 +78,44 @@ class Drag(StrictModel):
         return self
 
 
+class BodyBox(StrictModel):
+    """A box fixed to the body, its edges along the body axes (FLU), for contact and clearance only."""
+
+    center_m: tuple[float, float, float] = Field(
+        description="box centre in the body frame (x forward, y left, z up) from the drone centre, m"
+    )
+    size_m: tuple[float, float, float] = Field(description="edge lengths along body x, y, z, m")
+
+    @model_validator(mode="after")
+    def _ranges(self) -> BodyBox:
+        if any(not (math.isfinite(c) and abs(c) <= 10.0) for c in self.center_m):
+            raise ValueError(f"center_m must be 3 finite values in [-10, 10] m, got {list(self.center_m)}")
+        if any(not (math.isfinite(d) and 0.0 < d <= 10.0) for d in self.size_m):
+            raise ValueError(f"size_m must be 3 values in (0, 10] m, got {list(self.size_m)}")
+        return self
+
+
+class Body(StrictModel):
+    """The vehicle's solid parts for contact and clearance (SPEC §9; docs/vehicles.md).
+
+    The arms (centre to rotor, from ``frame``) and the tank (``tank`` size at ``tank.offset_m``
+    below the centre) are always part of the body; this table adds the rotor discs and the
+    optional landing gear and spray boom. Geometry only: it does not change the dynamics, so it
+    is not part of :meth:`Vehicle.dynamics_hash`.
+    """
+
+    rotor_radius_m: float | None = Field(
+        None, gt=0.0, le=5.0,
+        description="propeller radius, m: a disc in the rotor plane at each arm tip (default 0.38 l_DA)",
+    )
+    gear: tuple[BodyBox, ...] = Field((), max_length=64, description="landing-gear boxes (skids, legs), body frame")
+    boom: tuple[BodyBox, ...] = Field((), max_length=64, description="spray-boom boxes (bar, nozzles), body frame")
+
+
+#: default rotor radius as a fraction of the arm length (a 0.19 m propeller on a 0.5 m arm)
+DEFAULT_ROTOR_RADIUS_PER_ARM = 0.38
+
+
 class Vehicle(StrictModel):
     """A complete vehicle file."""
 
@@ -90,6 +128,21 @@ class Vehicle(StrictModel):
     drag: Drag = Drag()
     control: ControlGains = ControlGains()
     sensors: SensorsConfig = SensorsConfig()
+    body: Body = Body()
+
+    @model_validator(mode="after")
+    def _rotors_do_not_overlap(self) -> Vehicle:
+        if self.body.rotor_radius_m is None:
+            return self
+        a = math.radians(self.frame.arm_angle_deg)
+        gap = 2.0 * self.frame.arm_length_m * min(math.sin(a), math.cos(a))  # adjacent rotor centres
+        if self.body.rotor_radius_m > gap / 2.0:
+            raise ValueError(
+                f"body.rotor_radius_m = {self.body.rotor_radius_m:g} m: adjacent rotors would overlap (their "
+                f"centres are {gap:.3f} m apart at frame.arm_length_m = {self.frame.arm_length_m:g} m, "
+                f"arm_angle_deg = {self.frame.arm_angle_deg:g}); allowed range (0, {gap / 2.0:.3f}] m"
+            )
+        return self
 
     @model_validator(mode="after")
     def _can_hover_full(self) -> Vehicle:
@@ -110,6 +163,12 @@ class Vehicle(StrictModel):
         return math.radians(self.frame.arm_angle_deg)
 
     @property
+    def rotor_radius_m(self) -> float:
+        """Propeller radius, m (``body.rotor_radius_m``, default 0.38 l_DA)."""
+        r = self.body.rotor_radius_m
+        return DEFAULT_ROTOR_RADIUS_PER_ARM * self.frame.arm_length_m if r is None else r
+
+    @property
     def max_total_thrust_n(self) -> float:
         """u_Tmax = 4 u_max, N."""
         return 4.0 * self.rotors.max_thrust_n
@@ -118,7 +177,8 @@ class Vehicle(StrictModel):
         """Identity of everything that affects the vehicle's dynamics and control.
 
         Used by avoidance profiles to detect that they are stale (SPEC §7). The name and the
-        sensors do not change the drift, so they are excluded. Changes to the loop's *code* are
+        sensors do not change the drift, so they are excluded, and so is the body geometry
+        (``body``: rotor discs, gear, boom — used for contact and clearance only). Changes to the loop's *code* are
         detected separately by the profile's loop hash (:func:`sprayavoid.sysid.profile.loop_code_hash`).
         """
         payload = self.model_dump(include={"gravity_mps2", "frame", "rotors", "tank", "limits", "drag", "control"})
