@@ -122,12 +122,14 @@ SCENARIOS: dict[str, Callable[[], tuple[Case, Case]]] = {
     ),
     # the avoided obstacle 1.6 m behind (d_s + l_DA = 1.5 m) by dead reckoning; 1.4 m behind: not yet
     "q6_passed_by_dead_reckoning": lambda: (
-        case("q6", {"avoided_forward_m": -1.6}, targets=()),
-        case("q6", {"avoided_forward_m": -1.4}, targets=()),
+        case("q6", {"avoided_forward_m": -1.6, "avoided_far_m": -1.6}, targets=()),
+        # the nearest return is behind but the obstacle's remembered extent is not yet
+        case("q6", {"avoided_forward_m": -1.6, "avoided_far_m": -1.4}, targets=()),
     ),
     "q7_passed_by_dead_reckoning": lambda: (
-        case("q7", {"avoided_forward_m": -1.6}, targets=()),
-        case("q7", {"avoided_forward_m": -1.4}, targets=()),
+        case("q7", {"avoided_forward_m": -1.6, "avoided_far_m": -1.6}, targets=()),
+        # the nearest return is behind but the obstacle's remembered extent is not yet
+        case("q7", {"avoided_forward_m": -1.6, "avoided_far_m": -1.4}, targets=()),
     ),
     "q7_s4_passed": lambda: (
         case("q7", {"touched": (False, False, False, True)}),
@@ -278,3 +280,14 @@ def test_any_state_gives_a_decision_for_odd_perceptions(state):
         new, dec = step(mem, p, CFG)
         assert dec.state in STATE_NAMES and new.state == dec.state
         assert (dec.command is None) == (dec.state == "q0" and not new.hover)
+
+
+@pytest.mark.parametrize("state,laser", [("q6", {"d2": 0.8}), ("q7", {"d4": 0.8}), ("q6", {"d4": 0.8})])
+def test_dead_reckoned_pass_never_ends_while_a_side_laser_sees_something(state, laser):
+    # the whole remembered extent is behind, but a side laser still returns (a long or rotated box)
+    mem, p, cfg = case(state, {"avoided_forward_m": -1.6, "avoided_far_m": -1.6}, targets=(), laser=laser)
+    _, dec = step(mem, p, cfg)
+    assert f"{state}_passed_by_dead_reckoning" not in dec.events
+    mem, p, cfg = case(state, {"avoided_forward_m": -1.6, "avoided_far_m": -1.6}, targets=())
+    _, dec = step(mem, p, cfg)
+    assert dec.events == (f"{state}_passed_by_dead_reckoning",)

@@ -26,6 +26,14 @@ class RadarTarget:
     track_id: the radar's track identifier for this obstacle (mmWave radars report tracked
         targets; the simulated radar associates returns per obstacle). The avoidance machine may
         use it only to associate targets between scans, never as ground truth.
+    outline_m: the target's returns that outline it, in the heading frame relative to the drone
+        centre, (forward, lateral) pairs, m: nearest, leftmost, rightmost and farthest-forward
+        return (empty when unknown). The obstacle memory places these in the world.
+    top_m: estimated top height above ground, m: an upper bound from the highest return and the
+        radar's elevation spacing (inf: the top is above the field of view or unknown)
+    far_forward_m: the largest forward coordinate of the obstacle known so far (its returns, and
+        what the obstacle memory remembers of it), heading frame from the drone centre, m (NaN:
+        unknown; the machine then uses ``forward_m``)
     """
 
     range_m: float
@@ -34,6 +42,9 @@ class RadarTarget:
     forward_m: float
     min_abs_lateral_m: float
     track_id: int = -1
+    outline_m: tuple[tuple[float, float], ...] = ()
+    top_m: float = math.inf
+    far_forward_m: float = math.nan
 
 
 @dataclass(frozen=True)

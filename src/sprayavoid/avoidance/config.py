@@ -56,6 +56,13 @@ class AvoidanceConfig:
         (not a scenario option yet; change with ``dataclasses.replace``)
     association_gate_m: gate for re-identifying the avoided obstacle in a radar scan when the
         radar gives no track ids, m
+    shield, shield_lag_s, shield_accel_fraction: the collision shield (beyond the paper) and its
+        stop model (response lag, s; braking as a fraction of g tan θ_max)
+    obstacle_memory, confirm_m, confirm_n, memory_expiry_s, vertical_margin_m: the obstacle
+        memory (beyond the paper): M-of-N radar confirmation, expiry, s, and the 3-D threat
+        rule's vertical margin, m
+    plan_joins: plan leg joins around remembered obstacles (beyond the paper)
+    blocked_after_s: the run ends ``blocked`` after the shield has held the vehicle this long, s
     gravity_mps2, dry_mass_kg, liquid_capacity_kg, max_total_thrust_n, tilt_cap_rad: inputs of
         θ_max(P_LQ) (Eq 18) and d_SD (Eq 17) for the current level and mission speed
     velocity: v_A(P_LQ), evaluated once per avoidance at q1 entry
@@ -88,8 +95,22 @@ class AvoidanceConfig:
     v_a_min_mps: float
     safety_settle_s: float = 1.0
     association_gate_m: float = 1.0
+    shield: bool = False
+    shield_lag_s: float = 0.3
+    shield_accel_fraction: float = 1.0
+    obstacle_memory: bool = False
+    confirm_m: int = 2
+    confirm_n: int = 3
+    memory_expiry_s: float = 30.0
+    vertical_margin_m: float = 0.3
+    plan_joins: bool = False
+    blocked_after_s: float = 10.0
 
     def __post_init__(self) -> None:
+        if self.confirm_m > self.confirm_n:
+            raise ConfigError(
+                f"must be ≤ avoidance.confirm_n = {self.confirm_n}, got {self.confirm_m}", field="avoidance.confirm_m"
+            )
         if not self.safety_settle_s > 0.0:
             raise ConfigError(f"must be > 0 s, got {self.safety_settle_s!r}", field="avoidance.safety_settle_s")
         if not self.association_gate_m > 0.0:
@@ -151,6 +172,16 @@ class AvoidanceConfig:
             tilt_cap_rad=math.radians(vehicle.limits.tilt_cap_deg),
             velocity=vel,
             v_a_min_mps=v_min,
+            shield=opts.shield,
+            shield_lag_s=opts.shield_lag_s,
+            shield_accel_fraction=opts.shield_accel_fraction,
+            obstacle_memory=opts.obstacle_memory,
+            confirm_m=opts.confirm_m,
+            confirm_n=opts.confirm_n,
+            memory_expiry_s=opts.memory_expiry_s,
+            vertical_margin_m=0.3 * d_s if opts.vertical_margin_m is None else opts.vertical_margin_m,
+            plan_joins=opts.plan_joins,
+            blocked_after_s=opts.blocked_after_s,
         )
 
     # --- per-tick quantities (plain float math, cheap enough for step) ------------------

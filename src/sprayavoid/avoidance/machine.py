@@ -75,6 +75,8 @@ class Memory:
     last_data_t_s: time of the last radar or laser data, s
     raw_hits: S1..S4 returned less than max at the last step (unconfirmed; see the safety layer's
         laser confirmation in :func:`step`)
+    avoided_far_m: the avoided obstacle's farthest-forward known extent from the drone centre
+        (its remembered outline, not only its nearest return; dead-reckoned when not seen), m
     """
 
     state: str = "q0"
@@ -94,6 +96,7 @@ class Memory:
     last_t_s: float | None = None
     last_data_t_s: float | None = None
     raw_hits: tuple[bool, bool, bool, bool] = _NO_HITS
+    avoided_far_m: float = 0.0
 
     @property
     def lateral_timer_s(self) -> float:
@@ -108,7 +111,9 @@ class Observation:
     ----------
     dt_s: time since the last step (≥ 0), s
     radar_ok: the radar frame is valid
-    hit: S1..S4 returned less than max (a valid, finite reading)
+    hit: S1..S4 returned less than max (a valid, finite reading; confirmed by the previous
+        reading when the safety layer is on)
+    raw_hit: S1..S4 returned less than max in this reading (unconfirmed)
     at_max: S1..S4 read exactly max (a valid reading with no return)
     d: S1..S4 readings with "no return or no data" as +inf, m
     nearest: nearest threat in the corridor, or None
@@ -124,7 +129,7 @@ class Observation:
     """
 
     __slots__ = (
-        "dt_s", "radar_ok", "hit", "at_max", "d", "nearest", "assoc", "avoided_lost",
+        "dt_s", "radar_ok", "hit", "raw_hit", "at_max", "d", "nearest", "assoc", "avoided_lost",
         "new_threat", "data_lost", "cross_track_m", "v_lat_mps", "v_along_mps", "level", "v_d_mps",
     )  # fmt: skip
 
@@ -132,6 +137,7 @@ class Observation:
         self.dt_s = 0.0
         self.radar_ok = False
         self.hit = _NO_HITS
+        self.raw_hit = _NO_HITS
         self.at_max = _NO_HITS
         self.d = (_INF, _INF, _INF, _INF)
         self.nearest: RadarTarget | None = None
@@ -226,6 +232,7 @@ def step(memory: Memory, perception: Perception, config: AvoidanceConfig) -> tup
         if any_data and _isfinite(lasers.t_s) and (data_t is None or lasers.t_s > data_t):
             data_t = lasers.t_s
     raw_hits = obs.hit
+    obs.raw_hit = raw_hits
     if cfg.safety_layer and (raw_hits[0] or raw_hits[1] or raw_hits[2] or raw_hits[3]):
         # Beyond the paper: a laser return counts only when it is confirmed by the previous
         # reading too, so one spurious echo (spray, dust, a false return) can neither decide the
@@ -281,6 +288,12 @@ def step(memory: Memory, perception: Perception, config: AvoidanceConfig) -> tup
             touched = (touched[0] or h[0], touched[1] or h[1], touched[2] or h[2], touched[3] or h[3])
     av_lat = mem.avoided_lateral_m
     av_fwd = mem.avoided_forward_m
+    av_far = mem.avoided_far_m
+    if mem.avoided and not radar_ok:
+        va = perception.speed_along_mps
+        if _isfinite(va) and dt > 0.0:
+            av_fwd -= va * dt
+            av_far -= va * dt
     if mem.avoided and radar_ok:
         assoc = _associate(mem, usable, perception, v_a, hovering, dt, cfg)
         obs.assoc = assoc
@@ -291,15 +304,17 @@ def step(memory: Memory, perception: Perception, config: AvoidanceConfig) -> tup
             va = perception.speed_along_mps
             if _isfinite(va) and dt > 0.0:
                 av_fwd -= va * dt
+                av_far -= va * dt
         else:
             av_lat = assoc.lateral_m
             av_fwd = assoc.forward_m
+            av_far = _far(assoc)
     if cfg.safety_layer and state in MANOEUVRE_STATES and usable:
         obs.new_threat = _new_threat(mem, usable, obs.assoc, cfg)
 
     mem = Memory(
         state, mem.right, offset, state_time, touched, v_a, mem.t_tr_s, mem.avoided, mem.avoided_id,
-        av_lat, av_fwd, mem.known_ids, mem.safety_stop, hovering, new_last_t, data_t, raw_hits,
+        av_lat, av_fwd, mem.known_ids, mem.safety_stop, hovering, new_last_t, data_t, raw_hits, av_far,
     )  # fmt: skip
 
     # --- 3. transitions --------------------------------------------------------------------
@@ -330,6 +345,13 @@ def step(memory: Memory, perception: Perception, config: AvoidanceConfig) -> tup
         mem = replace(mem, hover=hover)
     cmd = _command(kind, mem)
     return mem, Decision(state, cmd, fired[-1] if fired else None, tuple(fired))
+
+
+def _far(tg: RadarTarget) -> float:
+    """The target's farthest-forward known extent from the drone centre (its nearest return
+    when the radar gives no outline), m."""
+    f = tg.far_forward_m
+    return f if _isfinite(f) else tg.forward_m
 
 
 def _command(kind: str, mem: Memory) -> VelocityCommand | None:

@@ -43,3 +43,36 @@ class AvoidanceOptions(StrictModel):
     corridor_half_width_m: float | None = Field(
         None, gt=0.0, le=50.0, description="threat corridor half width; default d_s, m"
     )
+    shield: bool = Field(
+        True,
+        description="collision shield: in every phase of flight, limit the commanded velocity so the predicted stop keeps d_s "
+        "from every remembered obstacle (beyond the paper; False: strict paper)",
+    )
+    shield_lag_s: float = Field(0.3, ge=0.0, le=5.0, description="response lag t_r of the shield's stop model, s")
+    shield_accel_fraction: float = Field(
+        1.0, gt=0.0, le=1.0, description="the shield's braking acceleration as a fraction of g tan θ_max(P_LQ)"
+    )
+    obstacle_memory: bool = Field(
+        True,
+        description="remember confirmed radar and laser returns in the world frame, confirm radar targets M of N, "
+        "apply the 3-D threat rule (beyond the paper; False: strict paper, the machine sees the raw radar)",
+    )
+    confirm_m: int = Field(
+        2, ge=1, le=20, description="a radar target is confirmed when seen in confirm_m of the last confirm_n scans"
+    )
+    confirm_n: int = Field(3, ge=1, le=20, description="window of the radar target confirmation, scans")
+    memory_expiry_s: float = Field(
+        30.0, gt=0.0, le=3600.0, description="a remembered obstacle point not seen for this long is forgotten, s"
+    )
+    vertical_margin_m: float | None = Field(
+        None, ge=0.0, le=10.0,
+        description="an obstacle is a threat when its top may reach above the body's lowest point minus this; default 0.3 d_s, m",
+    )
+    plan_joins: bool = Field(
+        True,
+        description="plan the join to the next leg around remembered obstacles, and move a leg start out of an obstacle's d_s "
+        "(beyond the paper)",
+    )
+    blocked_after_s: float = Field(
+        10.0, gt=0.0, le=600.0, description="end the run as `blocked` when the shield has held the vehicle still this long, s"
+    )

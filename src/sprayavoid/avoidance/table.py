@@ -210,7 +210,13 @@ def _steady(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
     """
     if not cfg.steady_sidestep or obs.v_lat_mps != obs.v_lat_mps:
         return True
-    return abs(obs.v_lat_mps) >= STEADY_FRACTION * mem.v_a_mps
+    return _away_speed(mem, obs) >= STEADY_FRACTION * mem.v_a_mps
+
+
+def _away_speed(mem: Memory, obs: Observation) -> float:
+    """Lateral speed in the direction of the sidestep (right for q3, left for q4), m/s; a lateral
+    speed the other way (a gust, the end of a previous manoeuvre) counts as negative."""
+    return -obs.v_lat_mps if mem.right else obs.v_lat_mps
 
 
 def _stop_keeps_d_s(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
@@ -227,7 +233,7 @@ def _stop_keeps_d_s(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool
     tg = obs.assoc
     if tg is None or mem.v_a_mps <= 0.0:
         return False
-    ratio = min(abs(obs.v_lat_mps) / mem.v_a_mps, 1.0)
+    ratio = min(max(_away_speed(mem, obs) / mem.v_a_mps, 0.0), 1.0)
     predicted = tg.min_abs_lateral_m + mem.t_tr_s * mem.v_a_mps + cfg.drift_m * ratio * ratio
     return predicted >= cfg.safe_distance_m
 
@@ -279,7 +285,7 @@ def _not_ahead(mem: Memory, cfg: AvoidanceConfig) -> bool:
     Beyond the paper: a single spurious side-laser return (a false echo, spray drift) would
     otherwise end the pass while the obstacle is still ahead, and the return would cut into it.
     """
-    return not cfg.safety_layer or mem.avoided_forward_m <= PASS_AHEAD_M
+    return not cfg.safety_layer or max(mem.avoided_forward_m, mem.avoided_far_m) <= PASS_AHEAD_M
 
 
 def s2_passed(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
@@ -288,11 +294,15 @@ def s2_passed(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
 
 
 def passed_by_dead_reckoning(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
-    """[safety] the avoided obstacle is d_s + l_DA behind by dead reckoning and the side laser never saw it pass"""
+    """[safety] the avoided obstacle's whole known extent is d_s + l_DA behind (dead reckoning) and no side laser sees anything"""
     # Beyond the paper: an obstacle lower than the flight altitude, or beyond the laser's range,
-    # never touches S2/S4 and q6/q7 would fly on forever. Once the obstacle's forward distance,
-    # dead-reckoned from the last radar reading, is well behind the vehicle, the pass is over.
-    return cfg.safety_layer and mem.avoided_forward_m < -(cfg.safe_distance_m + cfg.arm_length_m)
+    # never touches S2/S4 and q6/q7 would fly on forever. Once the obstacle's farthest known
+    # point (its remembered outline, dead-reckoned since it was last seen) is well behind the
+    # vehicle, the pass is over — but never while a side laser still returns from something
+    # (a long or rotated box still beside the vehicle).
+    far = max(mem.avoided_forward_m, mem.avoided_far_m)
+    side_sees = obs.raw_hit[1] or obs.raw_hit[3]
+    return cfg.safety_layer and not side_sees and far < -(cfg.safe_distance_m + cfg.arm_length_m)
 
 
 def s4_passed(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
@@ -367,6 +377,7 @@ def start_avoidance(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> Memo
         avoided_id=-1,
         avoided_lateral_m=0.0,
         avoided_forward_m=0.0,
+        avoided_far_m=0.0,
         known_ids=frozenset(),
         safety_stop=False,
     )
@@ -380,6 +391,7 @@ def _avoid(mem: Memory, tg, safety_stop: bool) -> Memory:
         avoided_id=tg.track_id,
         avoided_lateral_m=tg.lateral_m,
         avoided_forward_m=tg.forward_m,
+        avoided_far_m=tg.far_forward_m if math.isfinite(tg.far_forward_m) else tg.forward_m,
         known_ids=known,
         safety_stop=safety_stop,
     )

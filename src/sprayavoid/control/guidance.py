@@ -17,6 +17,8 @@ import math
 import numpy as np
 from numba import njit
 
+from .shield import SH_NONE, shield_velocity
+
 # phases
 PH_TAKEOFF, PH_ALIGN, PH_TRACK, PH_DONE = 0, 1, 2, 3
 PHASE_NAMES = ("takeoff", "align", "track", "done")
@@ -38,13 +40,22 @@ GP_POS_TOL = 10  # position tolerance to start a leg, m
 GP_SHAPE_FRAC = 11  # velocity-reference acceleration limit, fraction of g tan(tilt)
 GP_LAG = 12  # response lag the leg-end braking allows for, s
 GP_MODEL_TAU = 13  # acceleration lag of the response model (attitude + motors), s
-N_GP = 14
+GP_SH_ON = 14  # collision shield on (1) / off (0)
+GP_SH_LAG = 15  # response lag t_r of the shield's stop model, s
+GP_SH_ACC_FRAC = 16  # the shield's braking acceleration, fraction of g tan(tilt)
+N_GP = 17
 
 # guidance state
 GS_PHASE, GS_LEG, GS_VRAMP, GS_PREV_MODE, GS_DONE_T = 0, 1, 2, 3, 4
 GS_VX_REF, GS_VY_REF = 5, 6  # shaped horizontal velocity reference (world), m/s
 GS_VX_MOD, GS_VY_MOD, GS_AX_MOD, GS_AY_MOD = 7, 8, 9, 10  # response model: velocity, acceleration
-N_GS = 11
+# alignment target set by the outer loop (a via point of a planned join, or a leg start moved
+# out of an obstacle's safe distance): on, x, y, final (the leg starts there)
+GS_TGT_ON, GS_TGT_X, GS_TGT_Y, GS_TGT_FINAL = 11, 12, 13, 14
+# collision shield: kind of the last limit (0 none, 1 slide, 2 hover), obstacle row, requested and
+# limited velocity (world), number of interventions (episodes) and time spent limiting, s
+GS_SH_KIND, GS_SH_ROW, GS_SH_REQ_X, GS_SH_REQ_Y, GS_SH_OUT_X, GS_SH_OUT_Y, GS_SH_EPISODES, GS_SH_TIME = range(15, 23)
+N_GS = 23
 
 
 def guidance_params(
@@ -62,6 +73,9 @@ def guidance_params(
     shaping_fraction: float = 1.0,
     braking_lag_s: float = 0.3,
     model_tau_s: float = 0.25,
+    shield: bool = False,
+    shield_lag_s: float = 0.3,
+    shield_accel_fraction: float = 1.0,
 ) -> np.ndarray:
     """Pack guidance parameters (SI units, see the ``GP_*`` layout)."""
     g = np.zeros(N_GP)
@@ -79,6 +93,9 @@ def guidance_params(
     g[GP_SHAPE_FRAC] = shaping_fraction
     g[GP_LAG] = braking_lag_s
     g[GP_MODEL_TAU] = model_tau_s
+    g[GP_SH_ON] = 1.0 if shield else 0.0
+    g[GP_SH_LAG] = shield_lag_s
+    g[GP_SH_ACC_FRAC] = shield_accel_fraction
     return g
 
 
@@ -149,19 +166,35 @@ def _wrap(a):
 
 
 @njit(cache=True, inline="always")
-def guidance_step(t, nav, wp, legs, gp, gs, mode, cmd, g, tan_tilt, dt):
+def guidance_step(t, nav, wp, legs, gp, gs, mode, cmd, g, tan_tilt, dt, sh_obs):
     """One guidance update → (vx_ref, vy_ref, ax_ff, ay_ff, z_ref, yaw_ref, event).
 
-    The raw horizontal velocity reference is shaped so that it changes no faster than the
-    vehicle can accelerate at its tilt limit, a_max = g tan(θ_eff) (the braking the slowdown
-    distance of Eq 17 assumes); the shaping slope is passed on as acceleration feed-forward.
-    ``event``: 0 nothing, 1 a new leg started its alignment, 2 the mission is complete.
+    The raw horizontal velocity reference of the phase (or the avoidance machine's command) first
+    passes the collision shield (:func:`~sprayavoid.control.shield.shield_velocity`, when on)
+    against the obstacle rows ``sh_obs`` (K, 3: x, y, radius + d_s). It is then shaped so that it
+    changes no faster than the vehicle can accelerate at its tilt limit, a_max = g tan(θ_eff)
+    (the braking the slowdown distance of Eq 17 assumes); the shaping slope is passed on as
+    acceleration feed-forward. ``event``: 0 nothing, 1 a new leg started its alignment, 2 the
+    mission is complete.
     """
     vx, vy, z_ref, yaw_ref, event = _raw_reference(t, nav, wp, legs, gp, gs, mode, cmd, g, tan_tilt, dt)
+    limited = False
+    if gp[GP_SH_ON] > 0.0:
+        gs[GS_SH_REQ_X], gs[GS_SH_REQ_Y] = vx, vy
+        vx, vy, kind, row = shield_velocity(nav[0], nav[1], vx, vy, sh_obs, gp[GP_SH_LAG], gp[GP_SH_ACC_FRAC] * g * tan_tilt)
+        if kind != SH_NONE:
+            limited = True
+            if gs[GS_SH_KIND] == SH_NONE:
+                gs[GS_SH_EPISODES] += 1.0
+            gs[GS_SH_TIME] += dt
+        gs[GS_SH_KIND] = kind
+        gs[GS_SH_ROW] = row
+        gs[GS_SH_OUT_X], gs[GS_SH_OUT_Y] = vx, vy
     lim = gp[GP_SHAPE_FRAC] * g * tan_tilt * dt
     ox, oy = gs[GS_VX_REF], gs[GS_VY_REF]
     dx, dy = vx - ox, vy - oy
-    if mode == MODE_VELOCITY:
+    hover = cmd[0] == 0.0 and cmd[1] == 0.0
+    if mode == MODE_VELOCITY and not hover and not limited:
         # heading frame, lateral first: stopping a sidestep has priority over speeding up along
         # the leg, so a lateral stop drifts as far as the identified (pure lateral) drift test
         kk = int(gs[GS_LEG])
@@ -222,11 +255,18 @@ def _raw_reference(t, nav, wp, legs, gp, gs, mode, cmd, g, tan_tilt, dt):
     lg = legs[k]
     ax, ay, az, ux, uy, L, psi = lg[LT_AX], lg[LT_AY], lg[LT_AZ], lg[LT_UX], lg[LT_UY], lg[LT_L], lg[LT_PSI]
     if phase == PH_ALIGN:
-        vx, vy = _hold(px, py, ax, ay, gp)
-        dpx, dpy = ax - px, ay - py
-        if abs(_wrap(psi - _yaw(nav))) < gp[GP_YAW_TOL] and abs(nav[12]) < 0.1 and dpx * dpx + dpy * dpy < gp[GP_POS_TOL] ** 2:
+        tx, ty, final = ax, ay, True
+        if gs[GS_TGT_ON] > 0.0:  # a via point of a planned join, or a moved leg start
+            tx, ty, final = gs[GS_TGT_X], gs[GS_TGT_Y], gs[GS_TGT_FINAL] > 0.0
+        vx, vy = _hold(px, py, tx, ty, gp)
+        dpx, dpy = tx - px, ty - py
+        if (
+            final and abs(_wrap(psi - _yaw(nav))) < gp[GP_YAW_TOL] and abs(nav[12]) < 0.1
+            and dpx * dpx + dpy * dpy < gp[GP_POS_TOL] ** 2
+        ):
             gs[GS_PHASE] = PH_TRACK
             gs[GS_VRAMP] = 0.0
+            gs[GS_TGT_ON] = 0.0
         return vx, vy, az, psi, 0
     # PH_TRACK
     rx, ry = px - ax, py - ay

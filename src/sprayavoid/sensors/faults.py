@@ -125,12 +125,20 @@ def _radar_noise(
             az = min(half_fov_rad, max(-half_fov_rad, tg.azimuth_rad + e_a))
             # the obstacle's other returns shift with its nearest return's lateral error
             shift = abs(r * math.sin(az)) - abs(tg.lateral_m)
-            noisy.append(_target(r, az, max(0.0, tg.min_abs_lateral_m + shift), tg.track_id))
+            out = _target(r, az, max(0.0, tg.min_abs_lateral_m + shift), tg.track_id)
+            if tg.outline_m:
+                # the outline moves with the nearest return's error (forward, lateral)
+                df, dl = out.forward_m - tg.forward_m, out.lateral_m - tg.lateral_m
+                outline = tuple((f + df, lat + dl) for f, lat in tg.outline_m)
+                out = replace(out, outline_m=outline, top_m=tg.top_m, far_forward_m=max(f for f, _ in outline))
+            noisy.append(out)
         targets = noisy
     if noise.false_return_prob > 0.0 and rng.random() < noise.false_return_prob:
         r = float(range_m * (1.0 - rng.random()))  # (0, range]
         az = float(rng.uniform(-half_fov_rad, half_fov_rad))
-        targets.append(_target(r, az, abs(r * math.sin(az)), -1))
+        fake = _target(r, az, abs(r * math.sin(az)), -1)
+        # a spurious return looks like a point target at the radar's range and azimuth
+        targets.append(replace(fake, outline_m=((fake.forward_m, fake.lateral_m),) * 4, far_forward_m=fake.forward_m))
     targets.sort(key=lambda tg: tg.range_m)
     return RadarFrame(t_s=frame.t_s, targets=tuple(targets), valid=frame.valid)
 

@@ -23,7 +23,7 @@ def _body_to_world(R, v):
 
 
 @njit(cache=True)
-def radar_kernel(dirs_b, az_b, R, position, mount, cos_psi, sin_psi, max_range, obs, edges):
+def radar_kernel(dirs_b, az_b, R, position, mount, cos_psi, sin_psi, max_range, obs, edges, n_el=1, el_step=0.0):
     """One radar scan, reduced per obstacle.
 
     Parameters
@@ -36,12 +36,18 @@ def radar_kernel(dirs_b, az_b, R, position, mount, cos_psi, sin_psi, max_range, 
     cos_psi, sin_psi: heading (yaw-only frame) used for the lateral offsets
     max_range: m
     obs, edges: packed world
+    n_el: rays per azimuth column (the grid is azimuth-major); the last one is the top row
+    el_step: elevation spacing of the rows, rad (for the top estimate)
 
     Returns
     -------
-    (m, 4) array, one row per obstacle seen, sorted by range: obstacle index, d0 (range of the
+    (m, 13) array, one row per obstacle seen, sorted by range: obstacle index, d0 (range of the
     nearest return, m), φ (its azimuth, rad), smallest |lateral offset| of all that obstacle's
-    returns from the vehicle's centre line in the heading frame, m.
+    returns from the vehicle's centre line in the heading frame, m; then, in the heading frame
+    relative to the drone centre (forward, lateral), m: the nearest return, the leftmost
+    return, the rightmost return and the farthest-forward return (the obstacle's outline as
+    seen); and the estimated top height above ground, m — an upper bound: the highest return
+    plus one row spacing at its range (inf when the top row still hits: the top is not seen).
     """
     n_rays = dirs_b.shape[0]
     origin = _body_to_world(R, mount)
@@ -62,27 +68,57 @@ def radar_kernel(dirs_b, az_b, R, position, mount, cos_psi, sin_psi, max_range, 
     d0 = np.full(n, np.inf)
     phi = np.zeros(n)
     lat = np.full(n, np.inf)
+    pts = np.zeros((n, 8))  # nearest, leftmost, rightmost, farthest-forward (f, l)
+    top = np.full(n, -np.inf)
+    top_lo = np.full(n, -np.inf)  # highest return of each obstacle, m
     ox = origin[0, 0] - position[0]
     oy = origin[0, 1] - position[1]
+    tan_step = np.tan(el_step)
     for i in range(n_rays):
         k = hit[i]
         if k < 0:
             continue
         t = dist[i]
+        hx = ox + t * dirs_w[i, 0]
+        hy = oy + t * dirs_w[i, 1]
+        f = cos_psi * hx + sin_psi * hy
+        sl = -sin_psi * hx + cos_psi * hy
+        first = d0[k] == np.inf
         if t < d0[k]:
             d0[k] = t
             phi[k] = az_b[i]
-        hx = ox + t * dirs_w[i, 0]
-        hy = oy + t * dirs_w[i, 1]
-        la = abs(-sin_psi * hx + cos_psi * hy)
+            pts[k, 0] = f
+            pts[k, 1] = sl
+        if first or sl > pts[k, 3]:
+            pts[k, 2] = f
+            pts[k, 3] = sl
+        if first or sl < pts[k, 5]:
+            pts[k, 4] = f
+            pts[k, 5] = sl
+        if first or f > pts[k, 6]:
+            pts[k, 6] = f
+            pts[k, 7] = sl
+        la = abs(sl)
         if la < lat[k]:
             lat[k] = la
+        zh = origin[0, 2] + t * dirs_w[i, 2]
+        if zh > top_lo[k]:
+            top_lo[k] = zh
+        if n_el > 1 and i % n_el == n_el - 1:
+            top[k] = np.inf  # the top row hits: the top is above the field of view
+        elif hit[i + 1] != k and i - n_el >= 0 and i + n_el < n_rays and hit[i - n_el] == k and hit[i + n_el] == k:
+            # the highest return of an interior column (both neighbours at this elevation hit the
+            # same obstacle): the ray above passed over the obstacle, not beside it, so its height
+            # there bounds the top
+            zt = zh + t * tan_step
+            if zt > top[k]:
+                top[k] = zt
 
     m = 0
     for k in range(n):
         if d0[k] < np.inf:
             m += 1
-    out = np.empty((m, 4))
+    out = np.empty((m, 13))
     j = 0
     for k in range(n):
         if d0[k] < np.inf:
@@ -95,6 +131,10 @@ def radar_kernel(dirs_b, az_b, R, position, mount, cos_psi, sin_psi, max_range, 
             out[p, 1] = d0[k]
             out[p, 2] = phi[k]
             out[p, 3] = lat[k]
+            for c in range(8):
+                out[p, 4 + c] = pts[k, c]
+            # no interior column hit it: the top is unknown
+            out[p, 12] = max(top[k], top_lo[k]) if top[k] > -np.inf else np.inf
             j += 1
     return out
 

@@ -40,6 +40,10 @@ if TYPE_CHECKING:
     from ..vehicle.params import Vehicle
 
 
+#: the top estimate of a scan is used only when the vehicle's roll and pitch are within this (sin 2°)
+TOP_LEVEL_SIN = math.sin(math.radians(2.0))
+
+
 def fov_grid(half_fov_deg: float, resolution_deg: float) -> np.ndarray:
     """Angles (deg) from −half to +half, both edges included, spacing ≤ resolution.
 
@@ -69,6 +73,8 @@ class Radar:
         dirs = np.column_stack(((np.cos(E) * np.cos(A)).ravel(), (np.cos(E) * np.sin(A)).ravel(), np.sin(E).ravel()))
         self.azimuths_rad = az
         self.elevations_rad = el
+        self._n_el = int(len(el))
+        self._el_step = float(el[1] - el[0]) if len(el) > 1 else 0.0
         self._dirs_b = np.ascontiguousarray(dirs)
         self._dirs_b.setflags(write=False)
         self._az_b = np.ascontiguousarray(np.arctan2(dirs[:, 1], dirs[:, 0]))
@@ -133,9 +139,21 @@ class Radar:
             raise ValueError(f"position_m must be (3,) and R_wb (3, 3), got {p.shape} and {R.shape}")
         psi = math.atan2(R[1, 0], R[0, 0]) if heading_yaw_rad is None else heading_yaw_rad
         obs, edges = world.packed
-        rows = radar_kernel(self._dirs_b, self._az_b, R, p, self._mount, math.cos(psi), math.sin(psi), self._range, obs, edges)
+        rows = radar_kernel(
+            self._dirs_b, self._az_b, R, p, self._mount, math.cos(psi), math.sin(psi), self._range, obs, edges,
+            self._n_el, self._el_step,
+        )
+        # The top bound holds only when the rays of one azimuth column stay in one vertical plane
+        # (the vehicle nearly level): tilted, the ray above a thin obstacle's highest return can
+        # pass beside it instead of over it. Otherwise this scan says nothing about the top.
+        level = abs(R[2, 0]) <= TOP_LEVEL_SIN and abs(R[2, 1]) <= TOP_LEVEL_SIN
         targets = tuple(
-            RadarTarget(d0, phi, d0 * math.sin(phi), d0 * math.cos(phi), lat, int(k)) for k, d0, phi, lat in rows.tolist()
+            RadarTarget(
+                r[1], r[2], r[1] * math.sin(r[2]), r[1] * math.cos(r[2]), r[3], int(r[0]),
+                ((r[4], r[5]), (r[6], r[7]), (r[8], r[9]), (r[10], r[11])), r[12] if level else math.inf,
+                max(r[4], r[6], r[8], r[10]),
+            )
+            for r in rows.tolist()
         )
         frame = RadarFrame(t_s, targets)
         if noise is None:

@@ -73,13 +73,14 @@ def navigation(x, comz, nav):
 
 @njit(cache=True)
 def fly(x, plant, model, mixer, gains, ctrl_mem, wp, legs, gp, gs, mode, cmd, t0, n_steps, dt,
-        log, log_row, log_every, step0, nav, u):
+        log, log_row, log_every, step0, nav, u, sh_obs):
     """Run up to ``n_steps`` physics steps from time ``t0``.
 
     Returns ``(rc, steps_done, log_row)``; ``rc`` is ``RC_OK`` when all steps ran, ``RC_EVENT``
     when guidance started a new leg (the caller may need to react), ``RC_DONE`` when the mission
     completed, or a divergence code (``RC_NAN``, ``RC_GROUND``, ``RC_ATTITUDE``). ``step0`` is
-    the global index of the first step (for log decimation).
+    the global index of the first step (for log decimation). ``sh_obs`` (K, 3) are the collision
+    shield's obstacle rows (x, y, radius + d_s), held for the call.
     """
     comz = plant[P_COMZ]
     g = model[C_G]
@@ -95,7 +96,7 @@ def fly(x, plant, model, mixer, gains, ctrl_mem, wp, legs, gp, gs, mode, cmd, t0
         event = 0
         if i == 0 or (step0 + i) % GUIDANCE_EVERY == 0:  # guidance at 1 kHz / GUIDANCE_EVERY
             vx_ref, vy_ref, ax_ff, ay_ff, z_ref, yaw_ref, event = guidance_step(
-                t, nav, wp, legs, gp, gs, mode, cmd, g, tan_tilt, dt_g
+                t, nav, wp, legs, gp, gs, mode, cmd, g, tan_tilt, dt_g, sh_obs
             )
         if yaw_ref != last_yaw:  # the heading changes rarely: no trigonometry per step
             last_yaw = yaw_ref

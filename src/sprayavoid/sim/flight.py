@@ -33,6 +33,9 @@ class Flight:
     dt: physics step, s (default 1 kHz)
     log_every: keep one dense-log row every this many physics steps
     max_time_s: capacity of the dense log, s
+    shield, shield_lag_s, shield_accel_fraction: the collision shield (on/off, the response lag
+        t_r of its stop model, s, and its braking acceleration as a fraction of g tan θ_max); its
+        obstacles are :attr:`shield_obstacles`, set by the caller between advances
     """
 
     vehicle: Vehicle
@@ -45,6 +48,9 @@ class Flight:
     hold_s: float = 5.0
     wind_mps: tuple[float, float, float] = (0.0, 0.0, 0.0)
     external_force_n: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    shield: bool = False
+    shield_lag_s: float = 0.3
+    shield_accel_fraction: float = 1.0
     t: float = 0.0
     step: int = 0
     status_code: int = RC_OK
@@ -62,7 +68,10 @@ class Flight:
         yaw0 = math.atan2(wp[2, 1] - wp[1, 1], wp[2, 0] - wp[1, 0]) if len(wp) > 2 else 0.0
         self.x = hover_state(self.plant, tuple(wp[0]), yaw0)
         self.ctrl_mem = np.zeros(N_CTRL_STATE)
-        self.gp = guidance_params(self.speed_mps, hold_s=self.hold_s)
+        self.gp = guidance_params(
+            self.speed_mps, hold_s=self.hold_s, shield=self.shield, shield_lag_s=self.shield_lag_s,
+            shield_accel_fraction=self.shield_accel_fraction,
+        )
         self.gs = new_guidance_state()
         self.cmd = np.zeros(2)
         self.mode = MODE_GUIDE
@@ -70,6 +79,7 @@ class Flight:
         self.log_row = 0
         self._nav = np.zeros(N_NAV)
         self._u = np.zeros(4)
+        self.shield_obstacles = np.zeros((0, 3))  # (K, 3): x, y, radius + d_s, m (the collision shield's)
 
     # ------------------------------------------------------------------------------------
     def set_level(self, level: float) -> None:
@@ -108,7 +118,7 @@ class Flight:
             rc, done, self.log_row = fly(
                 self.x, self.plant, self.model, self.mixer, self.gains, self.ctrl_mem, self.waypoints, self.legs,
                 self.gp, self.gs, self.mode, self.cmd, self.t, remaining, self.dt,
-                self.log, self.log_row, self.log_every, self.step, self._nav, self._u,
+                self.log, self.log_row, self.log_every, self.step, self._nav, self._u, self.shield_obstacles,
             )
             self.step += done
             self.t = self.step * self.dt

@@ -5,13 +5,21 @@ Per outer tick (default 10 Hz, the sensors' rate):
 1. read the navigation estimate (drone centre) of the flying vehicle;
 2. sample each sensor whose time has come (radar S0 and lasers S1–S4, at their own rates),
    through the optional seeded noise/fault model;
-3. if the vehicle is on a spray leg (or an avoidance is under way), build the perception and
-   step the pure avoidance machine; its decision selects who commands the vehicle: mission
-   guidance (q0) or the machine's heading-frame velocity command (q1–q10);
-4. log one row (the run log) and fly the compiled 1 kHz core (physics + guidance + cascade)
-   until the next tick;
-5. check the arms of the dense trajectory flown since the last tick against the obstacles;
-   stop with a status: ``completed``, ``collision``, ``diverged`` or ``timeout``.
+3. in every phase of flight, update the obstacle memory (beyond the paper: confirmed radar and
+   laser returns placed in the world with the navigation estimate, M-of-N radar confirmation,
+   the 3-D threat rule; :mod:`sprayavoid.avoidance.memory`) and hand the collision shield its
+   obstacle rows; at a leg's alignment, plan the join around what is remembered
+   (:mod:`sprayavoid.mission.join`);
+4. if the vehicle is on a spray leg (or an avoidance is under way), build the perception (the
+   radar as the memory confirms it) and step the pure avoidance machine; its decision selects
+   who commands the vehicle: mission guidance (q0) or the machine's heading-frame velocity
+   command (q1–q10). Either way the shield limits the command inside the compiled core, at the
+   guidance rate (500 Hz), in every phase;
+5. log one row (the run log) and fly the compiled 1 kHz core (physics + guidance + shield +
+   cascade) until the next tick;
+6. check the body of the dense trajectory flown since the last tick against the obstacles;
+   stop with a status: ``completed``, ``collision``, ``diverged``, ``blocked`` (the shield
+   found no safe motion for ``blocked_after_s``, a clean stop with a reason) or ``timeout``.
 
 The loop is bounded by the scenario's time limit (no ``while True``). Controllers only see the
 navigation estimate and the sensor frames, never the world's truth.
@@ -28,15 +36,39 @@ import numpy as np
 
 from ..avoidance.config import AvoidanceConfig
 from ..avoidance.machine import initial_memory, step
-from ..control.guidance import LT_AX, LT_AY, LT_PSI, LT_UX, LT_UY, MODE_GUIDE, MODE_VELOCITY, PH_ALIGN, PH_TRACK
+from ..avoidance.memory import MemoryConfig, ObstacleMemory
+from ..control.guidance import (
+    GS_SH_EPISODES,
+    GS_SH_KIND,
+    GS_SH_OUT_X,
+    GS_SH_OUT_Y,
+    GS_SH_REQ_X,
+    GS_SH_REQ_Y,
+    GS_SH_ROW,
+    GS_SH_TIME,
+    GS_TGT_FINAL,
+    GS_TGT_ON,
+    GS_TGT_X,
+    GS_TGT_Y,
+    LT_AX,
+    LT_AY,
+    LT_L,
+    LT_PSI,
+    LT_UX,
+    LT_UY,
+    MODE_GUIDE,
+    MODE_VELOCITY,
+    PH_ALIGN,
+    PH_TRACK,
+)
 from ..messages import LaserFrame, Perception, RadarFrame
+from ..mission.join import free_leg_start, plan_join, segment_clear
 from ..sensors.laser import Lasers
 from ..sensors.radar import Radar
 from ..vehicle.params import Vehicle
 from ..vehicle.quat import euler_scalar, quat_to_matrix
-from ..vehicle.rotors import rotor_positions
 from ..world.world import World
-from .contact import arm_points, first_contact
+from .contact import body_contact, body_model
 from .core import RC_ATTITUDE, RC_DONE, RC_GROUND, RC_NAN
 from .flight import Flight
 
@@ -44,7 +76,19 @@ TICK_COLUMNS = (
     "t", "x", "y", "z", "vx", "vy", "vz", "roll_deg", "pitch_deg", "yaw_deg", "state",
     "cmd_forward_mps", "cmd_lateral_mps", "d0_m", "phi_deg", "d_b_m", "d_c_m",
     "d1_m", "d2_m", "d3_m", "d4_m", "liquid_level", "spraying", "leg",
+    "avoided_forward_m", "avoided_lateral_m", "avoided_far_m", "avoided_id",
+    "shield", "shield_obstacle", "shield_req_vx", "shield_req_vy", "shield_out_vx", "shield_out_vy",
+    "memory_points", "memory_threats",
 )
+#: shield column values: none, slide (the component toward an obstacle removed), hover
+SHIELD_STATES = ("none", "slide", "hover")
+#: reach of the shield's obstacle rows around the vehicle, m (beyond any stop at 30 m/s... the
+#: stop distance at the mission speed is far shorter; rows farther away cannot matter)
+SHIELD_REACH_M = 25.0
+#: a via point of a planned join is reached within this distance, m
+VIA_TOLERANCE_M = 0.5
+#: the vehicle counts as held still by the shield below this horizontal speed, m/s
+HELD_SPEED_MPS = 0.2
 
 DIVERGED = {RC_NAN: "NaN in the state", RC_GROUND: "hit the ground", RC_ATTITUDE: "runaway attitude (tilt > 80°)"}
 
@@ -80,6 +124,8 @@ class RunResult:
     wall_time_s: float = 0.0
     mission_time_s: float = float("nan")
     timing_s: dict[str, float] = field(default_factory=dict)
+    shield: dict = field(default_factory=dict)
+    flown_over: list[dict] = field(default_factory=list)
 
 
 def simulate(
@@ -101,7 +147,7 @@ def simulate(
     radar = Radar(vehicle.sensors.radar)
     lasers = Lasers(vehicle.sensors.lasers, vehicle.frame.arm_length_m, vehicle.arm_angle_rad)
     noise = noise if noise is not None and noise.enabled else None
-    arms = arm_points(rotor_positions(vehicle.frame.arm_length_m, vehicle.arm_angle_rad))
+    body = body_model(vehicle)  # arms, rotor discs, tank, gear, boom (issue 15)
     obs, edges = world.packed
     radar_dt = 1.0 / vehicle.sensors.radar.rate_hz
     laser_dt = 1.0 / vehicle.sensors.lasers.rate_hz
@@ -111,9 +157,18 @@ def simulate(
     radar_frame: RadarFrame | None = None
     laser_frame: LaserFrame | None = None
     memory = initial_memory()
+    omem = _obstacle_memory(vehicle, avoidance)
+    mount_f = float(vehicle.sensors.radar.position_m[0])
+    half_fov = math.radians(vehicle.sensors.radar.half_fov_horizontal_deg)
+    radar_range = float(vehicle.sensors.radar.range_m)
+    d_s = avoidance.safe_distance_m
+    prev_laser_hits = (False, False, False, False)
+    join = _Join()
+    held_s = 0.0
     level = settings.liquid_level
     rows: list[tuple] = []
     transitions: list[dict] = []
+    shield_rows: list[tuple] = []
     status, reason = "timeout", f"time limit {settings.time_limit_s:g} s reached"
     dense_checked = 0
     t_sense = t_avoid = t_fly = 0.0
@@ -127,15 +182,38 @@ def simulate(
         leg = int(flight.gs[1])
         lg = flight.legs[leg]  # the leg's geometry, computed once per flight
         psi = lg[LT_PSI] if leg >= 1 else None
+        new_radar = new_laser = False
         if t + 1e-9 >= next_radar:
             radar_frame = radar.scan(world, nav[:3], R, t, rng=rng, noise=noise, heading_yaw_rad=psi)
             next_radar += radar_dt
+            new_radar = True
         if t + 1e-9 >= next_laser:
             laser_frame = lasers.read(world, nav[:3], R, t, rng=rng, noise=noise)
             next_laser += laser_dt
-        c1 = time.perf_counter()
-        # --- 3. avoidance on spray legs
+            new_laser = True
+        # --- 3. obstacle memory, shield rows and joins, in every phase
+        machine_radar = radar_frame
         phase = int(flight.gs[0])
+        if omem is not None:
+            heading = psi if psi is not None else math.atan2(R[1, 0], R[0, 0])
+            if new_radar:
+                omem.update_radar(radar_frame, nav[:3], heading, t)
+            if new_laser and laser_frame is not None:
+                raw = _laser_hits(laser_frame)
+                confirmed = tuple(a and b for a, b in zip(raw, prev_laser_hits, strict=True))
+                prev_laser_hits = raw
+                origins = nav[:3] + lasers.positions_body_m @ R.T
+                omem.update_lasers(laser_frame, confirmed, origins, lasers.directions_body @ R.T, t)
+            omem.expire(t)
+            omem.classify(float(nav[2]))
+            machine_radar = omem.machine_frame(radar_frame, nav[:3], heading, mount_f, half_fov, radar_range)
+            discs, disc_keys = omem.shield_obstacles(nav[:3], SHIELD_REACH_M, d_s)
+            if avoidance.shield:
+                flight.shield_obstacles = discs
+            if avoidance.plan_joins and phase == PH_ALIGN and leg >= 1:
+                join.update(flight, leg, nav, discs)
+        c1 = time.perf_counter()
+        # --- 4. avoidance on spray legs
         cmd_f = cmd_l = float("nan")
         if leg >= 1:
             ux, uy, psi = lg[LT_UX], lg[LT_UY], lg[LT_PSI]
@@ -146,7 +224,7 @@ def simulate(
         else:
             ux, uy, psi, cross, v_along, v_lat = 1.0, 0.0, 0.0, 0.0, 0.0, 0.0
         if avoidance.enabled and (phase == PH_TRACK or memory.state != "q0"):
-            perception = Perception(t, radar_frame, laser_frame, v_along, level, settings.speed_mps, cross, v_lat)
+            perception = Perception(t, machine_radar, laser_frame, v_along, level, settings.speed_mps, cross, v_lat)
             prev_state = memory.state
             memory, decision = step(memory, perception, avoidance)
             if decision.transition is not None or decision.state != prev_state:
@@ -166,10 +244,15 @@ def simulate(
             cmd_f = vxr * math.cos(psi) + vyr * math.sin(psi)
             cmd_l = -vxr * math.sin(psi) + vyr * math.cos(psi)
         c2 = time.perf_counter()
-        # --- 4. log and fly
+        # --- 5. log and fly
         spraying = phase in (PH_ALIGN, PH_TRACK)
         nt = radar_frame.nearest() if radar_frame is not None else None
         e = euler_scalar(nav[6], nav[7], nav[8], nav[9])
+        gs = flight.gs
+        sh_kind = int(gs[GS_SH_KIND])
+        sh_row = int(gs[GS_SH_ROW])
+        sh_key = int(disc_keys[sh_row]) if (omem is not None and sh_kind and 0 <= sh_row < len(disc_keys)) else -99
+        avoiding = memory.avoided and memory.state != "q0"
         rows.append((
             t, nav[0], nav[1], nav[2], nav[3], nav[4], nav[5],
             math.degrees(e[0]), math.degrees(e[1]), math.degrees(e[2]), memory.state, cmd_f, cmd_l,
@@ -177,7 +260,15 @@ def simulate(
             nt.lateral_m if nt else math.nan, nt.forward_m if nt else math.nan,
             laser_frame.d1_m, laser_frame.d2_m, laser_frame.d3_m, laser_frame.d4_m,
             level, spraying, leg,
+            memory.avoided_forward_m if avoiding else math.nan, memory.avoided_lateral_m if avoiding else math.nan,
+            memory.avoided_far_m if avoiding else math.nan, memory.avoided_id if avoiding else -1,
+            SHIELD_STATES[sh_kind], sh_key, gs[GS_SH_REQ_X], gs[GS_SH_REQ_Y], gs[GS_SH_OUT_X], gs[GS_SH_OUT_Y],
+            omem.n if omem is not None else 0, len(omem.threat_keys()) if omem is not None else 0,
         ))
+        if sh_kind:
+            shield_rows.append(
+                (t, SHIELD_STATES[sh_kind], sh_key, gs[GS_SH_REQ_X], gs[GS_SH_REQ_Y], gs[GS_SH_OUT_X], gs[GS_SH_OUT_Y])
+            )
         # tank drain (optional): liquid used in proportion to the distance flown while spraying
         if spraying and last_pos is not None and level > 0.0 and (settings.drain_kg_per_m > 0.0 or settings.drain_kg_per_s > 0.0):
             dist = float(np.hypot(nav[0] - last_pos[0], nav[1] - last_pos[1]))
@@ -190,18 +281,30 @@ def simulate(
         t_sense += c1 - c0
         t_avoid += c2 - c1
         t_fly += c3 - c2
-        # --- 5. safety and stop conditions
+        # --- 6. safety and stop conditions
         dense = flight.log_array()
         start, dense_checked = dense_checked, len(dense)
-        hit = first_contact(dense[start:], arms, obs, edges)
-        if hit >= 0:
-            status, reason = "collision", f"an arm touched an obstacle at t = {dense[start + hit, 0]:.2f} s"
+        hit = body_contact(dense[start:], body, obs, edges)
+        if hit is not None:
+            status, reason = "collision", (
+                f"the {hit.part} touched obstacle {world.obstacles[hit.obstacle].name or hit.obstacle!r} "
+                f"at t = {dense[start + hit.row, 0]:.2f} s"
+            )
             break
         if rc in DIVERGED:
             status, reason = "diverged", DIVERGED[rc]
             break
         if rc == RC_DONE:
             status, reason = "completed", "all legs flown"
+            break
+        held = int(flight.gs[GS_SH_KIND]) != 0 and math.hypot(nav[3], nav[4]) < HELD_SPEED_MPS
+        held_s = held_s + tick_dt if held else 0.0
+        if held_s >= avoidance.blocked_after_s or join.no_path_s >= avoidance.blocked_after_s:
+            near = _nearest_name(world, nav[:3])
+            why = "no obstacle-free join to the next leg" if join.no_path_s >= avoidance.blocked_after_s else (
+                "the collision shield found no safe motion")
+            status = "blocked"
+            reason = f"{why} for {avoidance.blocked_after_s:g} s at t = {flight.t:.1f} s, leg {leg}, near {near}"
             break
         if progress is not None:
             progress(flight.t, settings.time_limit_s, memory.state)
@@ -213,4 +316,129 @@ def simulate(
         dense_columns=flight.log_columns(), transitions=transitions, sim_time_s=flight.t,
         wall_time_s=wall, mission_time_s=mission_time,
         timing_s={"sensing": t_sense, "avoidance": t_avoid, "physics": t_fly},
+        shield={
+            "interventions": int(flight.gs[GS_SH_EPISODES]),
+            "active_s": float(flight.gs[GS_SH_TIME]),
+            "log": shield_rows,
+            "joins_planned": join.planned,
+            "leg_starts_moved": join.moved,
+        },
+        flown_over=_flown_over(omem, world),
     )
+
+
+def _obstacle_memory(vehicle: Vehicle, avoidance: AvoidanceConfig) -> ObstacleMemory | None:
+    """The obstacle memory of a run (None when the scenario turns it off)."""
+    if not (avoidance.enabled and avoidance.obstacle_memory):
+        return None
+    return ObstacleMemory(MemoryConfig(
+        confirm_m=avoidance.confirm_m,
+        confirm_n=avoidance.confirm_n,
+        expiry_s=avoidance.memory_expiry_s,
+        beam_width_rad=math.radians(vehicle.sensors.radar.resolution_deg),
+        body_bottom_m=body_bottom_m(vehicle),
+        vertical_margin_m=avoidance.vertical_margin_m,
+    ))  # fmt: skip
+
+
+def body_bottom_m(vehicle: Vehicle) -> float:
+    """Depth of the vehicle body's lowest point below the drone centre, m: the tank's bottom, or
+    a lower landing-gear or boom box of the vehicle file's body model."""
+    tank = vehicle.tank
+    lowest = float(tank.offset_m + tank.height_m / 2.0)
+    body = getattr(vehicle, "body", None)
+    for box in (*getattr(body, "gear", ()), *getattr(body, "boom", ())):
+        lowest = max(lowest, -(box.center_m[2] - box.size_m[2] / 2.0))
+    return lowest
+
+
+def _laser_hits(frame: LaserFrame) -> tuple[bool, bool, bool, bool]:
+    mx = frame.max_range_m
+    if not frame.valid:
+        return (False, False, False, False)
+    return tuple(math.isfinite(d) and 0.0 <= d < mx for d in (frame.d1_m, frame.d2_m, frame.d3_m, frame.d4_m))  # type: ignore[return-value]
+
+
+def _nearest_name(world: World, position) -> str:
+    """Name of the obstacle nearest to a position (for a ``blocked`` reason), or "nothing"."""
+    if not world.obstacles:
+        return "nothing"
+    d = world.distances(np.asarray(position, dtype=float))
+    k = int(np.argmin(d))
+    ob = world.obstacles[k]
+    return f"obstacle {k} ({getattr(ob, 'name', '') or type(ob).__name__}, {d[k]:.2f} m)"
+
+
+def _flown_over(omem: ObstacleMemory | None, world: World) -> list[dict]:
+    """Obstacles the 3-D threat rule judged lower than the body (flown over on purpose)."""
+    if omem is None:
+        return []
+    out = []
+    for tr in omem.flown_over():
+        if 0 <= tr.key < len(world.obstacles):
+            out.append({"obstacle": tr.key, "top_bound_m": float(tr.top_hi_m)})
+    return out
+
+
+class _Join:
+    """The join to the next leg, planned around remembered obstacles (beyond the paper).
+
+    At a leg's alignment the loop asks for a plan once per leg: the leg start moved along the
+    leg out of every disc (:func:`~sprayavoid.mission.join.free_leg_start`) and, when the
+    straight way there is not clear, via points (:func:`~sprayavoid.mission.join.plan_join`).
+    The guidance flies them as alignment targets (``GS_TGT_*``); a new obstacle across the
+    remaining way triggers a new plan.
+    """
+
+    def __init__(self) -> None:
+        self.leg = -1
+        self.via: list[tuple[float, float]] = []
+        self.goal: tuple[float, float] | None = None
+        self.planned = 0
+        self.moved = 0
+        self.no_path_s = 0.0
+        self._last_t = None
+
+    def update(self, flight: Flight, leg: int, nav: np.ndarray, discs: np.ndarray) -> None:
+        gs = flight.gs
+        lg = flight.legs[leg]
+        pos = (float(nav[0]), float(nav[1]))
+        t = flight.t
+        dt = 0.0 if self._last_t is None else max(0.0, t - self._last_t)
+        self._last_t = t
+        if leg != self.leg:
+            self.leg = leg
+            self.via = []
+            self.no_path_s = 0.0
+            start = (float(lg[LT_AX]), float(lg[LT_AY]))
+            goal = free_leg_start(start, (lg[LT_UX], lg[LT_UY]), float(lg[LT_L]), discs)
+            if math.hypot(goal[0] - start[0], goal[1] - start[1]) > 1e-9:
+                self.moved += 1
+            self.goal = goal
+            self._replan(pos, discs)
+        elif self.via and not segment_clear(pos, self.via[0], discs):
+            self._replan(pos, discs)
+        elif not self.via:
+            self._replan(pos, discs)
+            if not self.via:
+                self.no_path_s += dt
+        while len(self.via) > 1 and math.hypot(self.via[0][0] - pos[0], self.via[0][1] - pos[1]) < VIA_TOLERANCE_M:
+            self.via.pop(0)
+        if self.via:
+            gs[GS_TGT_ON] = 1.0
+            gs[GS_TGT_X], gs[GS_TGT_Y] = self.via[0]
+            gs[GS_TGT_FINAL] = 1.0 if len(self.via) == 1 else 0.0
+        elif self.goal is not None:
+            gs[GS_TGT_ON] = 1.0
+            gs[GS_TGT_X], gs[GS_TGT_Y] = self.goal
+            gs[GS_TGT_FINAL] = 1.0
+
+    def _replan(self, pos, discs: np.ndarray) -> None:
+        assert self.goal is not None
+        path = plan_join(pos, self.goal, discs)
+        if path is None:
+            self.via = []
+            return
+        if len(path) > 1:
+            self.planned += 1
+        self.via = path

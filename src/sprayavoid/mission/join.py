@@ -1,0 +1,140 @@
+"""Joins between legs planned around remembered obstacles (beyond the paper).
+
+An avoidance can carry the vehicle past a leg's end; the straight flight back to the next
+leg's start may then cross the obstacle just avoided. :func:`plan_join` plans the join from
+where the vehicle is: straight when the segment keeps clear of every obstacle disc, otherwise
+A* on an occupancy grid of the discs (8-connected, Euclidean costs and heuristic), shortened by
+line of sight. :func:`free_leg_start` moves a leg start that lies within an obstacle's safe
+distance along the leg to the first free point, so the alignment never aims into an obstacle.
+
+Discs are rows (x, y, R) with R = point radius + safe distance (the shield's rows), m.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+
+import numpy as np
+
+#: occupancy grid cell, m
+GRID_M = 0.25
+#: extra room around the discs for the planned path (the shield keeps d_s; the plan keeps more), m
+PLAN_MARGIN_M = 0.3
+#: the grid extends this far beyond the start, the goal and the discs that matter, m
+GRID_PAD_M = 6.0
+
+
+def segment_clear(a, b, discs: np.ndarray, margin_m: float = 0.0) -> bool:
+    """True when the segment a → b stays at least R + margin from every disc centre."""
+    if len(discs) == 0:
+        return True
+    ax, ay = float(a[0]), float(a[1])
+    dx, dy = float(b[0]) - ax, float(b[1]) - ay
+    L2 = dx * dx + dy * dy
+    cx, cy, R = discs[:, 0], discs[:, 1], discs[:, 2] + margin_m
+    if L2 < 1e-12:
+        return bool(np.all(np.hypot(cx - ax, cy - ay) >= R))
+    s = np.clip(((cx - ax) * dx + (cy - ay) * dy) / L2, 0.0, 1.0)
+    return bool(np.all(np.hypot(ax + s * dx - cx, ay + s * dy - cy) >= R))
+
+
+def point_free(p, discs: np.ndarray, margin_m: float = 0.0) -> bool:
+    return segment_clear(p, p, discs, margin_m)
+
+
+def free_leg_start(start, direction, length_m: float, discs: np.ndarray, step_m: float = 0.25) -> tuple[float, float]:
+    """The first point along the leg (start + s·direction, 0 ≤ s ≤ length) outside every disc;
+    the start itself when none is free (the shield then decides what is possible)."""
+    sx, sy = float(start[0]), float(start[1])
+    ux, uy = float(direction[0]), float(direction[1])
+    n = int(length_m / step_m) + 1
+    for i in range(n + 1):
+        s = min(i * step_m, length_m)
+        p = (sx + s * ux, sy + s * uy)
+        if point_free(p, discs, PLAN_MARGIN_M):
+            return p
+    return sx, sy
+
+
+def plan_join(start, goal, discs: np.ndarray, margin_m: float = PLAN_MARGIN_M) -> list[tuple[float, float]] | None:
+    """Via points from ``start`` to ``goal`` (the goal last) keeping R + margin from every disc.
+
+    Returns ``[goal]`` when the straight segment is clear, a shortened A* path otherwise, or
+    None when no path exists on the grid (the goal enclosed, or the start boxed in).
+    """
+    start = (float(start[0]), float(start[1]))
+    goal = (float(goal[0]), float(goal[1]))
+    if segment_clear(start, goal, discs, margin_m):
+        return [goal]
+    lo = np.minimum(start, goal) - GRID_PAD_M
+    hi = np.maximum(start, goal) + GRID_PAD_M
+    near = (discs[:, 0] + discs[:, 2] >= lo[0]) & (discs[:, 0] - discs[:, 2] <= hi[0])
+    near &= (discs[:, 1] + discs[:, 2] >= lo[1]) & (discs[:, 1] - discs[:, 2] <= hi[1])
+    d = discs[near]
+    if len(d):
+        lo = np.minimum(lo, (d[:, :2] - d[:, 2:3]).min(axis=0) - GRID_M * 2)
+        hi = np.maximum(hi, (d[:, :2] + d[:, 2:3]).max(axis=0) + GRID_M * 2)
+    nx = int(math.ceil((hi[0] - lo[0]) / GRID_M)) + 1
+    ny = int(math.ceil((hi[1] - lo[1]) / GRID_M)) + 1
+    gx = lo[0] + GRID_M * np.arange(nx)
+    gy = lo[1] + GRID_M * np.arange(ny)
+    X, Y = np.meshgrid(gx, gy, indexing="ij")
+    blocked = np.zeros((nx, ny), dtype=bool)
+    for cx, cy, R in d:
+        blocked |= np.hypot(X - cx, Y - cy) < R + margin_m
+
+    def cell(p):
+        return (int(round((p[0] - lo[0]) / GRID_M)), int(round((p[1] - lo[1]) / GRID_M)))
+
+    s_c, g_c = cell(start), cell(goal)
+    blocked[s_c] = False  # the vehicle may already be inside a margin: let it leave
+    if blocked[g_c]:
+        return None
+    path = _astar(blocked, s_c, g_c)
+    if path is None:
+        return None
+    pts = [(float(gx[i]), float(gy[j])) for i, j in path]
+    pts[-1] = goal
+    # shorten by line of sight (greedy string pulling)
+    out: list[tuple[float, float]] = []
+    cur = start
+    i = 0
+    while i < len(pts):
+        j = len(pts) - 1
+        while j > i and not segment_clear(cur, pts[j], d, margin_m * 0.5):
+            j -= 1
+        out.append(pts[j])
+        cur = pts[j]
+        i = j + 1
+    return out
+
+
+_MOVES = tuple((di, dj, math.hypot(di, dj)) for di in (-1, 0, 1) for dj in (-1, 0, 1) if di or dj)
+
+
+def _astar(blocked: np.ndarray, s: tuple[int, int], g: tuple[int, int]) -> list[tuple[int, int]] | None:
+    nx, ny = blocked.shape
+    openq: list[tuple[float, float, tuple[int, int]]] = [(math.hypot(g[0] - s[0], g[1] - s[1]), 0.0, s)]
+    came: dict[tuple[int, int], tuple[int, int]] = {}
+    cost = {s: 0.0}
+    while openq:
+        _, c, cur = heapq.heappop(openq)
+        if cur == g:
+            path = [cur]
+            while cur in came:
+                cur = came[cur]
+                path.append(cur)
+            return path[::-1]
+        if c > cost.get(cur, math.inf):
+            continue
+        for di, dj, w in _MOVES:
+            n = (cur[0] + di, cur[1] + dj)
+            if not (0 <= n[0] < nx and 0 <= n[1] < ny) or blocked[n]:
+                continue
+            nc = c + w
+            if nc < cost.get(n, math.inf):
+                cost[n] = nc
+                came[n] = cur
+                heapq.heappush(openq, (nc + math.hypot(g[0] - n[0], g[1] - n[1]), nc, n))
+    return None
