@@ -45,12 +45,13 @@ def campaign(quick: bool, seed: int, workers: int | None, out: Path, resume: boo
         print_json(report)
     else:
         click.echo(f"{'group':<16} {'runs':>5} {'coll':>5} {'block':>5} {'t/o':>4} {'div':>4} {'min m':>6} {'p1 m':>6} "
-                   f"{'p5 m':>6} {'med m':>6} {'<.9ds':>5} {'<.5ds':>5} {'cov p5':>6} {'shield':>6} {'wall s':>7}")
+                   f"{'p5 m':>6} {'med m':>6} {'body m':>6} {'<.9ds':>5} {'<.5ds':>5} {'cov p5':>6} {'shield':>6} {'wall s':>7}")
         for g in report["groups"]:
             c, cov = g["clearance_m"], g["coverage_pct"]
             click.echo(
                 f"{g['group']:<16} {g['runs']:>5} {g['collisions']:>5} {g['blocked']:>5} {g['timeouts']:>4} "
                 f"{g['diverged']:>4} {_fmt(c['min']):>6} {_fmt(c['p1']):>6} {_fmt(c['p5']):>6} {_fmt(c['median']):>6} "
+                f"{_fmt(g['body_clearance_m']['min']):>6} "
                 f"{g['below_0_9_ds']:>5} {g['below_0_5_ds']:>5} {_fmt(cov['p5'], '.1f'):>6} "
                 f"{g['shield_interventions']['per_mission_mean']:>6.2f} {g['wall_seconds']:>7.1f}"
             )
@@ -60,7 +61,8 @@ def campaign(quick: bool, seed: int, workers: int | None, out: Path, resume: boo
             for f in fails:
                 what = f.get("field") or f"seed {f.get('seed')}"
                 click.echo(f"  {f['group']:<16} {what:<28} P_LQ {f['liquid_level']:<4g} {f['status']:<10} "
-                           f"min clearance {_fmt(f['min_clearance_m'])} m  {f['reason']}")
+                           f"min clearance {_fmt(f['min_clearance_m'])} m (body {_fmt(f['min_body_clearance_m'])} m)  "
+                           f"{f['reason']}")
         click.echo(f"\n{report['runs']} missions in {report['wall_seconds']:.0f} s; report: {out / 'campaign.json'}")
     if report["collisions"]:
         sys.exit(1)

@@ -1,4 +1,4 @@
-"""``sprayavoid fields ...``: generate randomized field scenarios (docs/scenarios.md, "Random fields")."""
+"""``sprayavoid fields ...``: generate randomized field scenarios (docs/campaign.md)."""
 
 from __future__ import annotations
 

@@ -155,7 +155,14 @@ def _failed(m: dict[str, Any]) -> bool:
 
 
 def group_report(group: Group, records: Sequence[dict[str, Any]], wall_seconds: float) -> dict[str, Any]:
-    """The numbers of one group (see the module doc) from its run records."""
+    """The numbers of one group from its run records.
+
+    Clearances: ``clearance_m`` / ``clearance_ds`` are the summary's ``min_clearance_m`` (vehicle
+    centre to the nearest obstacle surface, the distance d_s is defined on) in m and as a fraction of
+    d_s; ``below_0_9_ds`` / ``below_0_5_ds`` count missions under 0.9 d_s / 0.5 d_s;
+    ``body_clearance_m`` is the whole body's (``min_body_clearance_m``, 0 in contact). Shield
+    interventions are the summary's ``shield_interventions`` (0 when the summary has none).
+    """
     metrics = [r["metrics"] for r in records]
     status = Counter(m.get("status") for m in metrics)
     ds = [float(r["safe_distance_m"]) for r in records]
@@ -175,6 +182,7 @@ def group_report(group: Group, records: Sequence[dict[str, Any]], wall_seconds: 
         "safe_distance_m": ds[0] if ds and all(d == ds[0] for d in ds) else None,
         "clearance_m": _percentiles(clear),
         "clearance_ds": _percentiles(clear_ds),
+        "body_clearance_m": _percentiles([m.get("min_body_clearance_m") for m in metrics]),
     }
     for frac in CLOSE_CALLS_DS:
         key = f"below_{str(frac).replace('.', '_')}_ds"
@@ -197,6 +205,7 @@ def failures(group: Group, records: Sequence[dict[str, Any]]) -> list[dict[str, 
         if _failed(m):
             out.append({"group": group.name, "run_id": rec["run_id"], **label, "status": m.get("status"),
                         "reason": m.get("reason"), "min_clearance_m": m.get("min_clearance_m"),
+                        "min_body_clearance_m": m.get("min_body_clearance_m"), "contact_part": m.get("contact_part"),
                         "shield_interventions": int(m.get("shield_interventions") or 0)})
     return out
 
