@@ -103,6 +103,23 @@ PROVISIONAL_KEY = -2
 _FIRST_ANON_KEY = -3
 
 
+def _filled(outline: tuple[tuple[float, float], ...], spacing_m: float) -> list[tuple[float, float]]:
+    """The outline returns plus points on the chords leftmost → nearest → rightmost, at most
+    ``spacing_m`` apart. For a convex obstacle a chord between two of its surface points lies
+    inside it, so the filled points never claim free space; they close the gaps between returns
+    (a box face seen only at its corners)."""
+    pts = list(outline)
+    if len(outline) >= 3:
+        near, left, right = outline[0], outline[1], outline[2]
+        for a, b in ((left, near), (near, right)):
+            d = math.hypot(b[0] - a[0], b[1] - a[1])
+            k = int(d / spacing_m)
+            for i in range(1, k + 1):
+                u = i / (k + 1)
+                pts.append((a[0] + u * (b[0] - a[0]), a[1] + u * (b[1] - a[1])))
+    return pts
+
+
 class ObstacleMemory:
     """World-frame memory of obstacle points (see the module docstring)."""
 
@@ -154,7 +171,7 @@ class ObstacleMemory:
             if not track.confirmed:
                 self.provisional.append((wx, wy, radius))
                 continue
-            for f, lat in outline:
+            for f, lat in _filled(outline, cfg.merge_m):
                 self._insert(px + f * c - lat * s, py + f * s + lat * c, radius, track.key, t_s)
 
     def update_lasers(
@@ -210,7 +227,9 @@ class ObstacleMemory:
         """Confirmed tracks judged lower than the body (flown over on purpose)."""
         return [tr for tr in self.tracks.values() if tr.confirmed and not tr.threat]
 
-    def shield_obstacles(self, position_m, reach_m: float, clearance_m: float) -> tuple[np.ndarray, np.ndarray]:
+    def shield_obstacles(
+        self, position_m, reach_m: float, clearance_m: float, blobs: bool = False
+    ) -> tuple[np.ndarray, np.ndarray]:
         """The points the shield must keep ``clearance_m`` from: (K, 3) rows (x, y, radius +
         clearance) within ``reach_m`` of the vehicle, threats only, plus the last scan's
         unconfirmed returns; and their track keys (K,) (``PROVISIONAL_KEY`` for unconfirmed ones)"""
@@ -228,11 +247,35 @@ class ObstacleMemory:
             idx = np.flatnonzero(near)
             rows = np.column_stack((self.x[idx], self.y[idx], self.r[idx] + clearance_m))
             keys = self.key[idx]
+        found = self._blobs(threat, px, py, reach_m) if blobs else []
+        if found:
+            rows = np.vstack((rows, np.array([b[1:] for b in found]) + np.array([0.0, 0.0, clearance_m])))
+            keys = np.concatenate((keys, np.array([b[0] for b in found], dtype=np.int64)))
         if self.provisional:
             prov = np.array([(x, y, r + clearance_m) for x, y, r in self.provisional])
             rows = np.vstack((rows, prov))
             keys = np.concatenate((keys, np.full(len(prov), PROVISIONAL_KEY, dtype=np.int64)))
         return np.ascontiguousarray(rows, dtype=np.float64), keys
+
+    def _blobs(self, keys: set[int], px: float, py: float, reach_m: float) -> list[tuple[int, float, float, float]]:
+        """One disc per remembered obstacle over its points: centred on their centroid, reaching
+        the farthest of them (plus its radius). The sensors see an obstacle's near side only; for
+        a round or squat obstacle this disc also covers the side not yet seen (a tree seen from
+        one line and passed on the next)."""
+        n = self.n
+        out = []
+        for key in keys:
+            if key < 0:
+                continue
+            mask = self.key[:n] == key
+            if mask.sum() < 2:
+                continue
+            x, y, r = self.x[:n][mask], self.y[:n][mask], self.r[:n][mask]
+            cx, cy = float(x.mean()), float(y.mean())
+            rad = float((np.hypot(x - cx, y - cy) + r).max())
+            if math.hypot(cx - px, cy - py) - rad <= reach_m:
+                out.append((key, cx, cy, rad))
+        return out
 
     def machine_frame(
         self, frame: RadarFrame | None, position_m, heading_rad: float, mount_forward_m: float,

@@ -163,22 +163,57 @@ def attitude_target(ax, ay, az, cos_yaw, sin_yaw, g, mass, qw, qx, qy, qz):
 
 @njit(cache=True, inline="always")
 def attitude_stage(qw, qx, qy, qz, dw, dx, dy, dz, yaw_acc, gains):
-    """Quaternion error q_e = q* ⊗ q_des → body-rate demand 2 K_att q_e,vec (rad/s), limited.
+    """Attitude error → body-rate demand (rad/s), limited, tilt first and heading second.
 
-    The yaw demand is also limited to sqrt(2 α_z |e_z|), α_z the yaw acceleration the rotors'
+    Reduced-attitude control (as in PX4's attitude controller, after Brescianini et al.): the
+    tilt error is the shortest rotation that takes the current body z onto the desired one,
+    q_red, so the demanded thrust direction is tracked whatever the heading error; the heading
+    error is the remaining rotation about body z between q_red ⊗ q and the desired attitude.
+    Roll and pitch demands are 2 K_att (q* ⊗ q_red ⊗ q)_vec; the yaw demand is K_att,z times the
+    heading error, also limited to sqrt(2 α_z |e_ψ|), α_z the yaw acceleration the rotors'
     headroom allows (``yaw_acc``), so a heavy vehicle with little spare thrust turns without
-    overshooting (a square-root controller on heading).
+    overshooting (a square-root controller on heading). A large heading error (a turn of more
+    than 90°) therefore never disturbs the tilt the velocity loop asks for.
     """
-    ew = qw * dw + qx * dx + qy * dy + qz * dz
-    ex = qw * dx - qx * dw - qy * dz + qz * dy
-    ey = qw * dy + qx * dz - qy * dw - qz * dx
-    ez = qw * dz - qx * dy + qy * dx - qz * dw
+    # current and desired body z in the world
+    czx = 2.0 * (qx * qz + qw * qy)
+    czy = 2.0 * (qy * qz - qw * qx)
+    czz = 1.0 - 2.0 * (qx * qx + qy * qy)
+    tzx = 2.0 * (dx * dz + dw * dy)
+    tzy = 2.0 * (dy * dz - dw * dx)
+    tzz = 1.0 - 2.0 * (dx * dx + dy * dy)
+    # q_red: shortest rotation (world frame) from the current body z to the desired one
+    rw = 1.0 + czx * tzx + czy * tzy + czz * tzz
+    rx_ = czy * tzz - czz * tzy
+    ry_ = czz * tzx - czx * tzz
+    rz_ = czx * tzy - czy * tzx
+    if rw < 1e-9:  # opposite axes: any horizontal axis
+        rw, rx_, ry_, rz_ = 0.0, 1.0, 0.0, 0.0
+    rn = math.sqrt(rw * rw + rx_ * rx_ + ry_ * ry_ + rz_ * rz_)
+    rw, rx_, ry_, rz_ = rw / rn, rx_ / rn, ry_ / rn, rz_ / rn
+    # q_dred = q_red ⊗ q
+    aw = rw * qw - rx_ * qx - ry_ * qy - rz_ * qz
+    ax = rw * qx + rx_ * qw + ry_ * qz - rz_ * qy
+    ay = rw * qy - rx_ * qz + ry_ * qw + rz_ * qx
+    az = rw * qz + rx_ * qy - ry_ * qx + rz_ * qw
+    # tilt error q* ⊗ q_dred (its z part vanishes up to rounding)
+    ew = qw * aw + qx * ax + qy * ay + qz * az
+    ex = qw * ax - qx * aw - qy * az + qz * ay
+    ey = qw * ay + qx * az - qy * aw - qz * ax
     if ew < 0.0:
-        ex, ey, ez = -ex, -ey, -ez
+        ex, ey = -ex, -ey
+    # heading error: q_dred* ⊗ q_des, a rotation about body z
+    hw = aw * dw + ax * dx + ay * dy + az * dz
+    hz = aw * dz - ax * dy + ay * dx - az * dw
+    e_psi = 2.0 * math.atan2(hz, hw)
+    if e_psi > math.pi:
+        e_psi -= 2.0 * math.pi
+    elif e_psi < -math.pi:
+        e_psi += 2.0 * math.pi
     rx = _clamp(2.0 * gains[G_ATT_KP] * ex, -gains[G_RATE_MAX], gains[G_RATE_MAX])
     ry = _clamp(2.0 * gains[G_ATT_KP + 1] * ey, -gains[G_RATE_MAX + 1], gains[G_RATE_MAX + 1])
-    rz = _clamp(2.0 * gains[G_ATT_KP + 2] * ez, -gains[G_RATE_MAX + 2], gains[G_RATE_MAX + 2])
-    rz_stop = math.sqrt(2.0 * yaw_acc * abs(2.0 * ez))
+    rz = _clamp(gains[G_ATT_KP + 2] * e_psi, -gains[G_RATE_MAX + 2], gains[G_RATE_MAX + 2])
+    rz_stop = math.sqrt(2.0 * yaw_acc * abs(e_psi))
     rz = _clamp(rz, -rz_stop, rz_stop)
     return rx, ry, rz
 

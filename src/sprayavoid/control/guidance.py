@@ -43,7 +43,8 @@ GP_MODEL_TAU = 13  # acceleration lag of the response model (attitude + motors),
 GP_SH_ON = 14  # collision shield on (1) / off (0)
 GP_SH_LAG = 15  # response lag t_r of the shield's stop model, s
 GP_SH_ACC_FRAC = 16  # the shield's braking acceleration, fraction of g tan(tilt)
-N_GP = 17
+GP_FACE_M = 17  # alignment: farther than this from its target the vehicle faces where it flies, m
+N_GP = 18
 
 # guidance state
 GS_PHASE, GS_LEG, GS_VRAMP, GS_PREV_MODE, GS_DONE_T = 0, 1, 2, 3, 4
@@ -76,6 +77,7 @@ def guidance_params(
     shield: bool = False,
     shield_lag_s: float = 0.3,
     shield_accel_fraction: float = 1.0,
+    face_travel_m: float = 3.0,
 ) -> np.ndarray:
     """Pack guidance parameters (SI units, see the ``GP_*`` layout)."""
     g = np.zeros(N_GP)
@@ -96,6 +98,7 @@ def guidance_params(
     g[GP_SH_ON] = 1.0 if shield else 0.0
     g[GP_SH_LAG] = shield_lag_s
     g[GP_SH_ACC_FRAC] = shield_accel_fraction
+    g[GP_FACE_M] = face_travel_m
     return g
 
 
@@ -260,6 +263,11 @@ def _raw_reference(t, nav, wp, legs, gp, gs, mode, cmd, g, tan_tilt, dt):
             tx, ty, final = gs[GS_TGT_X], gs[GS_TGT_Y], gs[GS_TGT_FINAL] > 0.0
         vx, vy = _hold(px, py, tx, ty, gp)
         dpx, dpy = tx - px, ty - py
+        yaw = psi
+        if dpx * dpx + dpy * dpy > gp[GP_FACE_M] ** 2:
+            # a long way to the leg start (an avoidance carried the vehicle past the leg's end, or
+            # a planned join): face where it flies, so the radar looks ahead of the motion
+            yaw = math.atan2(dpy, dpx)
         if (
             final and abs(_wrap(psi - _yaw(nav))) < gp[GP_YAW_TOL] and abs(nav[12]) < 0.1
             and dpx * dpx + dpy * dpy < gp[GP_POS_TOL] ** 2
@@ -267,7 +275,7 @@ def _raw_reference(t, nav, wp, legs, gp, gs, mode, cmd, g, tan_tilt, dt):
             gs[GS_PHASE] = PH_TRACK
             gs[GS_VRAMP] = 0.0
             gs[GS_TGT_ON] = 0.0
-        return vx, vy, az, psi, 0
+        return vx, vy, az, yaw, 0
     # PH_TRACK
     rx, ry = px - ax, py - ay
     s = rx * ux + ry * uy

@@ -43,18 +43,20 @@ def point_free(p, discs: np.ndarray, margin_m: float = 0.0) -> bool:
     return segment_clear(p, p, discs, margin_m)
 
 
-def free_leg_start(start, direction, length_m: float, discs: np.ndarray, step_m: float = 0.25) -> tuple[float, float]:
-    """The first point along the leg (start + s·direction, 0 ≤ s ≤ length) outside every disc;
-    the start itself when none is free (the shield then decides what is possible)."""
+def free_leg_start(start, direction, length_m: float, discs: np.ndarray, step_m: float = 0.25) -> tuple[float, float] | None:
+    """The first point along the leg (start + s·direction, 0 ≤ s < length) outside every disc
+    (with the planning margin), or None when the whole leg lies within obstacles' safe distance."""
     sx, sy = float(start[0]), float(start[1])
     ux, uy = float(direction[0]), float(direction[1])
-    n = int(length_m / step_m) + 1
+    n = int(length_m / step_m)
     for i in range(n + 1):
-        s = min(i * step_m, length_m)
+        s = i * step_m
+        if s >= length_m and i > 0:
+            break
         p = (sx + s * ux, sy + s * uy)
         if point_free(p, discs, PLAN_MARGIN_M):
             return p
-    return sx, sy
+    return None
 
 
 def plan_join(start, goal, discs: np.ndarray, margin_m: float = PLAN_MARGIN_M) -> list[tuple[float, float]] | None:
@@ -88,18 +90,27 @@ def plan_join(start, goal, discs: np.ndarray, margin_m: float = PLAN_MARGIN_M) -
         return (int(round((p[0] - lo[0]) / GRID_M)), int(round((p[1] - lo[1]) / GRID_M)))
 
     s_c, g_c = cell(start), cell(goal)
-    blocked[s_c] = False  # the vehicle may already be inside a margin: let it leave
+    if point_free(goal, d, margin_m):
+        blocked[g_c] = False  # the goal is free; its cell centre may not be
     if blocked[g_c]:
         return None
+    escape: list[tuple[float, float]] = []
+    if blocked[s_c]:
+        # the vehicle is inside a margin (an avoidance ended close): leave by the nearest free cell
+        free = _nearest_free(blocked, s_c)
+        if free is None:
+            return None
+        escape = [(float(gx[free[0]]), float(gy[free[1]]))]
+        s_c = free
     path = _astar(blocked, s_c, g_c)
     if path is None:
         return None
-    pts = [(float(gx[i]), float(gy[j])) for i, j in path]
+    pts = escape + [(float(gx[i]), float(gy[j])) for i, j in path]
     pts[-1] = goal
     # shorten by line of sight (greedy string pulling)
-    out: list[tuple[float, float]] = []
-    cur = start
-    i = 0
+    out: list[tuple[float, float]] = escape[:1]
+    cur = escape[0] if escape else start
+    i = 1 if escape else 0
     while i < len(pts):
         j = len(pts) - 1
         while j > i and not segment_clear(cur, pts[j], d, margin_m * 0.5):
@@ -111,6 +122,26 @@ def plan_join(start, goal, discs: np.ndarray, margin_m: float = PLAN_MARGIN_M) -
 
 
 _MOVES = tuple((di, dj, math.hypot(di, dj)) for di in (-1, 0, 1) for dj in (-1, 0, 1) if di or dj)
+
+
+def _nearest_free(blocked: np.ndarray, s: tuple[int, int]) -> tuple[int, int] | None:
+    """The free cell nearest to ``s`` (breadth first through blocked cells), or None."""
+    nx, ny = blocked.shape
+    seen = {s}
+    frontier = [s]
+    while frontier:
+        nxt = []
+        for cur in frontier:
+            for di, dj, _w in _MOVES:
+                n = (cur[0] + di, cur[1] + dj)
+                if not (0 <= n[0] < nx and 0 <= n[1] < ny) or n in seen:
+                    continue
+                if not blocked[n]:
+                    return n
+                seen.add(n)
+                nxt.append(n)
+        frontier = nxt
+    return None
 
 
 def _astar(blocked: np.ndarray, s: tuple[int, int], g: tuple[int, int]) -> list[tuple[int, int]] | None:

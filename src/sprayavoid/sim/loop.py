@@ -38,6 +38,7 @@ from ..avoidance.config import AvoidanceConfig
 from ..avoidance.machine import initial_memory, step
 from ..avoidance.memory import MemoryConfig, ObstacleMemory
 from ..control.guidance import (
+    GS_DONE_T,
     GS_SH_EPISODES,
     GS_SH_KIND,
     GS_SH_OUT_X,
@@ -59,10 +60,11 @@ from ..control.guidance import (
     MODE_GUIDE,
     MODE_VELOCITY,
     PH_ALIGN,
+    PH_DONE,
     PH_TRACK,
 )
 from ..messages import LaserFrame, Perception, RadarFrame
-from ..mission.join import free_leg_start, plan_join, segment_clear
+from ..mission.join import PLAN_MARGIN_M, free_leg_start, plan_join, point_free, segment_clear
 from ..sensors.laser import Lasers
 from ..sensors.radar import Radar
 from ..vehicle.params import Vehicle
@@ -143,6 +145,8 @@ def simulate(
         vehicle, settings.liquid_level, settings.waypoints, settings.speed_mps,
         dt=1.0 / settings.physics_hz, log_every=settings.log_every,
         max_time_s=settings.time_limit_s + 1.0, hold_s=settings.takeoff_hold_s, wind_mps=settings.wind_mps,
+        shield=avoidance.enabled and avoidance.shield and avoidance.obstacle_memory,
+        shield_lag_s=avoidance.shield_lag_s, shield_accel_fraction=avoidance.shield_accel_fraction,
     )
     radar = Radar(vehicle.sensors.radar)
     lasers = Lasers(vehicle.sensors.lasers, vehicle.frame.arm_length_m, vehicle.arm_angle_rad)
@@ -211,7 +215,7 @@ def simulate(
             if avoidance.shield:
                 flight.shield_obstacles = discs
             if avoidance.plan_joins and phase == PH_ALIGN and leg >= 1:
-                join.update(flight, leg, nav, discs)
+                join.update(flight, leg, nav, omem.shield_obstacles(nav[:3], SHIELD_REACH_M, d_s, blobs=True)[0])
         c1 = time.perf_counter()
         # --- 4. avoidance on spray legs
         cmd_f = cmd_l = float("nan")
@@ -296,6 +300,8 @@ def simulate(
             break
         if rc == RC_DONE:
             status, reason = "completed", "all legs flown"
+            if join.skipped:
+                reason += f" but {join.skipped} skipped (within an obstacle's safe distance)"
             break
         held = int(flight.gs[GS_SH_KIND]) != 0 and math.hypot(nav[3], nav[4]) < HELD_SPEED_MPS
         held_s = held_s + tick_dt if held else 0.0
@@ -322,6 +328,7 @@ def simulate(
             "log": shield_rows,
             "joins_planned": join.planned,
             "leg_starts_moved": join.moved,
+            "legs_skipped": join.skipped,
         },
         flown_over=_flown_over(omem, world),
     )
@@ -396,12 +403,12 @@ class _Join:
         self.goal: tuple[float, float] | None = None
         self.planned = 0
         self.moved = 0
+        self.skipped = 0
         self.no_path_s = 0.0
         self._last_t = None
 
     def update(self, flight: Flight, leg: int, nav: np.ndarray, discs: np.ndarray) -> None:
         gs = flight.gs
-        lg = flight.legs[leg]
         pos = (float(nav[0]), float(nav[1]))
         t = flight.t
         dt = 0.0 if self._last_t is None else max(0.0, t - self._last_t)
@@ -410,18 +417,13 @@ class _Join:
             self.leg = leg
             self.via = []
             self.no_path_s = 0.0
-            start = (float(lg[LT_AX]), float(lg[LT_AY]))
-            goal = free_leg_start(start, (lg[LT_UX], lg[LT_UY]), float(lg[LT_L]), discs)
-            if math.hypot(goal[0] - start[0], goal[1] - start[1]) > 1e-9:
-                self.moved += 1
-            self.goal = goal
-            self._replan(pos, discs)
-        elif self.via and not segment_clear(pos, self.via[0], discs):
-            self._replan(pos, discs)
-        elif not self.via:
-            self._replan(pos, discs)
+            self._replan(flight, pos, discs)
+        elif not self.via or not segment_clear(pos, self.via[0], discs) or not self._goal_free(discs):
+            self._replan(flight, pos, discs)
             if not self.via:
                 self.no_path_s += dt
+        if int(flight.gs[1]) != leg:
+            return  # the leg was skipped: the next one is planned at the next tick
         while len(self.via) > 1 and math.hypot(self.via[0][0] - pos[0], self.via[0][1] - pos[1]) < VIA_TOLERANCE_M:
             self.via.pop(0)
         if self.via:
@@ -429,13 +431,35 @@ class _Join:
             gs[GS_TGT_X], gs[GS_TGT_Y] = self.via[0]
             gs[GS_TGT_FINAL] = 1.0 if len(self.via) == 1 else 0.0
         elif self.goal is not None:
+            # no way found (yet): hold where the vehicle is rather than fly straight at the goal
             gs[GS_TGT_ON] = 1.0
-            gs[GS_TGT_X], gs[GS_TGT_Y] = self.goal
-            gs[GS_TGT_FINAL] = 1.0
+            gs[GS_TGT_X], gs[GS_TGT_Y] = pos
+            gs[GS_TGT_FINAL] = 0.0
 
-    def _replan(self, pos, discs: np.ndarray) -> None:
-        assert self.goal is not None
-        path = plan_join(pos, self.goal, discs)
+    def _goal_free(self, discs: np.ndarray) -> bool:
+        return self.goal is not None and point_free(self.goal, discs, PLAN_MARGIN_M)
+
+    def _replan(self, flight: Flight, pos, discs: np.ndarray) -> None:
+        """Plan from ``pos`` to the leg start, moved along the leg out of every disc; a leg that
+        lies wholly within obstacles' safe distance is skipped (it cannot be sprayed)."""
+        leg = self.leg
+        lg = flight.legs[leg]
+        start = (float(lg[LT_AX]), float(lg[LT_AY]))
+        goal = free_leg_start(start, (lg[LT_UX], lg[LT_UY]), float(lg[LT_L]), discs)
+        if goal is None:
+            self.via = []
+            self.skipped += 1
+            if leg + 2 < len(flight.waypoints):  # not the last leg: go on with the next one
+                flight.gs[1] = leg + 1
+            else:  # the last leg: the mission ends here
+                flight.gs[0] = PH_DONE
+                flight.gs[GS_DONE_T] = flight.t
+            self.goal = None
+            return
+        if math.hypot(goal[0] - start[0], goal[1] - start[1]) > 1e-9 and goal != self.goal:
+            self.moved += 1
+        self.goal = goal
+        path = plan_join(pos, goal, discs)
         if path is None:
             self.via = []
             return
