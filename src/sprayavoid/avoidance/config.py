@@ -56,8 +56,9 @@ class AvoidanceConfig:
         (not a scenario option yet; change with ``dataclasses.replace``)
     association_gate_m: gate for re-identifying the avoided obstacle in a radar scan when the
         radar gives no track ids, m
-    shield, shield_lag_s, shield_accel_fraction: the collision shield (beyond the paper) and its
-        stop model (response lag, s; braking as a fraction of g tan θ_max)
+    shield, shield_lag_s, shield_accel_fraction, shield_clearance_fraction: the collision shield
+        (beyond the paper), its stop model (response lag, s; braking as a fraction of
+        g tan θ_max) and the clearance it keeps, as a fraction of d_s
     obstacle_memory, confirm_m, confirm_n, memory_expiry_s, vertical_margin_m: the obstacle
         memory (beyond the paper): M-of-N radar confirmation, expiry, s, and the 3-D threat
         rule's vertical margin, m
@@ -96,8 +97,9 @@ class AvoidanceConfig:
     safety_settle_s: float = 1.0
     association_gate_m: float = 1.0
     shield: bool = False
-    shield_lag_s: float = 0.3
+    shield_lag_s: float = 0.5
     shield_accel_fraction: float = 1.0
+    shield_clearance_fraction: float = 0.9
     obstacle_memory: bool = False
     confirm_m: int = 2
     confirm_n: int = 3
@@ -175,6 +177,7 @@ class AvoidanceConfig:
             shield=opts.shield,
             shield_lag_s=opts.shield_lag_s,
             shield_accel_fraction=opts.shield_accel_fraction,
+            shield_clearance_fraction=opts.shield_clearance_fraction,
             obstacle_memory=opts.obstacle_memory,
             confirm_m=opts.confirm_m,
             confirm_n=opts.confirm_n,

@@ -182,9 +182,12 @@ def guidance_step(t, nav, wp, legs, gp, gs, mode, cmd, g, tan_tilt, dt, sh_obs):
     """
     vx, vy, z_ref, yaw_ref, event = _raw_reference(t, nav, wp, legs, gp, gs, mode, cmd, g, tan_tilt, dt)
     limited = False
+    snx = sny = 0.0
     if gp[GP_SH_ON] > 0.0:
         gs[GS_SH_REQ_X], gs[GS_SH_REQ_Y] = vx, vy
-        vx, vy, kind, row = shield_velocity(nav[0], nav[1], vx, vy, sh_obs, gp[GP_SH_LAG], gp[GP_SH_ACC_FRAC] * g * tan_tilt)
+        vx, vy, kind, row, snx, sny = shield_velocity(
+            nav[0], nav[1], vx, vy, nav[3], nav[4], sh_obs, gp[GP_SH_LAG], gp[GP_SH_ACC_FRAC] * g * tan_tilt
+        )
         if kind != SH_NONE:
             limited = True
             if gs[GS_SH_KIND] == SH_NONE:
@@ -197,7 +200,16 @@ def guidance_step(t, nav, wp, legs, gp, gs, mode, cmd, g, tan_tilt, dt, sh_obs):
     ox, oy = gs[GS_VX_REF], gs[GS_VY_REF]
     dx, dy = vx - ox, vy - oy
     hover = cmd[0] == 0.0 and cmd[1] == 0.0
-    if mode == MODE_VELOCITY and not hover and not limited:
+    if limited and (snx != 0.0 or sny != 0.0):
+        # the shield limited the request: braking toward the obstacle has priority over the
+        # change along it, so the approach speed falls at the full a_max its stop model assumes
+        dn = dx * snx + dy * sny
+        dt_ = -dx * sny + dy * snx
+        dn = -lim if dn < -lim else (lim if dn > lim else dn)
+        rest = math.sqrt(max(lim * lim - dn * dn, 0.0))
+        dt_ = -rest if dt_ < -rest else (rest if dt_ > rest else dt_)
+        dx, dy = dn * snx - dt_ * sny, dn * sny + dt_ * snx
+    elif mode == MODE_VELOCITY and not hover:
         # heading frame, lateral first: stopping a sidestep has priority over speeding up along
         # the leg, so a lateral stop drifts as far as the identified (pure lateral) drift test
         kk = int(gs[GS_LEG])

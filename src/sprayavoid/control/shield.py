@@ -1,31 +1,36 @@
 """Collision shield (runtime assurance), compiled: limit a horizontal velocity request so that the
-predicted stop keeps the safe distance from every remembered obstacle point. Beyond the paper.
+predicted stop keeps a clearance from every remembered obstacle point. Beyond the paper.
 
-Model of the stop. From position p with a requested velocity v, the vehicle keeps going for the
-response lag t_r and then brakes at a along −v̂ (the guidance shapes every reference change at
-the tilt limit, a = g tan θ_max(P_LQ), Eq 17): it stops after
+Predicted path. The guidance shapes every change of the velocity reference at the tilt limit,
+a = g tan θ_max(P_LQ) (the braking Eq 17 assumes), and the vehicle follows with a lag. From
+position p, flying at v_c and asked for v, the vehicle is predicted to
 
-    L(v) = |v| t_r + |v|² / (2 a)
+1. keep v_c for the response lag t_r,
+2. change from v_c to v at a (a parabola, taken through its midpoint),
+3. and stop from v at a — the stop that the next tick could still command,
 
-along v̂. An obstacle point c with radius r is threatened when that straight stop segment comes
-closer than R = r + d_s to c (or when the vehicle is already inside R and moves toward c).
+so the stop distance from a speed v alone is L(v) = v t_r + v² / (2 a) (Eq 17 with the lag).
+An obstacle point c (its disc R = point radius + clearance) is threatened when that path comes
+closer than R; a vehicle already inside R (an avoidance ended close, a gust) may slide out but
+never get closer than it is.
 
-Limit (slide). For a threatened point, only the velocity component toward it is reduced:
-v = v_t + α v_n n with n = (c − p)/|c − p|, the largest α ∈ [0, 1] whose stop segment stays
-outside R (bisection), α = 0 (pure tangent, which never enters R from outside) when already
-inside. Points are taken nearest first, and the whole pass is repeated so that a slide past one
-point cannot push the stop into another; if some stop still enters a disc after that, the
-shield commands a hover (v = 0: no safe motion exists).
+Limit (slide). For a threatened point only the request's component toward it is lowered — to
+the largest value whose path keeps clear (bisection), down to a retreat at the requested speed
+when even that is late; the component along it is kept. The pass over all points is repeated
+so that a slide past one cannot push the path into another; if a path still enters a disc after
+that, the shield commands a hover (no safe motion exists).
 
-This is how ArduPilot's AC_Avoid and PX4's collision prevention limit the velocity toward an
-obstacle (stopping distance from the braking acceleration, component removal), written here for
-point obstacles remembered in the world frame.
+ArduPilot's AC_Avoid and PX4's collision prevention limit the velocity toward an obstacle in the
+same spirit (stopping distance from the braking acceleration, removal of the component toward
+it); here for point obstacles remembered in the world frame, with the lag and the current
+velocity in the prediction.
 """
 
 from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 #: bisection steps of the slide (α resolution 2⁻¹²)
@@ -41,79 +46,115 @@ def stop_distance(speed, t_r, a):
     return speed * t_r + speed * speed / (2.0 * a)
 
 
-@njit(cache=True)
-def stop_enters(px, py, vx, vy, cx, cy, R, t_r, a):
-    """True when the predicted stop from (px, py) at (vx, vy) comes closer than R to (cx, cy).
+@njit(cache=True, inline="always")
+def _segment_gap2(ax, ay, bx, by, cx, cy):
+    """Squared distance from (cx, cy) to the segment a → b."""
+    dx, dy = bx - ax, by - ay
+    L2 = dx * dx + dy * dy
+    u = 0.0
+    if L2 > 1e-18:
+        u = ((cx - ax) * dx + (cy - ay) * dy) / L2
+        u = 0.0 if u < 0.0 else (1.0 if u > 1.0 else u)
+    qx, qy = ax + u * dx - cx, ay + u * dy - cy
+    return qx * qx + qy * qy
 
-    Inside R already: true when the velocity has a component toward the point.
-    """
+
+@njit(cache=True)
+def predicted_path(px, py, cvx, cvy, vx, vy, t_r, a):
+    """Corner points (5, 2) of the predicted path when the vehicle, flying at (cvx, cvy), is
+    asked for (vx, vy) and then for a stop: the response lag t_r at the current velocity, the
+    change to the request at a (its midpoint included, the path is a parabola there), then the
+    stop from the request at a."""
+    out = np.empty((5, 2))
+    out[0, 0], out[0, 1] = px, py
+    x1, y1 = px + cvx * t_r, py + cvy * t_r
+    out[1, 0], out[1, 1] = x1, y1
+    dvx, dvy = vx - cvx, vy - cvy
+    T2 = math.sqrt(dvx * dvx + dvy * dvy) / a
+    out[2, 0] = x1 + T2 * (3.0 * cvx + vx) / 8.0
+    out[2, 1] = y1 + T2 * (3.0 * cvy + vy) / 8.0
+    x2, y2 = x1 + T2 * (cvx + vx) / 2.0, y1 + T2 * (cvy + vy) / 2.0
+    out[3, 0], out[3, 1] = x2, y2
+    T3 = math.sqrt(vx * vx + vy * vy) / a
+    out[4, 0], out[4, 1] = x2 + vx * T3 / 2.0, y2 + vy * T3 / 2.0
+    return out
+
+
+@njit(cache=True)
+def stop_enters(px, py, cvx, cvy, vx, vy, cx, cy, R, t_r, a):
+    """True when the predicted path (:func:`predicted_path`) comes closer to (cx, cy) than R —
+    or, already inside R, closer than the vehicle is now (it may slide out, never in)."""
     dx, dy = cx - px, cy - py
     d2 = dx * dx + dy * dy
-    if d2 < R * R:
-        return vx * dx + vy * dy > 1e-9
-    v2 = vx * vx + vy * vy
-    if v2 < 1e-18:
-        return False
-    v = math.sqrt(v2)
-    ux, uy = vx / v, vy / v
-    s = dx * ux + dy * uy
-    if s <= 0.0:
-        return False
-    L = stop_distance(v, t_r, a)
-    if s > L:
-        s = L
-    qx, qy = px + ux * s - cx, py + uy * s - cy
-    return qx * qx + qy * qy < R * R
+    lim2 = R * R
+    if d2 < lim2:
+        d = math.sqrt(d2) - 1e-3
+        lim2 = d * d if d > 0.0 else 0.0
+    pts = predicted_path(px, py, cvx, cvy, vx, vy, t_r, a)
+    for j in range(4):  # noqa: SIM110 (a generator is slower in compiled code)
+        if _segment_gap2(pts[j, 0], pts[j, 1], pts[j + 1, 0], pts[j + 1, 1], cx, cy) < lim2:
+            return True
+    return False
 
 
 @njit(cache=True)
-def shield_velocity(px, py, vx, vy, obs, t_r, a):
-    """Limit the horizontal velocity request (vx, vy) at (px, py) against obstacle rows
-    ``obs`` (K, 3): x, y, R (radius + safe distance), m.
+def shield_velocity(px, py, vx, vy, cvx, cvy, obs, t_r, a):
+    """Limit the horizontal velocity request (vx, vy) at (px, py), flying at (cvx, cvy) now,
+    against obstacle rows ``obs`` (K, 3): x, y, R (radius + kept clearance), m.
 
-    Returns ``(vx, vy, kind, index)``: the limited velocity, ``SH_NONE`` / ``SH_SLIDE`` /
-    ``SH_HOVER`` and the row that limited it last (−1: none).
+    For each row whose predicted path (:func:`stop_enters`) comes too close, the request's
+    component toward it is lowered — down to a retreat at the requested speed — to the largest
+    value whose path keeps clear (bisection); the component along it is kept (slide). The pass
+    over the rows is repeated, so a slide past one cannot push the path into another; if a path
+    still enters after that, the shield commands a hover.
+
+    Returns ``(vx, vy, kind, index, nx, ny)``: the limited velocity, ``SH_NONE`` / ``SH_SLIDE`` /
+    ``SH_HOVER``, the row that limited it last (−1: none) and the unit direction toward that row
+    (the guidance brakes along it first).
     """
     k = obs.shape[0]
     if k == 0 or a <= 0.0:
-        return vx, vy, SH_NONE, -1
+        return vx, vy, SH_NONE, -1, 0.0, 0.0
     kind = SH_NONE
     last = -1
+    lnx = lny = 0.0
+    cur = math.sqrt(cvx * cvx + cvy * cvy)
+    speed = max(math.sqrt(vx * vx + vy * vy), cur, 0.5)
     for _ in range(SHIELD_PASSES):
         changed = False
-        reach = stop_distance(math.sqrt(vx * vx + vy * vy), t_r, a)
+        reach = cur * t_r + stop_distance(speed, t_r, a) + speed * speed / a
         for i in range(k):
             cx, cy, R = obs[i, 0], obs[i, 1], obs[i, 2]
             dx, dy = cx - px, cy - py
             dist = math.sqrt(dx * dx + dy * dy)
             if dist - R > reach:
                 continue
-            if not stop_enters(px, py, vx, vy, cx, cy, R, t_r, a):
+            if not stop_enters(px, py, cvx, cvy, vx, vy, cx, cy, R, t_r, a):
                 continue
             if dist < 1e-9:
                 vx, vy = 0.0, 0.0
+                kind, last, changed = SH_SLIDE, i, True
+                continue
+            nx, ny = dx / dist, dy / dist
+            vn = vx * nx + vy * ny
+            tx, ty = vx - vn * nx, vy - vn * ny
+            lo, hi = -speed, vn  # the component toward the row: a retreat … the request
+            if stop_enters(px, py, cvx, cvy, tx + lo * nx, ty + lo * ny, cx, cy, R, t_r, a):
+                b = lo  # late: even a retreat does not keep clear — retreat as fast as asked
             else:
-                nx, ny = dx / dist, dy / dist
-                vn = vx * nx + vy * ny
-                tx, ty = vx - vn * nx, vy - vn * ny
-                if dist < R:
-                    alpha = 0.0
-                else:
-                    lo, hi = 0.0, 1.0
-                    for _j in range(SLIDE_ITERATIONS):
-                        mid = 0.5 * (lo + hi)
-                        if stop_enters(px, py, tx + mid * vn * nx, ty + mid * vn * ny, cx, cy, R, t_r, a):
-                            hi = mid
-                        else:
-                            lo = mid
-                    alpha = lo
-                vx, vy = tx + alpha * vn * nx, ty + alpha * vn * ny
-            kind = SH_SLIDE
-            last = i
-            changed = True
+                for _j in range(SLIDE_ITERATIONS):
+                    mid = 0.5 * (lo + hi)
+                    if stop_enters(px, py, cvx, cvy, tx + mid * nx, ty + mid * ny, cx, cy, R, t_r, a):
+                        hi = mid
+                    else:
+                        lo = mid
+                b = lo
+            vx, vy = tx + b * nx, ty + b * ny
+            kind, last, changed = SH_SLIDE, i, True
+            lnx, lny = nx, ny
         if not changed:
-            return vx, vy, kind, last
+            return vx, vy, kind, last, lnx, lny
     for i in range(k):
-        if stop_enters(px, py, vx, vy, obs[i, 0], obs[i, 1], obs[i, 2], t_r, a):
-            return 0.0, 0.0, SH_HOVER, i
-    return vx, vy, kind, last
+        if stop_enters(px, py, cvx, cvy, vx, vy, obs[i, 0], obs[i, 1], obs[i, 2], t_r, a):
+            return 0.0, 0.0, SH_HOVER, i, lnx, lny
+    return vx, vy, kind, last, lnx, lny

@@ -166,6 +166,7 @@ def simulate(
     half_fov = math.radians(vehicle.sensors.radar.half_fov_horizontal_deg)
     radar_range = float(vehicle.sensors.radar.range_m)
     d_s = avoidance.safe_distance_m
+    d_shield = avoidance.shield_clearance_fraction * d_s  # the clearance the shield keeps
     prev_laser_hits = (False, False, False, False)
     join = _Join()
     held_s = 0.0
@@ -211,7 +212,7 @@ def simulate(
             omem.expire(t)
             omem.classify(float(nav[2]))
             machine_radar = omem.machine_frame(radar_frame, nav[:3], heading, mount_f, half_fov, radar_range)
-            discs, disc_keys = omem.shield_obstacles(nav[:3], SHIELD_REACH_M, d_s)
+            discs, disc_keys = omem.shield_obstacles(nav[:3], SHIELD_REACH_M, d_shield)
             if avoidance.shield:
                 flight.shield_obstacles = discs
             if avoidance.plan_joins and phase == PH_ALIGN and leg >= 1:
