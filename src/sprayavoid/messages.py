@@ -88,6 +88,26 @@ class LaserFrame:
 
 
 @dataclass(frozen=True)
+class RememberedObstacle:
+    """What the obstacle memory knows of one radar track, in the heading frame relative to the
+    drone centre (x forward along the leg, y left), over its remembered points not yet behind
+    the vehicle by more than an arm length (beyond the paper).
+
+    Attributes
+    ----------
+    track_id: the radar's track id (as in :attr:`RadarTarget.track_id`)
+    forward_min_m, forward_max_m: nearest and farthest remembered extent along the leg, m
+    lateral_min_m, lateral_max_m: rightmost and leftmost remembered extent (positive left), m
+    """
+
+    track_id: int
+    forward_min_m: float
+    forward_max_m: float
+    lateral_min_m: float
+    lateral_max_m: float
+
+
+@dataclass(frozen=True)
 class Perception:
     """Everything the avoidance machine sees at one tick.
 
@@ -103,6 +123,10 @@ class Perception:
         (used by the ``position`` recovery mode)
     speed_lateral_mps: the vehicle's estimated lateral speed (heading frame y, positive left),
         m/s; NaN when unknown (used by the steady-sidestep rule)
+    remembered: the obstacle memory's extents of the obstacles near the vehicle (empty without
+        a memory: the strict paper machine)
+    shield_held_s: how long the collision shield has been limiting the machine's command while
+        the vehicle stands nearly still, s (0: not held)
     """
 
     t_s: float
@@ -113,6 +137,8 @@ class Perception:
     mission_speed_mps: float
     cross_track_m: float = 0.0
     speed_lateral_mps: float = math.nan
+    remembered: tuple[RememberedObstacle, ...] = ()
+    shield_held_s: float = 0.0
 
 
 @dataclass(frozen=True)

@@ -31,7 +31,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
-from ..messages import Decision, Perception, RadarTarget, VelocityCommand
+from ..messages import Decision, Perception, RadarTarget, RememberedObstacle, VelocityCommand
 from .config import AvoidanceConfig
 from .corridor import in_corridor, is_usable
 from .table import (
@@ -126,11 +126,14 @@ class Observation:
     v_along_mps: forward speed estimate along the leg (NaN: no data), m/s
     level: liquid level clamped to [0, 1] (NaN: no data)
     v_d_mps: mission speed for d_SD, m/s
+    avoided_extent: the obstacle memory's extent of the avoided obstacle, or None
+    shield_held_s: how long the collision shield has held the vehicle nearly still, s
     """
 
     __slots__ = (
         "dt_s", "radar_ok", "hit", "raw_hit", "at_max", "d", "nearest", "assoc", "avoided_lost",
         "new_threat", "data_lost", "cross_track_m", "v_lat_mps", "v_along_mps", "level", "v_d_mps",
+        "avoided_extent", "shield_held_s",
     )  # fmt: skip
 
     def __init__(self) -> None:
@@ -150,6 +153,8 @@ class Observation:
         self.v_along_mps = math.nan
         self.level = math.nan
         self.v_d_mps = 0.0
+        self.avoided_extent: RememberedObstacle | None = None
+        self.shield_held_s = 0.0
 
 
 def initial_memory() -> Memory:
@@ -258,6 +263,8 @@ def step(memory: Memory, perception: Perception, config: AvoidanceConfig) -> tup
     obs.v_lat_mps = vl if _isfinite(vl) else math.nan
     va = perception.speed_along_mps
     obs.v_along_mps = va if _isfinite(va) else math.nan
+    held = perception.shield_held_s
+    obs.shield_held_s = held if _isfinite(held) and held > 0.0 else 0.0
 
     # radar: nearest threat, and the avoided obstacle in this scan
     half_width = cfg.corridor_half_width_m
@@ -311,6 +318,13 @@ def step(memory: Memory, perception: Perception, config: AvoidanceConfig) -> tup
             av_far = _far(assoc)
     if cfg.safety_layer and state in MANOEUVRE_STATES and usable:
         obs.new_threat = _new_threat(mem, usable, obs.assoc, cfg)
+    if mem.avoided and mem.avoided_id >= 0 and perception.remembered:
+        for ext in perception.remembered:
+            if ext.track_id == mem.avoided_id:
+                obs.avoided_extent = ext
+                if _isfinite(ext.forward_max_m):
+                    av_far = ext.forward_max_m  # the memory knows it: no dead reckoning needed
+                break
 
     mem = Memory(
         state, mem.right, offset, state_time, touched, v_a, mem.t_tr_s, mem.avoided, mem.avoided_id,

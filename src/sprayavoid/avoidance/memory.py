@@ -34,7 +34,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from ..messages import LaserFrame, RadarFrame, RadarTarget
+from ..messages import LaserFrame, RadarFrame, RadarTarget, RememberedObstacle
 
 
 @dataclass(frozen=True)
@@ -323,6 +323,29 @@ class ObstacleMemory:
             ))  # fmt: skip
         out.sort(key=lambda tg: tg.range_m)
         return RadarFrame(frame.t_s, tuple(out), frame.valid)
+
+    def extents(self, position_m, heading_rad: float, behind_m: float, reach_m: float) -> tuple[RememberedObstacle, ...]:
+        """Heading-frame extents of the remembered threat tracks with a radar id, over their
+        points from ``behind_m`` behind the drone centre to ``reach_m`` ahead (and within
+        ``reach_m`` sideways)."""
+        n = self.n
+        if n == 0:
+            return ()
+        c, s = math.cos(heading_rad), math.sin(heading_rad)
+        px, py = float(position_m[0]), float(position_m[1])
+        fwd = (self.x[:n] - px) * c + (self.y[:n] - py) * s
+        lat = -(self.x[:n] - px) * s + (self.y[:n] - py) * c
+        near = (fwd >= -behind_m) & (fwd <= reach_m) & (np.abs(lat) <= reach_m)
+        out = []
+        for key in sorted(self.threat_keys()):
+            if key < 0:
+                continue
+            m = near & (self.key[:n] == key)
+            if not m.any():
+                continue
+            f, lt = fwd[m], lat[m]  # the points lie on the surface: their centres are the extent
+            out.append(RememberedObstacle(key, float(f.min()), float(f.max()), float(lt.min()), float(lt.max())))
+        return tuple(out)
 
     # --- internals -------------------------------------------------------------------------
     def _key_of(self, tg: RadarTarget) -> int | None:

@@ -238,32 +238,82 @@ def _stop_keeps_d_s(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool
     return predicted >= cfg.safe_distance_m
 
 
+EXTENT_TOLERANCE_M = 0.05  # [memory] the predicted offset may fall short of d_s by this much
+
+
+def _extent_clears(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
+    """[memory] The avoided obstacle's whole remembered extent ahead ends up at least d_s aside.
+
+    Beyond the paper: the paper's sidestep ends when the nearest return (d_b) or the front laser
+    is clear, which is right for a thin pole; a wide tree or a low one that no laser sees is
+    still in the way when the pass starts. With the obstacle memory, the sidestep also waits
+    until the predicted final offset (the remaining lateral travel: t_TR v_A in q5 plus the
+    drift d_DR (v_lat / v_A)² of the stop) puts the obstacle's nearest remembered edge on the
+    passing side at least d_s away. Without a memory extent this is always true.
+    """
+    ext = obs.avoided_extent
+    if not cfg.safety_layer or ext is None or not mem.v_a_mps > 0.0:
+        return True
+    v_lat = obs.v_lat_mps
+    ratio = 1.0 if v_lat != v_lat else min(max(_away_speed(mem, obs) / mem.v_a_mps, 0.0), 1.0)
+    delta = mem.t_tr_s * mem.v_a_mps + cfg.drift_m * ratio * ratio
+    need = cfg.safe_distance_m - EXTENT_TOLERANCE_M
+    if mem.right:
+        return ext.lateral_min_m + delta >= need
+    return ext.lateral_max_m - delta <= -need
+
+
 def q3_corner_clear(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
-    """S1 never touched and (d_b ≥ l_DA sin α or the radar no longer sees the obstacle) [and the stop keeps d_s]"""
+    """S1 never touched and (d_b ≥ l_DA sin α or the radar lost it) [and the stop keeps d_s] [and the extent clears]"""
     return (
         not mem.touched[0]
         and (obs.avoided_lost or mem.avoided_lateral_m >= cfg.arm_tip_lateral_m)
         and _stop_keeps_d_s(mem, obs, cfg)
+        and _extent_clears(mem, obs, cfg)
     )
 
 
 def s1_clear(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
-    """S1 touched and d1 = max [and at v_A]"""
-    return mem.touched[0] and obs.at_max[0] and _steady(mem, obs, cfg)
+    """S1 touched and d1 = max [and at v_A] [and the remembered extent clears]"""
+    return mem.touched[0] and obs.at_max[0] and _steady(mem, obs, cfg) and _extent_clears(mem, obs, cfg)
 
 
 def q4_corner_clear(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
-    """S3 never touched and (−d_b ≥ l_DA sin α or the radar no longer sees the obstacle) [and the stop keeps d_s]"""
+    """S3 never touched and (−d_b ≥ l_DA sin α or the radar lost it) [and the stop keeps d_s] [and the extent clears]"""
     return (
         not mem.touched[2]
         and (obs.avoided_lost or -mem.avoided_lateral_m >= cfg.arm_tip_lateral_m)
         and _stop_keeps_d_s(mem, obs, cfg)
+        and _extent_clears(mem, obs, cfg)
     )
 
 
 def s3_clear(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
-    """S3 touched and d3 = max [and at v_A]"""
-    return mem.touched[2] and obs.at_max[2] and _steady(mem, obs, cfg)
+    """S3 touched and d3 = max [and at v_A] [and the remembered extent clears]"""
+    return mem.touched[2] and obs.at_max[2] and _steady(mem, obs, cfg) and _extent_clears(mem, obs, cfg)
+
+
+SHIELD_HOLD_S = 1.0  # [safety] the shield holding the vehicle this long in a state makes the machine re-plan
+
+
+def shield_holds(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
+    """[safety] the collision shield has held the vehicle still for SHIELD_HOLD_S in this state"""
+    return cfg.safety_layer and obs.shield_held_s >= SHIELD_HOLD_S and mem.state_time_s >= SHIELD_HOLD_S
+
+
+def shield_holds_went_right(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
+    """[safety] the collision shield has held the vehicle still for SHIELD_HOLD_S, and the avoidance went right"""
+    return mem.right and shield_holds(mem, obs, cfg)
+
+
+def shield_holds_went_left(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
+    """[safety] the collision shield has held the vehicle still for SHIELD_HOLD_S, and the avoidance went left"""
+    return not mem.right and shield_holds(mem, obs, cfg)
+
+
+def shield_holds_with_threat(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
+    """[safety] the collision shield has held the vehicle still for SHIELD_HOLD_S while a threat is ahead (decide now)"""
+    return obs.nearest is not None and shield_holds(mem, obs, cfg)
 
 
 def t_tr_elapsed_went_right(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
@@ -438,6 +488,18 @@ def go_left(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> Memory:
     return _go(mem, obs, False)
 
 
+def sidestep_more(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> Memory:
+    """Back to the sidestep on the same side: the front lasers' touched flags restart from now."""
+    t = mem.touched
+    return replace(mem, touched=(obs.hit[0], t[1], obs.hit[2], t[3]))
+
+
+def switch_side(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> Memory:
+    """The sidestep is blocked on this side: go the other way (the signed timer keeps counting)."""
+    t = mem.touched
+    return replace(mem, right=not mem.right, touched=(obs.hit[0], t[1], obs.hit[2], t[3]))
+
+
 def end_avoidance(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> Memory:
     """Back on the reference path: reset timers, touched flags and the avoided obstacle."""
     from .machine import Memory
@@ -466,6 +528,7 @@ def _build() -> tuple[Transition, ...]:
     rows += [
         T("q1_threat_within_s1", "q1", threat_within_s1, "q2", "hover", select_obstacle),
         T("q1_no_threat", "q1", no_threat, "q0", "mission", end_avoidance),
+        T("q1_shield_holds_decide", "q1", shield_holds_with_threat, "q2", "hover", select_obstacle, layer="safety"),
     ]
     rows += _safety_rows("q2", False)
     rows += [
@@ -479,11 +542,13 @@ def _build() -> tuple[Transition, ...]:
     rows += [
         T("q3_corner_clear", "q3", q3_corner_clear, "q5", "previous"),
         T("q3_s1_clear", "q3", s1_clear, "q5", "previous"),
+        T("q3_shield_holds_switch_side", "q3", shield_holds, "q4", "left", switch_side, layer="safety"),
     ]
     rows += _safety_rows("q4", True)
     rows += [
         T("q4_corner_clear", "q4", q4_corner_clear, "q5", "previous"),
         T("q4_s3_clear", "q4", s3_clear, "q5", "previous"),
+        T("q4_shield_holds_switch_side", "q4", shield_holds, "q3", "right", switch_side, layer="safety"),
     ]
     rows += _safety_rows("q5", True)
     rows += [
@@ -494,26 +559,32 @@ def _build() -> tuple[Transition, ...]:
     rows += [
         T("q6_s2_passed", "q6", s2_passed, "q8", "forward"),
         T("q6_passed_by_dead_reckoning", "q6", passed_by_dead_reckoning, "q8", "forward", layer="safety"),
+        T("q6_shield_holds_sidestep_more", "q6", shield_holds, "q3", "right", sidestep_more, layer="safety"),
     ]
     rows += _safety_rows("q7", True)
     rows += [
         T("q7_s4_passed", "q7", s4_passed, "q8", "forward"),
         T("q7_passed_by_dead_reckoning", "q7", passed_by_dead_reckoning, "q8", "forward", layer="safety"),
+        T("q7_shield_holds_sidestep_more", "q7", shield_holds, "q4", "left", sidestep_more, layer="safety"),
     ]
     rows += _safety_rows("q8", True)
     rows += [
         T("q8_t_tr_return_left", "q8", t_tr_elapsed_line_left, "q9", "left"),
         T("q8_t_tr_return_right", "q8", t_tr_elapsed_line_right, "q10", "right"),
+        T("q8_shield_holds_sidestep_right", "q8", shield_holds_went_right, "q3", "right", sidestep_more, layer="safety"),
+        T("q8_shield_holds_sidestep_left", "q8", shield_holds_went_left, "q4", "left", sidestep_more, layer="safety"),
     ]
     rows += _safety_rows("q9", True)
     rows += [
         T("q9_timer_done", "q9", q9_timer_done, "q0", "mission", end_avoidance),
         T("q9_on_line", "q9", q9_on_line, "q0", "mission", end_avoidance, layer="recovery"),
+        T("q9_shield_holds_forward_more", "q9", shield_holds, "q8", "forward", layer="safety"),
     ]
     rows += _safety_rows("q10", True)
     rows += [
         T("q10_timer_done", "q10", q10_timer_done, "q0", "mission", end_avoidance),
         T("q10_on_line", "q10", q10_on_line, "q0", "mission", end_avoidance, layer="recovery"),
+        T("q10_shield_holds_forward_more", "q10", shield_holds, "q8", "forward", layer="safety"),
     ]
     return tuple(rows)
 

@@ -87,6 +87,8 @@ SHIELD_STATES = ("none", "slide", "hover")
 #: reach of the shield's obstacle rows around the vehicle, m (beyond any stop at 30 m/s... the
 #: stop distance at the mission speed is far shorter; rows farther away cannot matter)
 SHIELD_REACH_M = 25.0
+#: the machine is told the remembered extents of obstacles this far ahead and aside, m
+EXTENT_REACH_M = 15.0
 #: a via point of a planned join is reached within this distance, m
 VIA_TOLERANCE_M = 0.5
 #: the vehicle counts as held still by the shield below this horizontal speed, m/s
@@ -167,6 +169,7 @@ def simulate(
     radar_range = float(vehicle.sensors.radar.range_m)
     d_s = avoidance.safe_distance_m
     d_shield = avoidance.shield_clearance_fraction * d_s  # the clearance the shield keeps
+    arm_m = vehicle.frame.arm_length_m
     prev_laser_hits = (False, False, False, False)
     join = _Join()
     held_s = 0.0
@@ -229,7 +232,10 @@ def simulate(
         else:
             ux, uy, psi, cross, v_along, v_lat = 1.0, 0.0, 0.0, 0.0, 0.0, 0.0
         if avoidance.enabled and (phase == PH_TRACK or memory.state != "q0"):
-            perception = Perception(t, machine_radar, laser_frame, v_along, level, settings.speed_mps, cross, v_lat)
+            remembered = omem.extents(nav[:3], psi, arm_m, EXTENT_REACH_M) if omem is not None else ()
+            perception = Perception(
+                t, machine_radar, laser_frame, v_along, level, settings.speed_mps, cross, v_lat, remembered, held_s
+            )
             prev_state = memory.state
             memory, decision = step(memory, perception, avoidance)
             if decision.transition is not None or decision.state != prev_state:
