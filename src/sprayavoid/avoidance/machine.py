@@ -48,6 +48,8 @@ _NO_HITS = (False, False, False, False)
 _HOVER = VelocityCommand(0.0, 0.0)
 # lateral direction of each state's command (+1 left, −1 right); q5 uses the side
 _LATERAL_SIGN = {"q3": -1.0, "q4": 1.0, "q9": 1.0, "q10": -1.0}
+#: [safety] hysteresis of the threat corridor while slowing down (q1), m
+CORRIDOR_HYSTERESIS_M = 0.1
 
 
 @dataclass(frozen=True, slots=True)
@@ -117,6 +119,8 @@ class Observation:
     at_max: S1..S4 read exactly max (a valid reading with no return)
     d: S1..S4 readings with "no return or no data" as +inf, m
     nearest: nearest threat in the corridor, or None
+    nearest_wide: in q1 with the safety layer, the nearest target in the corridor widened by
+        ``CORRIDOR_HYSTERESIS_M`` (the threat is not lost at the corridor's edge); else ``nearest``
     assoc: the avoided obstacle in this scan, or None
     avoided_lost: the radar's scan is valid and does not contain the avoided obstacle
     new_threat: nearest new threat with d0 < d_S1 while in q3–q10 (safety layer), or None
@@ -133,7 +137,7 @@ class Observation:
     __slots__ = (
         "dt_s", "radar_ok", "hit", "raw_hit", "at_max", "d", "nearest", "assoc", "avoided_lost",
         "new_threat", "data_lost", "cross_track_m", "v_lat_mps", "v_along_mps", "level", "v_d_mps",
-        "avoided_extent", "shield_held_s",
+        "avoided_extent", "shield_held_s", "nearest_wide",
     )  # fmt: skip
 
     def __init__(self) -> None:
@@ -155,6 +159,7 @@ class Observation:
         self.v_d_mps = 0.0
         self.avoided_extent: RememberedObstacle | None = None
         self.shield_held_s = 0.0
+        self.nearest_wide: RadarTarget | None = None
 
 
 def initial_memory() -> Memory:
@@ -274,6 +279,15 @@ def step(memory: Memory, perception: Perception, config: AvoidanceConfig) -> tup
         if in_corridor(tg, half_width) and (nearest is None or tg.range_m < nearest.range_m):
             nearest = tg
     obs.nearest = nearest
+    if cfg.safety_layer and nearest is None and state == "q1":
+        # hysteresis: a threat at the corridor's edge stays one while slowing down (its smallest
+        # lateral offset moves with the ray grid), so q1 does not flicker back to q0
+        wide = half_width + CORRIDOR_HYSTERESIS_M
+        for tg in usable:
+            if in_corridor(tg, wide) and (obs.nearest_wide is None or tg.range_m < obs.nearest_wide.range_m):
+                obs.nearest_wide = tg
+    else:
+        obs.nearest_wide = nearest
 
     # --- 2. advance the memory -------------------------------------------------------------
     v_a = mem.v_a_mps

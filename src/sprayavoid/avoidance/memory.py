@@ -103,6 +103,28 @@ PROVISIONAL_KEY = -2
 _FIRST_ANON_KEY = -3
 
 
+#: a circle fitted to a track's points is used for its blob only when its radius is at most this
+#: multiple of the points' spread (points on a flat face fit a huge circle: the centroid disc then)
+BLOB_FIT_MAX_RADIUS_PER_SPREAD = 0.75
+
+
+def _circle_fit(x: np.ndarray, y: np.ndarray) -> tuple[float, float, float] | None:
+    """Least-squares circle through points (Kåsa's algebraic fit), or None when ill-posed
+    (fewer than 5 points, or nearly collinear)."""
+    if len(x) < 5:
+        return None
+    A = np.column_stack((x, y, np.ones_like(x)))
+    b = x * x + y * y
+    sol, _res, rank, sv = np.linalg.lstsq(A, b, rcond=None)
+    if rank < 3 or sv[-1] < 1e-6 * sv[0]:
+        return None
+    cx, cy = sol[0] / 2.0, sol[1] / 2.0
+    r2 = sol[2] + cx * cx + cy * cy
+    if not r2 > 0.0:
+        return None
+    return float(cx), float(cy), float(math.sqrt(r2))
+
+
 def _filled(outline: tuple[tuple[float, float], ...], spacing_m: float) -> list[tuple[float, float]]:
     """The outline returns plus points on the chords leftmost → nearest → rightmost, at most
     ``spacing_m`` apart. For a convex obstacle a chord between two of its surface points lies
@@ -273,6 +295,14 @@ class ObstacleMemory:
             x, y, r = self.x[:n][mask], self.y[:n][mask], self.r[:n][mask]
             cx, cy = float(x.mean()), float(y.mean())
             rad = float((np.hypot(x - cx, y - cy) + r).max())
+            fit = _circle_fit(x, y)
+            if fit is not None and fit[2] <= BLOB_FIT_MAX_RADIUS_PER_SPREAD * 2.0 * rad:
+                # the points lie on an arc (a tree or pole seen from one side): the fitted circle
+                # also covers the side not yet seen
+                fx, fy, fr = fit
+                fr = float(max(fr, (np.hypot(x - fx, y - fy) + r).max()))
+                if fr > rad:
+                    cx, cy, rad = fx, fy, fr
             if math.hypot(cx - px, cy - py) - rad <= reach_m:
                 out.append((key, cx, cy, rad))
         return out

@@ -169,8 +169,8 @@ def threat_within_s1(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> boo
 
 
 def no_threat(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
-    """no threat any more (a valid radar scan with no target in the corridor)"""
-    return obs.radar_ok and obs.nearest is None
+    """no threat any more (a valid radar scan with no target in the corridor [widened by a hysteresis])"""
+    return obs.radar_ok and obs.nearest is None and obs.nearest_wide is None
 
 
 def _front_clear(obs: Observation) -> bool:
