@@ -35,6 +35,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from ..messages import LaserFrame, RadarFrame, RadarTarget, RememberedObstacle
+from .memory_kernels import expire_points, insert_points, nearest_row, shield_rows, track_views
 
 
 @dataclass(frozen=True)
@@ -58,7 +59,7 @@ class MemoryConfig:
     confirm_m: int = 2
     confirm_n: int = 3
     gate_m: float = 1.0
-    merge_m: float = 0.25
+    merge_m: float = 0.3
     expiry_s: float = 30.0
     min_radius_m: float = 0.05
     beam_width_rad: float = math.radians(1.0)
@@ -100,6 +101,8 @@ class Track:
 LASER_KEY = -1
 #: key of the shield rows that come from unconfirmed returns of the last scan
 PROVISIONAL_KEY = -2
+#: the shield's rows are re-selected when the vehicle has moved this far, m
+REFILTER_M = 5.0
 _FIRST_ANON_KEY = -3
 
 
@@ -145,6 +148,9 @@ def _filled(outline: tuple[tuple[float, float], ...], spacing_m: float) -> list[
 class ObstacleMemory:
     """World-frame memory of obstacle points (see the module docstring)."""
 
+    #: most tracks remembered (radar ids, anonymous returns, laser returns)
+    MAX_TRACKS = 4096
+
     def __init__(self, config: MemoryConfig | None = None):
         self.config = config if config is not None else MemoryConfig()
         cap = self.config.capacity
@@ -152,14 +158,20 @@ class ObstacleMemory:
         self.y = np.zeros(cap)
         self.r = np.zeros(cap)
         self.t = np.zeros(cap)
-        self.key = np.zeros(cap, dtype=np.int64)
+        self.tix = np.zeros(cap, dtype=np.int64)  # track index of each point
         self.n = 0
         self.tracks: dict[int, Track] = {}
+        self._index: dict[int, int] = {}  # track key → track index
+        self._keys = np.zeros(self.MAX_TRACKS, dtype=np.int64)  # track index → key
+        self._threat = np.zeros(self.MAX_TRACKS, dtype=np.bool_)  # track index → confirmed threat
         self._scan = 0
         self._next_anon = _FIRST_ANON_KEY
         self.provisional: list[tuple[float, float, float]] = []  # unconfirmed returns of the last scan
         self._scan_keys: dict[int, int] = {}  # id(target) → track key, for the last scan
         self._scan_frame: RadarFrame | None = None
+        self.version = 0  # bumped whenever points or threat flags change
+        self._rows_cache: tuple | None = None
+        self._blob_cache: tuple | None = None
 
     # --- updates ---------------------------------------------------------------------------
     def update_radar(self, frame: RadarFrame | None, position_m, heading_rad: float, t_s: float) -> None:
@@ -193,8 +205,8 @@ class ObstacleMemory:
             if not track.confirmed:
                 self.provisional.append((wx, wy, radius))
                 continue
-            for f, lat in _filled(outline, cfg.merge_m):
-                self._insert(px + f * c - lat * s, py + f * s + lat * c, radius, track.key, t_s)
+            pts = np.array(_filled(outline, cfg.merge_m))
+            self._insert(px + pts[:, 0] * c - pts[:, 1] * s, py + pts[:, 0] * s + pts[:, 1] * c, radius, track, t_s)
 
     def update_lasers(
         self, frame: LaserFrame | None, confirmed: tuple[bool, bool, bool, bool], origins_w: np.ndarray,
@@ -213,33 +225,32 @@ class ObstacleMemory:
             key = self._nearest_key(hx, hy, 0.5)
             track = self.tracks.get(key)
             if track is None:
-                track = self.tracks[key] = Track(key, confirmed=True)
+                track = self._new_track(key)
+                track.confirmed = True
             track.laser_seen = True
-            track.threat = True
-            self._insert(hx, hy, self.config.min_radius_m, key, t_s)
+            if not track.threat:
+                track.threat = True
+            self._set_threat(track)
+            self._insert(np.array([hx]), np.array([hy]), self.config.min_radius_m, track, t_s)
 
     def expire(self, t_s: float) -> None:
         """Forget points not seen for ``expiry_s``."""
         if self.n == 0:
             return
-        keep = self.t[: self.n] >= t_s - self.config.expiry_s
-        if keep.all():
-            return
-        m = int(keep.sum())
-        for a in (self.x, self.y, self.r, self.t, self.key):
-            a[:m] = a[: self.n][keep]
-        self.n = m
+        m = expire_points(self.x, self.y, self.r, self.t, self.tix, self.n, t_s - self.config.expiry_s)
+        if m != self.n:
+            self.n = m
+            self.version += 1
 
     def classify(self, altitude_m: float) -> None:
         """Apply the 3-D threat rule for a vehicle whose centre flies at ``altitude_m``."""
         cfg = self.config
         threshold = altitude_m - cfg.body_bottom_m - cfg.vertical_margin_m
         for track in self.tracks.values():
-            if track.laser_seen:
-                track.threat = True
-                continue
-            top = track.top_hi_m
-            track.threat = top >= threshold - (cfg.hysteresis_m if track.threat else 0.0)
+            if not track.laser_seen:
+                top = track.top_hi_m
+                track.threat = top >= threshold - (cfg.hysteresis_m if track.threat else 0.0)
+            self._set_threat(track)
 
     # --- views -----------------------------------------------------------------------------
     def threat_keys(self) -> set[int]:
@@ -252,24 +263,27 @@ class ObstacleMemory:
     def shield_obstacles(
         self, position_m, reach_m: float, clearance_m: float, blobs: bool = False
     ) -> tuple[np.ndarray, np.ndarray]:
-        """The points the shield must keep ``clearance_m`` from: (K, 3) rows (x, y, radius +
-        clearance) within ``reach_m`` of the vehicle, threats only, plus the last scan's
-        unconfirmed returns; and their track keys (K,) (``PROVISIONAL_KEY`` for unconfirmed ones)"""
-        n = self.n
+        """The discs the shield must keep ``clearance_m`` from: (K, 3) rows (x, y, radius +
+        clearance) within ``reach_m`` of the vehicle, threats only — every remembered point, with
+        ``blobs`` also one disc per obstacle over its points (:meth:`_blobs`; the join planner
+        keeps off those), and the last scan's unconfirmed returns; and their track keys (K,)
+        (``PROVISIONAL_KEY`` for unconfirmed ones).
+
+        The point rows are kept between calls while the memory is unchanged and the vehicle
+        within ``REFILTER_M`` of where they were selected (they are selected within reach +
+        ``REFILTER_M``)."""
         px, py = float(position_m[0]), float(position_m[1])
-        threat = self.threat_keys()
-        rows = np.empty((0, 3))
-        keys = np.empty(0, dtype=np.int64)
-        if n:
-            near = np.hypot(self.x[:n] - px, self.y[:n] - py) <= reach_m + self.r[:n]
-            if threat:
-                near &= np.isin(self.key[:n], np.fromiter(threat, dtype=np.int64))
-            else:
-                near[:] = False
-            idx = np.flatnonzero(near)
-            rows = np.column_stack((self.x[idx], self.y[idx], self.r[idx] + clearance_m))
-            keys = self.key[idx]
-        found = self._blobs(threat, px, py, reach_m) if blobs else []
+        cache = self._rows_cache
+        if (
+            cache is None or cache[0] != self.version or cache[1] != (reach_m, clearance_m)
+            or math.hypot(px - cache[2], py - cache[3]) > REFILTER_M
+        ):
+            rows, idx = shield_rows(
+                self.x, self.y, self.r, self.tix, self.n, self._threat, px, py, reach_m + REFILTER_M, clearance_m
+            )
+            cache = self._rows_cache = (self.version, (reach_m, clearance_m), px, py, rows, self._keys[idx])
+        rows, keys = cache[4], cache[5]
+        found = self._blobs(self.threat_keys(), px, py, reach_m) if blobs else []
         if found:
             rows = np.vstack((rows, np.array([b[1:] for b in found]) + np.array([0.0, 0.0, clearance_m])))
             keys = np.concatenate((keys, np.array([b[0] for b in found], dtype=np.int64)))
@@ -281,15 +295,22 @@ class ObstacleMemory:
 
     def _blobs(self, keys: set[int], px: float, py: float, reach_m: float) -> list[tuple[int, float, float, float]]:
         """One disc per remembered obstacle over its points: centred on their centroid, reaching
-        the farthest of them (plus its radius). The sensors see an obstacle's near side only; for
-        a round or squat obstacle this disc also covers the side not yet seen (a tree seen from
-        one line and passed on the next)."""
+        the farthest of them (plus its radius), or the circle fitted to them when they lie on an
+        arc. The sensors see an obstacle's near side only; for a round or squat obstacle this
+        disc also covers the side not yet seen (a tree seen from one line and passed on the next).
+        Computed once per memory version; filtered by ``reach_m`` around (px, py)."""
+        if self._blob_cache is None or self._blob_cache[0] != self.version:
+            self._blob_cache = (self.version, self._all_blobs(keys))
+        return [b for b in self._blob_cache[1] if math.hypot(b[1] - px, b[2] - py) - b[3] <= reach_m]
+
+    def _all_blobs(self, keys: set[int]) -> list[tuple[int, float, float, float]]:
         n = self.n
         out = []
+        tix = self.tix[:n]
         for key in keys:
             if key < 0:
                 continue
-            mask = self.key[:n] == key
+            mask = tix == self._index[key]
             if mask.sum() < 2:
                 continue
             x, y, r = self.x[:n][mask], self.y[:n][mask], self.r[:n][mask]
@@ -303,9 +324,15 @@ class ObstacleMemory:
                 fr = float(max(fr, (np.hypot(x - fx, y - fy) + r).max()))
                 if fr > rad:
                     cx, cy, rad = fx, fy, fr
-            if math.hypot(cx - px, cy - py) - rad <= reach_m:
-                out.append((key, cx, cy, rad))
+            out.append((key, cx, cy, rad))
         return out
+
+    def _views(self, position_m, heading_rad: float, mount_forward_m: float, half_fov_rad: float, range_m: float,
+               behind_m: float, reach_m: float) -> np.ndarray:
+        return track_views(
+            self.x, self.y, self.tix, self.n, len(self._index), float(position_m[0]), float(position_m[1]),
+            math.cos(heading_rad), math.sin(heading_rad), mount_forward_m, half_fov_rad, range_m, behind_m, reach_m,
+        )
 
     def machine_frame(
         self, frame: RadarFrame | None, position_m, heading_rad: float, mount_forward_m: float,
@@ -318,11 +345,9 @@ class ObstacleMemory:
         if frame is None or not frame.valid:
             return frame
         threat = self.threat_keys()
-        c, s = math.cos(heading_rad), math.sin(heading_rad)
-        px, py = float(position_m[0]), float(position_m[1])
-        n = self.n
-        fwd = (self.x[:n] - px) * c + (self.y[:n] - py) * s
-        lat = -(self.x[:n] - px) * s + (self.y[:n] - py) * c
+        if not threat:
+            return RadarFrame(frame.t_s, (), frame.valid)
+        views = self._views(position_m, heading_rad, mount_forward_m, half_fov_rad, range_m, 0.0, 0.0)
         out: list[RadarTarget] = []
         seen: set[int] = set()
         for tg in frame.targets:
@@ -330,26 +355,17 @@ class ObstacleMemory:
             if key is None or key not in threat:
                 continue
             seen.add(key)
-            mask = self.key[:n] == key
-            far = float(fwd[mask].max()) if mask.any() else math.nan
+            far = views[self._index[key], 0]
             ff = tg.far_forward_m if math.isfinite(tg.far_forward_m) else tg.forward_m
             out.append(replace(tg, far_forward_m=max(ff, far) if math.isfinite(far) else ff))
         for key in threat - seen:
-            mask = self.key[:n] == key
-            if not mask.any():
+            v = views[self._index[key]]
+            if not math.isfinite(v[5]):
                 continue
-            f, lt = fwd[mask], lat[mask]
-            fr, lr = f - mount_forward_m, lt
-            rng = np.hypot(fr, lr)
-            az = np.arctan2(lr, fr)
-            vis = (fr > 0.0) & (np.abs(az) <= half_fov_rad) & (rng <= range_m)
-            if not vis.any():
-                continue
-            i = int(np.flatnonzero(vis)[np.argmin(rng[vis])])
-            d0, phi = float(rng[i]), float(az[i])
+            d0, phi = float(v[5]), float(v[6])
             out.append(RadarTarget(
-                d0, phi, d0 * math.sin(phi), d0 * math.cos(phi), float(np.abs(lt[vis]).min()),
-                key if key >= 0 else -1, (), self.tracks[key].top_hi_m, float(f.max()),
+                d0, phi, d0 * math.sin(phi), d0 * math.cos(phi), float(v[7]),
+                key if key >= 0 else -1, (), self.tracks[key].top_hi_m, float(v[0]),
             ))  # fmt: skip
         out.sort(key=lambda tg: tg.range_m)
         return RadarFrame(frame.t_s, tuple(out), frame.valid)
@@ -357,24 +373,17 @@ class ObstacleMemory:
     def extents(self, position_m, heading_rad: float, behind_m: float, reach_m: float) -> tuple[RememberedObstacle, ...]:
         """Heading-frame extents of the remembered threat tracks with a radar id, over their
         points from ``behind_m`` behind the drone centre to ``reach_m`` ahead (and within
-        ``reach_m`` sideways)."""
-        n = self.n
-        if n == 0:
+        ``reach_m`` sideways); the points lie on the surface, so their centres are the extent."""
+        if self.n == 0:
             return ()
-        c, s = math.cos(heading_rad), math.sin(heading_rad)
-        px, py = float(position_m[0]), float(position_m[1])
-        fwd = (self.x[:n] - px) * c + (self.y[:n] - py) * s
-        lat = -(self.x[:n] - px) * s + (self.y[:n] - py) * c
-        near = (fwd >= -behind_m) & (fwd <= reach_m) & (np.abs(lat) <= reach_m)
+        views = self._views(position_m, heading_rad, 0.0, 0.0, 0.0, behind_m, reach_m)
         out = []
         for key in sorted(self.threat_keys()):
             if key < 0:
                 continue
-            m = near & (self.key[:n] == key)
-            if not m.any():
-                continue
-            f, lt = fwd[m], lat[m]  # the points lie on the surface: their centres are the extent
-            out.append(RememberedObstacle(key, float(f.min()), float(f.max()), float(lt.min()), float(lt.max())))
+            v = views[self._index[key]]
+            if math.isfinite(v[1]):
+                out.append(RememberedObstacle(key, float(v[1]), float(v[2]), float(v[3]), float(v[4])))
         return tuple(out)
 
     # --- internals -------------------------------------------------------------------------
@@ -382,46 +391,46 @@ class ObstacleMemory:
         """The track a target of the last scan was filed under (None: not from that scan)."""
         return self._scan_keys.get(id(tg))
 
+    def _new_track(self, key: int) -> Track:
+        if len(self._index) >= self.MAX_TRACKS:
+            raise RuntimeError(f"obstacle memory: more than {self.MAX_TRACKS} tracks")
+        tr = self.tracks[key] = Track(key)
+        i = self._index[key] = len(self._index)
+        self._keys[i] = key
+        return tr
+
+    def _set_threat(self, track: Track) -> None:
+        i = self._index[track.key]
+        flag = track.confirmed and track.threat
+        if self._threat[i] != flag:
+            self._threat[i] = flag
+            self.version += 1
+
     def _track_for(self, track_id: int, wx: float, wy: float) -> Track:
         if track_id >= 0:
             tr = self.tracks.get(track_id)
-            if tr is None:
-                tr = self.tracks[track_id] = Track(track_id)
-            return tr
+            return tr if tr is not None else self._new_track(track_id)
         best, best_d = None, self.config.gate_m
         for key, tr in self.tracks.items():
-            if key < LASER_KEY and tr.seen and tr.seen[-1] < self._scan:
+            if key < PROVISIONAL_KEY and tr.seen and tr.seen[-1] < self._scan:
                 d = math.hypot(wx - tr.last_xy[0], wy - tr.last_xy[1])
                 if d <= best_d:
                     best, best_d = tr, d
         if best is None:
-            best = self.tracks[self._next_anon] = Track(self._next_anon)
+            best = self._new_track(self._next_anon)
             self._next_anon -= 1
         return best
 
     def _nearest_key(self, x: float, y: float, within_m: float) -> int:
-        n = self.n
-        if n:
-            d = np.hypot(self.x[:n] - x, self.y[:n] - y) - self.r[:n]
-            i = int(np.argmin(d))
-            if d[i] <= within_m:
-                return int(self.key[i])
+        i, d = nearest_row(self.x, self.y, self.r, self.n, x, y)
+        if i >= 0 and d <= within_m:
+            return int(self._keys[self.tix[i]])
         return LASER_KEY
 
-    def _insert(self, x: float, y: float, r: float, key: int, t_s: float) -> None:
-        n = self.n
-        if n:
-            same = self.key[:n] == key
-            if same.any():
-                d = np.hypot(self.x[:n] - x, self.y[:n] - y)
-                d[~same] = np.inf
-                i = int(np.argmin(d))
-                if d[i] <= self.config.merge_m:
-                    self.x[i], self.y[i], self.r[i], self.t[i] = x, y, r, t_s
-                    return
-        if n >= self.config.capacity:
-            i = int(np.argmin(self.t[:n]))  # drop the oldest
-        else:
-            i = n
-            self.n = n + 1
-        self.x[i], self.y[i], self.r[i], self.t[i], self.key[i] = x, y, r, t_s, key
+    def _insert(self, xs: np.ndarray, ys: np.ndarray, r: float, track: Track, t_s: float) -> None:
+        self._set_threat(track)
+        self.n = insert_points(
+            self.x, self.y, self.r, self.t, self.tix, self.n, np.ascontiguousarray(xs, dtype=np.float64),
+            np.ascontiguousarray(ys, dtype=np.float64), r, self._index[track.key], t_s, self.config.merge_m,
+        )
+        self.version += 1
