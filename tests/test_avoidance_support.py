@@ -60,6 +60,8 @@ def perception(
     speed: float = 1.0,
     cross_track: float = 0.0,
     lateral_speed: float = math.nan,
+    remembered: tuple = (),
+    shield_held: float = 0.0,
 ) -> Perception:
     return Perception(
         t_s=t,
@@ -70,6 +72,8 @@ def perception(
         mission_speed_mps=v_d,
         cross_track_m=cross_track,
         speed_lateral_mps=lateral_speed,
+        remembered=remembered,
+        shield_held_s=shield_held,
     )
 
 

@@ -131,6 +131,34 @@ SCENARIOS: dict[str, Callable[[], tuple[Case, Case]]] = {
         # the nearest return is behind but the obstacle's remembered extent is not yet
         case("q7", {"avoided_forward_m": -1.6, "avoided_far_m": -1.4}, targets=()),
     ),
+    "q1_shield_holds_decide": lambda: (
+        case("q1", {"state_time_s": 1.5}, shield_held=1.5),
+        case("q1", {"state_time_s": 1.5}, shield_held=0.5),
+    ),
+    "q3_shield_holds_switch_side": lambda: (
+        case("q3", {"state_time_s": 1.5}, shield_held=1.5),
+        case("q3", {"state_time_s": 0.5}, shield_held=1.5),
+    ),
+    "q4_shield_holds_switch_side": lambda: (
+        case("q4", {"state_time_s": 1.5}, shield_held=1.5),
+        case("q4", {"state_time_s": 1.5}, shield_held=0.5),
+    ),
+    "q6_shield_holds_sidestep_more": lambda: (
+        case("q6", {"state_time_s": 1.5}, shield_held=1.5),
+        case("q6", {"state_time_s": 1.5}, shield_held=0.9),
+    ),
+    "q7_shield_holds_sidestep_more": lambda: (
+        case("q7", {"state_time_s": 1.5}, shield_held=1.5),
+        case("q7", {"state_time_s": 0.9}, shield_held=1.5),
+    ),
+    "q9_shield_holds_resume_mission": lambda: (
+        case("q9", {"state_time_s": 1.5}, shield_held=1.5),
+        case("q9", {"state_time_s": 1.5}, shield_held=0.0),
+    ),
+    "q10_shield_holds_resume_mission": lambda: (
+        case("q10", {"state_time_s": 1.5}, shield_held=1.5),
+        case("q10", {"state_time_s": 0.2}, shield_held=1.5),
+    ),
     "q7_s4_passed": lambda: (
         case("q7", {"touched": (False, False, False, True)}),
         case("q7", {"touched": (False, False, False, True)}, laser={"d4": 0.6}),
@@ -291,3 +319,21 @@ def test_dead_reckoned_pass_never_ends_while_a_side_laser_sees_something(state, 
     mem, p, cfg = case(state, {"avoided_forward_m": -1.6, "avoided_far_m": -1.6}, targets=())
     _, dec = step(mem, p, cfg)
     assert dec.events == (f"{state}_passed_by_dead_reckoning",)
+
+
+@pytest.mark.parametrize("state,right,lateral,fires", [
+    # sidestepping right (q3): the avoided obstacle must end up at least d_s on the left
+    ("q3", True, (0.1, 0.6), False),  # its right edge 0.1 m left of the centre line: not yet
+    ("q3", True, (0.6, 1.4), True),  # 0.6 m + t_TR v_A + d_DR ≥ d_s − tolerance
+    ("q4", False, (-0.6, -0.1), False),
+    ("q4", False, (-1.4, -0.6), True),
+])
+def test_sidestep_waits_for_the_remembered_extent(state, right, lateral, fires):
+    from sprayavoid.messages import RememberedObstacle
+
+    ext = (RememberedObstacle(1, 0.5, 2.5, lateral[0], lateral[1]),)
+    # the radar's nearest return alone already says the corner is clear (|d_b| ≥ l_DA sin α)
+    db = 0.5 if right else -0.5
+    mem, p, cfg = case(state, {"avoided_lateral_m": db, "right": right}, targets=(tgt(db),), remembered=ext)
+    _, dec = step(mem, p, cfg)
+    assert (f"{state}_corner_clear" in dec.events) is fires

@@ -301,16 +301,6 @@ def shield_holds(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
     return cfg.safety_layer and obs.shield_held_s >= SHIELD_HOLD_S and mem.state_time_s >= SHIELD_HOLD_S
 
 
-def shield_holds_went_right(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
-    """[safety] the collision shield has held the vehicle still for SHIELD_HOLD_S, and the avoidance went right"""
-    return mem.right and shield_holds(mem, obs, cfg)
-
-
-def shield_holds_went_left(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
-    """[safety] the collision shield has held the vehicle still for SHIELD_HOLD_S, and the avoidance went left"""
-    return not mem.right and shield_holds(mem, obs, cfg)
-
-
 def shield_holds_with_threat(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
     """[safety] the collision shield has held the vehicle still for SHIELD_HOLD_S while a threat is ahead (decide now)"""
     return obs.nearest is not None and shield_holds(mem, obs, cfg)
@@ -571,20 +561,18 @@ def _build() -> tuple[Transition, ...]:
     rows += [
         T("q8_t_tr_return_left", "q8", t_tr_elapsed_line_left, "q9", "left"),
         T("q8_t_tr_return_right", "q8", t_tr_elapsed_line_right, "q10", "right"),
-        T("q8_shield_holds_sidestep_right", "q8", shield_holds_went_right, "q3", "right", sidestep_more, layer="safety"),
-        T("q8_shield_holds_sidestep_left", "q8", shield_holds_went_left, "q4", "left", sidestep_more, layer="safety"),
     ]
     rows += _safety_rows("q9", True)
     rows += [
         T("q9_timer_done", "q9", q9_timer_done, "q0", "mission", end_avoidance),
         T("q9_on_line", "q9", q9_on_line, "q0", "mission", end_avoidance, layer="recovery"),
-        T("q9_shield_holds_forward_more", "q9", shield_holds, "q8", "forward", layer="safety"),
+        T("q9_shield_holds_resume_mission", "q9", shield_holds, "q0", "mission", end_avoidance, layer="safety"),
     ]
     rows += _safety_rows("q10", True)
     rows += [
         T("q10_timer_done", "q10", q10_timer_done, "q0", "mission", end_avoidance),
         T("q10_on_line", "q10", q10_on_line, "q0", "mission", end_avoidance, layer="recovery"),
-        T("q10_shield_holds_forward_more", "q10", shield_holds, "q8", "forward", layer="safety"),
+        T("q10_shield_holds_resume_mission", "q10", shield_holds, "q0", "mission", end_avoidance, layer="safety"),
     ]
     return tuple(rows)
 

@@ -139,6 +139,12 @@ def run_scenario(scenario: Scenario, progress=None) -> RunOutcome:
         "status": result.status,
         "reason": result.reason,
         **metrics,
+        "shield_interventions": int(result.shield.get("interventions", 0)),
+        "shield_active_s": float(result.shield.get("active_s", 0.0)),
+        "joins_planned": int(result.shield.get("joins_planned", 0)),
+        "leg_starts_moved": int(result.shield.get("leg_starts_moved", 0)),
+        "legs_skipped": int(result.shield.get("legs_skipped", 0)),
+        "flown_over": flown_over_report(result, world, scenario, vehicle),
         "sim_time_s": result.sim_time_s,
         "wall_time_s": result.wall_time_s,
         "rtf": result.sim_time_s / result.wall_time_s if result.wall_time_s > 0 else None,
@@ -148,6 +154,32 @@ def run_scenario(scenario: Scenario, progress=None) -> RunOutcome:
         "scenario": scenario.resolved_dict(),
     }
     return RunOutcome(scenario, result, traj, summary)
+
+
+def flown_over_report(result: RunResult, world: World, scenario: Scenario, vehicle: Vehicle) -> list[dict[str, Any]]:
+    """The obstacles the 3-D threat rule judged lower than the body and flew over on purpose,
+    each with its name, the radar's bound on its top and the vertical clearance of the body's
+    lowest point over it (None when the vehicle never passed over it), m."""
+    from shapely import Point
+
+    from .loop import body_bottom_m
+
+    bottom = body_bottom_m(vehicle)
+    reach = vehicle.frame.arm_length_m + (vehicle.body.rotor_radius_m or 0.0)
+    d = result.dense
+    out = []
+    footprints = scenario.obstacle_footprints()
+    for entry in result.flown_over:
+        k = entry["obstacle"]
+        ob = scenario.obstacles[k]
+        fp = footprints[k][0].buffer(reach)
+        over = [i for i in range(0, len(d), 5) if fp.contains(Point(d[i, 1], d[i, 2]))]
+        vertical = min(float(d[i, 3]) - bottom for i in over) - ob.height_m if over else None
+        out.append({
+            "obstacle": getattr(ob, "name", None) or k, "height_m": ob.height_m, "top_bound_m": entry["top_bound_m"],
+            "vertical_clearance_m": vertical,
+        })
+    return out
 
 
 def dense_columns(result: RunResult) -> dict[str, np.ndarray]:
