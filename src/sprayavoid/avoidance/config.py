@@ -104,7 +104,7 @@ class AvoidanceConfig:
     confirm_m: int = 2
     confirm_n: int = 3
     memory_expiry_s: float = 30.0
-    vertical_margin_m: float = 0.3
+    vertical_margin_m: float = 0.25
     plan_joins: bool = False
     blocked_after_s: float = 10.0
 
@@ -182,7 +182,7 @@ class AvoidanceConfig:
             confirm_m=opts.confirm_m,
             confirm_n=opts.confirm_n,
             memory_expiry_s=opts.memory_expiry_s,
-            vertical_margin_m=0.3 * d_s if opts.vertical_margin_m is None else opts.vertical_margin_m,
+            vertical_margin_m=0.25 * d_s if opts.vertical_margin_m is None else opts.vertical_margin_m,
             plan_joins=opts.plan_joins,
             blocked_after_s=opts.blocked_after_s,
         )

@@ -8,7 +8,8 @@ return, a beam-width radius, merging of nearby points, expiry after a timeout):
 
 - **Tracks**: one per radar track id (or, for returns without an id, per position gate). A track
   is *confirmed* once it has been seen in ``confirm_m`` of the last ``confirm_n`` valid scans at a
-  consistent position (nearest return within ``gate_m`` of the previous sighting). Only confirmed
+  consistent position (nearest return within ``gate_m`` of the previous sighting); a track of
+  returns without an id needs one sighting more, within half the gate. Only confirmed
   tracks reach the machine (they may decide a side or be selected as the avoided obstacle) and
   the remembered points. An unconfirmed return is handed to the shield for the current scan only
   (it may slow or stop the vehicle if it is inside the stopping distance, never steer it).
@@ -20,9 +21,10 @@ return, a beam-width radius, merging of nearby points, expiry after a timeout):
 - **3-D threat rule**: the radar's elevation grid bounds each obstacle's top from above (its
   highest return plus one row spacing). An obstacle is a threat when that bound reaches above
   the vehicle body's lowest point minus ``vertical_margin_m``; below, it is flown over on
-  purpose. Hysteresis ``hysteresis_m`` keeps a threat a threat until its bound is clearly below
-  the threshold, so the machine cannot flicker between q1 and q0 near that height. A laser return
-  (the lasers sit in the rotor plane) makes its obstacle a threat.
+  purpose. The first finite bound decides; after that a hysteresis of ``hysteresis_m`` either way
+  keeps the answer while the altitude (and so the threshold) moves a little, so the machine
+  cannot flicker between q1 and q0 near that height. A laser return (the lasers sit in the
+  rotor plane) makes its obstacle a threat.
 
 Everything is deterministic; the memory holds no clock of its own (times come with the frames).
 """
@@ -64,7 +66,7 @@ class MemoryConfig:
     min_radius_m: float = 0.05
     beam_width_rad: float = math.radians(1.0)
     body_bottom_m: float = 0.5
-    vertical_margin_m: float = 0.3
+    vertical_margin_m: float = 0.25
     hysteresis_m: float = 0.1
     capacity: int = 4096
 
@@ -86,6 +88,7 @@ class Track:
     top_hi_m: tightest upper bound on its top height seen so far, m (inf: unknown)
     threat: the 3-D threat rule's current answer (with hysteresis)
     laser_seen: a laser in the rotor plane has returned from it
+    classified: the rule has had a finite bound on its top (until then it is a threat)
     """
 
     key: int
@@ -95,6 +98,7 @@ class Track:
     top_hi_m: float = math.inf
     threat: bool = True
     laser_seen: bool = False
+    classified: bool = False
 
 
 #: track key of laser returns that match no radar track
@@ -103,6 +107,8 @@ LASER_KEY = -1
 PROVISIONAL_KEY = -2
 #: the shield's rows are re-selected when the vehicle has moved this far, m
 REFILTER_M = 5.0
+#: a remembered point nearer than a scan's nearest return by this much replaces it for the machine, m
+NEARER_M = 0.05
 _FIRST_ANON_KEY = -3
 
 
@@ -193,13 +199,18 @@ class ObstacleMemory:
             wx, wy = px + f0 * c - l0 * s, py + f0 * s + l0 * c
             track = self._track_for(tg.track_id, wx, wy)
             self._scan_keys[id(tg)] = track.key
-            jumped = track.seen and math.hypot(wx - track.last_xy[0], wy - track.last_xy[1]) > cfg.gate_m
+            # a return without a radar track id confirms only with one more sighting in a gate half
+            # as wide (anything spurious, a false echo, is far less likely to repeat in place)
+            anon = track.key < PROVISIONAL_KEY
+            gate = cfg.gate_m / 2.0 if anon else cfg.gate_m
+            need = cfg.confirm_m + 1 if anon else cfg.confirm_m
+            jumped = track.seen and math.hypot(wx - track.last_xy[0], wy - track.last_xy[1]) > gate
             if jumped and not track.confirmed:
                 track.seen = []  # inconsistent position: the count starts again
-            track.seen = [i for i in track.seen if i > self._scan - cfg.confirm_n] + [self._scan]
+            track.seen = [i for i in track.seen if i > self._scan - max(cfg.confirm_n, need)] + [self._scan]
             track.last_xy = (wx, wy)
             track.top_hi_m = min(track.top_hi_m, tg.top_m)
-            if not track.confirmed and len(track.seen) >= cfg.confirm_m:
+            if not track.confirmed and len(track.seen) >= need:
                 track.confirmed = True
             radius = max(cfg.min_radius_m, tg.range_m * math.tan(cfg.beam_width_rad / 2.0))
             if not track.confirmed:
@@ -249,7 +260,14 @@ class ObstacleMemory:
         for track in self.tracks.values():
             if not track.laser_seen:
                 top = track.top_hi_m
-                track.threat = top >= threshold - (cfg.hysteresis_m if track.threat else 0.0)
+                if not track.classified:
+                    # the first bound on the top decides alone; the hysteresis then keeps the answer
+                    # while the vehicle's altitude (and so the threshold) moves a little
+                    if math.isfinite(top):
+                        track.threat = top >= threshold
+                        track.classified = True
+                else:
+                    track.threat = top >= threshold - (cfg.hysteresis_m if track.threat else -cfg.hysteresis_m)
             self._set_threat(track)
 
     # --- views -----------------------------------------------------------------------------
@@ -355,9 +373,19 @@ class ObstacleMemory:
             if key is None or key not in threat:
                 continue
             seen.add(key)
-            far = views[self._index[key], 0]
+            v = views[self._index[key]]
+            far = v[0]
             ff = tg.far_forward_m if math.isfinite(tg.far_forward_m) else tg.forward_m
-            out.append(replace(tg, far_forward_m=max(ff, far) if math.isfinite(far) else ff))
+            tg = replace(tg, far_forward_m=max(ff, far) if math.isfinite(far) else ff)
+            if math.isfinite(v[5]) and v[5] < tg.range_m - NEARER_M:
+                # the memory knows a nearer part than this scan's nearest return (a low canopy whose
+                # near face is below the field of view while the rays still hit its top farther on)
+                d0, phi = float(v[5]), float(v[6])
+                tg = replace(
+                    tg, range_m=d0, azimuth_rad=phi, lateral_m=d0 * math.sin(phi), forward_m=d0 * math.cos(phi),
+                    min_abs_lateral_m=min(tg.min_abs_lateral_m, float(v[7])),
+                )
+            out.append(tg)
         for key in threat - seen:
             v = views[self._index[key]]
             if not math.isfinite(v[5]):
@@ -410,7 +438,7 @@ class ObstacleMemory:
         if track_id >= 0:
             tr = self.tracks.get(track_id)
             return tr if tr is not None else self._new_track(track_id)
-        best, best_d = None, self.config.gate_m
+        best, best_d = None, self.config.gate_m / 2.0
         for key, tr in self.tracks.items():
             if key < PROVISIONAL_KEY and tr.seen and tr.seen[-1] < self._scan:
                 d = math.hypot(wx - tr.last_xy[0], wy - tr.last_xy[1])

@@ -17,7 +17,9 @@ from numba import njit
 @njit(cache=True)
 def insert_points(x, y, r, t, tix, n, new_x, new_y, radius, ti, t_s, merge_m):
     """Merge points (new_x, new_y) of track ``ti`` into the first ``n`` rows: a point within
-    ``merge_m`` of a point of the same track replaces it; others are appended, or replace the
+    ``merge_m`` of a point of the same track refreshes that point (its time, and the smaller
+    radius) without moving it — the outline seen first stays, later returns from the same place
+    (a canopy's top seen from closer) do not pull it inward; others are appended, or replace the
     oldest row when the arrays are full. Returns the new row count."""
     cap = x.shape[0]
     m2 = merge_m * merge_m
@@ -32,15 +34,19 @@ def insert_points(x, y, r, t, tix, n, new_x, new_y, radius, ti, t_s, merge_m):
             d = dx * dx + dy * dy
             if d <= best_d:
                 best, best_d = i, d
-        if best < 0:
-            if n < cap:
-                best = n
-                n += 1
-            else:
-                best = 0
-                for i in range(1, n):
-                    if t[i] < t[best]:
-                        best = i
+        if best >= 0:
+            t[best] = t_s
+            if radius < r[best]:
+                r[best] = radius
+            continue
+        if n < cap:
+            best = n
+            n += 1
+        else:
+            best = 0
+            for i in range(1, n):
+                if t[i] < t[best]:
+                    best = i
         x[best], y[best], r[best], t[best], tix[best] = qx, qy, radius, t_s, ti
     return n
 

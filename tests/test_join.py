@@ -1,0 +1,60 @@
+"""Joins planned around remembered obstacles (mission/join.py)."""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from sprayavoid.mission.join import PLAN_MARGIN_M, free_leg_start, plan_join, point_free, segment_clear
+
+
+def test_a_clear_straight_join_is_one_point():
+    assert plan_join((0.0, 0.0), (10.0, 0.0), np.array([[5.0, 5.0, 1.0]])) == [(10.0, 0.0)]
+
+
+def test_a_blocked_join_goes_around_and_keeps_its_margin():
+    discs = np.array([[5.0, 0.0, 1.5]])
+    path = plan_join((0.0, 0.0), (10.0, 0.0), discs)
+    assert path is not None and path[-1] == (10.0, 0.0) and len(path) >= 2
+    prev = (0.0, 0.0)
+    for p in path:
+        # string pulling keeps at least half the planning margin
+        assert segment_clear(prev, p, discs, PLAN_MARGIN_M * 0.5 - 1e-9)
+        prev = p
+
+
+def test_starting_inside_a_margin_leaves_it_first():
+    discs = np.array([[0.0, 1.2, 1.0]])  # the vehicle 0.2 m inside the disc plus margin
+    path = plan_join((0.0, 0.0), (0.0, -5.0), discs)
+    assert path is not None and path[-1] == (0.0, -5.0)
+
+
+def test_an_enclosed_goal_has_no_join():
+    ring = np.array([[10 + 2.0 * np.cos(a), 2.0 * np.sin(a), 1.0] for a in np.linspace(0, 2 * np.pi, 16, endpoint=False)])
+    assert plan_join((0.0, 0.0), (10.0, 0.0), ring) is None
+
+
+def test_a_leg_start_inside_an_obstacle_moves_along_the_leg():
+    discs = np.array([[0.0, 0.0, 1.0]])
+    p = free_leg_start((0.0, 0.0), (1.0, 0.0), 10.0, discs)
+    assert p is not None and point_free(p, discs, PLAN_MARGIN_M) and 1.0 + PLAN_MARGIN_M <= p[0] <= 1.6
+    # a leg wholly within an obstacle's safe distance has no free start
+    assert free_leg_start((0.0, 0.0), (1.0, 0.0), 0.5, discs) is None
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.tuples(st.floats(2.0, 18.0), st.floats(-6.0, 6.0), st.floats(0.5, 2.0)), min_size=1, max_size=6))
+def test_planned_joins_never_cross_a_disc(discs):
+    d = np.array(discs)
+    start, goal = (0.0, 0.0), (20.0, 0.0)
+    if not (point_free(start, d, PLAN_MARGIN_M) and point_free(goal, d, PLAN_MARGIN_M)):
+        return
+    path = plan_join(start, goal, d)
+    if path is None:
+        return
+    prev = start
+    for p in path:
+        assert segment_clear(prev, p, d)  # never through a disc itself
+        prev = p
+    assert path[-1] == goal
