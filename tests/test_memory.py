@@ -55,7 +55,7 @@ def test_spurious_returns_at_random_places_never_confirm():
 
 
 def test_points_are_placed_in_the_world_with_the_navigation_estimate():
-    mem = ObstacleMemory()
+    mem = ObstacleMemory(MemoryConfig(shadow_depth_m=0.0))
     # heading north (90°) from (10, 5): 4 m ahead, 1 m to the left is (9, 9)
     for i in range(2):
         scan(mem, 0.1 * i, [target(4.0, 1.0)], pos=(10.0, 5.0, 3.0), heading=math.pi / 2)
@@ -77,7 +77,7 @@ def test_an_obstacle_out_of_view_stays_known_and_expires():
 
 
 def test_points_of_one_track_merge():
-    mem = ObstacleMemory(MemoryConfig(merge_m=0.3))
+    mem = ObstacleMemory(MemoryConfig(merge_m=0.3, shadow_depth_m=0.0))
     for i in range(5):
         scan(mem, 0.1 * i, [target(5.0 + 0.05 * i, 0.0)])
     assert mem.n == 1
@@ -132,9 +132,19 @@ def test_extents_and_blobs_of_a_seen_tree():
     assert ext.lateral_min_m < -0.5 and ext.lateral_max_m > 0.5
     rows, keys = mem.shield_obstacles(p, 25.0, 1.0, blobs=True)
     blob = rows[-1]
-    assert math.hypot(blob[0], blob[1]) < 0.4 and blob[2] - 1.0 == pytest.approx(1.0, abs=0.3)
-    # the shield's own rows are the seen returns and the chords between them: on or inside the
-    # surface, never in free space
+    # the blob (radius = row − clearance) covers the whole tree, the far side included, and not
+    # much more
+    radius = blob[2] - 1.0
+    assert math.hypot(blob[0], blob[1]) + 1.0 <= radius + 0.1 and radius < 2.0
+    # the shield's own rows are the seen returns, the chords between them and their shadows 0.3 m
+    # behind: on or inside the surface, or (a shadow of a grazing return) just outside it
     pts, _ = mem.shield_obstacles(p, 25.0, 1.0)
     d = np.hypot(pts[:, 0], pts[:, 1])
-    assert np.all(d <= 1.0 + 1e-6) and np.all(d > 0.8)
+    assert np.all(d <= 1.05) and np.all(d > 0.5)
+
+
+def test_shadow_points_lie_behind_the_returns_along_the_ray():
+    mem = ObstacleMemory(MemoryConfig(shadow_depth_m=0.5))
+    for i in range(2):
+        scan(mem, 0.1 * i, [target(4.0, 0.0)])
+    assert sorted(np.round(mem.x[: mem.n], 6)) == [4.0, 4.5] and np.allclose(mem.y[: mem.n], 0.0)

@@ -14,8 +14,9 @@ return, a beam-width radius, merging of nearby points, expiry after a timeout):
   the remembered points. An unconfirmed return is handed to the shield for the current scan only
   (it may slow or stop the vehicle if it is inside the stopping distance, never steer it).
 - **Points**: each confirmed target adds its outline (nearest, leftmost, rightmost and
-  farthest-forward returns) placed in the world with the navigation estimate; a confirmed laser
-  return adds its hit point. A point within ``merge_m`` of a point of the same track replaces it.
+  farthest-forward returns, and the chords between them) placed in the world with the
+  navigation estimate, plus a shadow point ``shadow_depth_m`` behind each return along its ray
+  (the obstacle's unseen depth); a confirmed laser return adds its hit point. A point within ``merge_m`` of a point of the same track replaces it.
   Points carry a radius (half the radar beam width at their range, at least ``min_radius_m``) and
   the time last seen; they expire ``expiry_s`` after that.
 - **3-D threat rule**: the radar's elevation grid bounds each obstacle's top from above (its
@@ -55,6 +56,8 @@ class MemoryConfig:
     body_bottom_m: depth of the vehicle body's lowest point below the drone centre, m
     vertical_margin_m: an obstacle is a threat when its top may reach above body bottom − this, m
     hysteresis_m: a threat stops being one only below the threshold by this much, m
+    shadow_depth_m: each return also remembers a point this far behind it along the ray (the
+        obstacle's unseen depth), m
     capacity: most points remembered (the oldest are dropped first)
     """
 
@@ -68,6 +71,7 @@ class MemoryConfig:
     body_bottom_m: float = 0.5
     vertical_margin_m: float = 0.25
     hysteresis_m: float = 0.1
+    shadow_depth_m: float = 0.3
     capacity: int = 4096
 
     def __post_init__(self) -> None:
@@ -132,6 +136,20 @@ def _circle_fit(x: np.ndarray, y: np.ndarray) -> tuple[float, float, float] | No
     if not r2 > 0.0:
         return None
     return float(cx), float(cy), float(math.sqrt(r2))
+
+
+def _shadows(outline: tuple[tuple[float, float], ...], depth_m: float) -> list[tuple[float, float]]:
+    """For each distinct return, a point ``depth_m`` farther along the ray from the drone centre.
+
+    A return lies on the near surface and the obstacle is behind it: for anything at least that
+    deep (a box, a tree) the shadow point is inside; a thin pole seen from one side still gets
+    its far side covered when the vehicle later comes around it."""
+    out = []
+    for f, lat in dict.fromkeys(outline):
+        d = math.hypot(f, lat)
+        if d > 1e-6 and depth_m > 0.0:
+            out.append((f + depth_m * f / d, lat + depth_m * lat / d))
+    return out
 
 
 def _filled(outline: tuple[tuple[float, float], ...], spacing_m: float) -> list[tuple[float, float]]:
@@ -216,7 +234,7 @@ class ObstacleMemory:
             if not track.confirmed:
                 self.provisional.append((wx, wy, radius))
                 continue
-            pts = np.array(_filled(outline, cfg.merge_m))
+            pts = np.array(_filled(outline, cfg.merge_m) + _shadows(outline, cfg.shadow_depth_m))
             self._insert(px + pts[:, 0] * c - pts[:, 1] * s, py + pts[:, 0] * s + pts[:, 1] * c, radius, track, t_s)
 
     def update_lasers(

@@ -71,7 +71,8 @@ class AvoidanceOptions(StrictModel):
     )
     vertical_margin_m: float | None = Field(
         None, ge=0.0, le=10.0,
-        description="an obstacle is a threat when its top may reach above the body's lowest point minus this; default 0.25 d_s, m",
+        description="an obstacle is a threat when its top may reach above the body's lowest point minus this; "
+        "default 0.25 d_s, m",
     )
     plan_joins: bool = Field(
         True,

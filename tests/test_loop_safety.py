@@ -1,0 +1,106 @@
+"""The layered safety of the closed loop, end to end: the shield in every phase, joins around
+remembered obstacles at leg ends, close obstacles, a clean ``blocked`` stop, the strict paper
+machine, and vertical safety (issue 15's obstacles under a line at 3 m)."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from sprayavoid.mission.scenario import load_scenario
+from sprayavoid.sim.run import run_scenario
+
+SEG1 = "scenarios/paper/segment1.toml"
+SEG3 = "scenarios/paper/segment3_gap3.toml"
+STRICT = (
+    "avoidance.steady_sidestep=false", "avoidance.braking_gate=false", "avoidance.edge_trigger=false",
+    "avoidance.safety_layer=false", "avoidance.obstacle_memory=false", "avoidance.shield=false",
+    "avoidance.plan_joins=false", "avoidance.reaction_time_s=0",
+)
+
+
+def fly(path: str, *overrides: str, liquid: float | None = None):
+    return run_scenario(load_scenario(path, overrides=list(overrides), liquid=liquid)).summary
+
+
+def obstacles(*specs: dict) -> str:
+    return "obstacles=" + json.dumps(list(specs)).replace('"type"', "type").replace(": ", "=").replace(
+        '"center_m"', "center_m").replace('"diameter_m"', "diameter_m").replace('"height_m"', "height_m").replace(
+        '"length_m"', "length_m").replace('"width_m"', "width_m").replace('"yaw_deg"', "yaw_deg")
+
+
+def pole(x: float, y: float, d: float = 0.2, h: float = 6.0) -> dict:
+    return {"type": "cylinder", "center_m": [x, y], "diameter_m": d, "height_m": h}
+
+
+def test_strict_paper_machine_still_flies_segment1():
+    s = fly(SEG1, *STRICT)
+    assert s["status"] == "completed" and s["collisions"] == 0 and s["avoidances"] == 1
+    assert s["shield_interventions"] == 0
+
+
+@pytest.mark.parametrize("level", [0.1, 1.0])
+def test_pole_just_past_a_line_end_and_on_the_connecting_leg(level):
+    """Segment 3's field with poles at a line's end and on the connecting leg: the avoidance that
+    carries the vehicle past the leg's end must not fly back through the pole."""
+    s = fly(SEG3, obstacles(pole(20.6, 0.2), pole(20.0, -1.5), pole(-20.3, -3.3)), liquid=level)
+    assert s["collisions"] == 0, s["reason"]
+    assert s["status"] in ("completed", "blocked")
+    assert s["min_clearance_m"] >= 0.5
+
+
+@pytest.mark.parametrize("gap", [2.0, 3.0])
+def test_two_close_poles_on_one_line(gap):
+    s = fly(SEG1, obstacles(pole(0.0, 0.0), pole(gap, 0.1)))
+    assert s["status"] == "completed" and s["collisions"] == 0
+    assert s["min_clearance_m"] >= 0.5
+
+
+def test_three_poles_in_a_triangle():
+    s = fly(SEG1, obstacles(pole(0.0, 0.0), pole(2.2, 1.2), pole(2.2, -1.2)))
+    assert s["collisions"] == 0 and s["status"] in ("completed", "blocked")
+    if s["status"] == "blocked":
+        assert s["reason"]
+
+
+def test_boxed_in_ends_blocked_with_a_reason_not_a_collision():
+    # a ring of tall poles around the first leg's start: no join exists
+    ring = [pole(-15.0 + 2.5 * dx, 2.5 * dy, d=0.6) for dx, dy in
+            ((1, 0), (0.7, 0.7), (0, 1), (-0.7, 0.7), (-1, 0), (-0.7, -0.7), (0, -1), (0.7, -0.7))]
+    route = "mission.waypoints_m=[[-20.0, 0.0, 0.0], [-20.0, 0.0, 3.0], [-15.0, 0.0, 3.0], [20.0, 0.0, 3.0]]"
+    s = fly(SEG1, obstacles(*ring), route)
+    assert s["collisions"] == 0
+    assert s["status"] in ("blocked", "completed")
+    if s["status"] == "blocked":
+        assert "leg" in s["reason"] and "near obstacle" in s["reason"]
+    else:
+        assert s["legs_skipped"] >= 1
+
+
+@pytest.mark.parametrize("level", [0.1, 1.0])
+@pytest.mark.parametrize("height", [2.0, 2.4, 2.6, 2.8, 3.0, 6.0])
+def test_obstacles_under_the_line_touch_no_body_part(level, height):
+    """Issue 15: a 0.6 m post of each height under a line flown at 3 m. Threat height: 3 m − the
+    body's lowest point (gear, 0.6 m) − 0.25 d_s = 2.15 m; lower ones may be flown over, with
+    their vertical clearance reported; no q1 ↔ q0 flicker."""
+    s = fly(SEG1, obstacles(pole(0.0, 0.0, d=0.6, h=height)), liquid=level)
+    assert s["status"] == "completed" and s["collisions"] == 0 and s["contact_part"] is None
+    assert s["min_body_clearance_m"] > 0.0
+    flips = [t["name"] for t in s["transitions"]].count("q1_no_threat")
+    assert flips <= 1  # at most one: the threat judged low once its top is resolved
+    if height >= 2.4:
+        assert s["avoidances"] == 1 and s["flown_over"] == []
+    for f in s["flown_over"]:
+        assert f["vertical_clearance_m"] is not None and f["vertical_clearance_m"] > 0.25
+    if s["avoidances"] == 0:
+        assert [f["obstacle"] for f in s["flown_over"]] and height <= 2.15
+
+
+def test_noisy_segment3_has_no_collision_and_counts_the_shield():
+    noise = ("sensor_noise.radar_range_sigma_m=0.1", "sensor_noise.radar_azimuth_sigma_deg=1.0",
+             "sensor_noise.laser_range_sigma_m=0.02", "sensor_noise.dropout_prob=0.02", "sensor_noise.false_return_prob=0.01")
+    for seed in (11, 12):
+        s = fly(SEG3, *noise, f"seed={seed}")
+        assert s["collisions"] == 0 and s["status"] == "completed"
+        assert isinstance(s["shield_interventions"], int) and s["shield_interventions"] >= 0
