@@ -16,7 +16,8 @@ return, a beam-width radius, merging of nearby points, expiry after a timeout):
 - **Points**: each confirmed target adds its outline (nearest, leftmost, rightmost and
   farthest-forward returns, and the chords between them) placed in the world with the
   navigation estimate, plus a shadow point ``shadow_depth_m`` behind each return along its ray
-  (the obstacle's unseen depth); a confirmed laser return adds its hit point. A point within ``merge_m`` of a point of the same track replaces it.
+  (the obstacle's unseen depth); a confirmed laser return adds its hit point. A point within
+  ``merge_m`` of a point of the same track refreshes it without moving it.
   Points carry a radius (half the radar beam width at their range, at least ``min_radius_m``) and
   the time last seen; they expire ``expiry_s`` after that.
 - **3-D threat rule**: the radar's elevation grid bounds each obstacle's top from above (its
@@ -183,6 +184,7 @@ class ObstacleMemory:
         self.r = np.zeros(cap)
         self.t = np.zeros(cap)
         self.tix = np.zeros(cap, dtype=np.int64)  # track index of each point
+        self.surf = np.zeros(cap, dtype=np.bool_)  # a return on the surface (not a shadow point)
         self.n = 0
         self.tracks: dict[int, Track] = {}
         self._index: dict[int, int] = {}  # track key → track index
@@ -234,8 +236,10 @@ class ObstacleMemory:
             if not track.confirmed:
                 self.provisional.append((wx, wy, radius))
                 continue
-            pts = np.array(_filled(outline, cfg.merge_m) + _shadows(outline, cfg.shadow_depth_m))
-            self._insert(px + pts[:, 0] * c - pts[:, 1] * s, py + pts[:, 0] * s + pts[:, 1] * c, radius, track, t_s)
+            for pts, surface in ((_filled(outline, cfg.merge_m), True), (_shadows(outline, cfg.shadow_depth_m), False)):
+                if pts:
+                    a = np.array(pts)
+                    self._insert(px + a[:, 0] * c - a[:, 1] * s, py + a[:, 0] * s + a[:, 1] * c, radius, track, t_s, surface)
 
     def update_lasers(
         self, frame: LaserFrame | None, confirmed: tuple[bool, bool, bool, bool], origins_w: np.ndarray,
@@ -266,7 +270,7 @@ class ObstacleMemory:
         """Forget points not seen for ``expiry_s``."""
         if self.n == 0:
             return
-        m = expire_points(self.x, self.y, self.r, self.t, self.tix, self.n, t_s - self.config.expiry_s)
+        m = expire_points(self.x, self.y, self.r, self.t, self.tix, self.surf, self.n, t_s - self.config.expiry_s)
         if m != self.n:
             self.n = m
             self.version += 1
@@ -346,7 +350,7 @@ class ObstacleMemory:
         for key in keys:
             if key < 0:
                 continue
-            mask = tix == self._index[key]
+            mask = (tix == self._index[key]) & self.surf[:n]  # the surface returns, not the shadows
             if mask.sum() < 2:
                 continue
             x, y, r = self.x[:n][mask], self.y[:n][mask], self.r[:n][mask]
@@ -473,10 +477,10 @@ class ObstacleMemory:
             return int(self._keys[self.tix[i]])
         return LASER_KEY
 
-    def _insert(self, xs: np.ndarray, ys: np.ndarray, r: float, track: Track, t_s: float) -> None:
+    def _insert(self, xs: np.ndarray, ys: np.ndarray, r: float, track: Track, t_s: float, surface: bool = True) -> None:
         self._set_threat(track)
         self.n = insert_points(
-            self.x, self.y, self.r, self.t, self.tix, self.n, np.ascontiguousarray(xs, dtype=np.float64),
-            np.ascontiguousarray(ys, dtype=np.float64), r, self._index[track.key], t_s, self.config.merge_m,
+            self.x, self.y, self.r, self.t, self.tix, self.surf, self.n, np.ascontiguousarray(xs, dtype=np.float64),
+            np.ascontiguousarray(ys, dtype=np.float64), r, self._index[track.key], t_s, self.config.merge_m, surface,
         )
         self.version += 1

@@ -15,12 +15,13 @@ from numba import njit
 
 
 @njit(cache=True)
-def insert_points(x, y, r, t, tix, n, new_x, new_y, radius, ti, t_s, merge_m):
+def insert_points(x, y, r, t, tix, surf, n, new_x, new_y, radius, ti, t_s, merge_m, surface):
     """Merge points (new_x, new_y) of track ``ti`` into the first ``n`` rows: a point within
     ``merge_m`` of a point of the same track refreshes that point (its time, and the smaller
     radius) without moving it — the outline seen first stays, later returns from the same place
     (a canopy's top seen from closer) do not pull it inward; others are appended, or replace the
-    oldest row when the arrays are full. Returns the new row count."""
+    oldest row when the arrays are full. ``surf`` marks the rows that are returns on the surface
+    (not shadow points behind them). Returns the new row count."""
     cap = x.shape[0]
     m2 = merge_m * merge_m
     for j in range(new_x.shape[0]):
@@ -38,6 +39,8 @@ def insert_points(x, y, r, t, tix, n, new_x, new_y, radius, ti, t_s, merge_m):
             t[best] = t_s
             if radius < r[best]:
                 r[best] = radius
+            if surface:
+                surf[best] = True
             continue
         if n < cap:
             best = n
@@ -47,18 +50,18 @@ def insert_points(x, y, r, t, tix, n, new_x, new_y, radius, ti, t_s, merge_m):
             for i in range(1, n):
                 if t[i] < t[best]:
                     best = i
-        x[best], y[best], r[best], t[best], tix[best] = qx, qy, radius, t_s, ti
+        x[best], y[best], r[best], t[best], tix[best], surf[best] = qx, qy, radius, t_s, ti, surface
     return n
 
 
 @njit(cache=True)
-def expire_points(x, y, r, t, tix, n, t_min):
+def expire_points(x, y, r, t, tix, surf, n, t_min):
     """Drop the rows last seen before ``t_min`` (order kept). Returns the new row count."""
     m = 0
     for i in range(n):
         if t[i] >= t_min:
             if m != i:
-                x[m], y[m], r[m], t[m], tix[m] = x[i], y[i], r[i], t[i], tix[i]
+                x[m], y[m], r[m], t[m], tix[m], surf[m] = x[i], y[i], r[i], t[i], tix[i], surf[i]
             m += 1
     return m
 
