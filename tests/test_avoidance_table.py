@@ -26,7 +26,7 @@ from sprayavoid.avoidance.table import (
     render_mermaid,
 )
 from sprayavoid.avoidance.velocity import PAPER_REFERENCE
-from sprayavoid.messages import Perception, RadarTarget
+from sprayavoid.messages import Perception, RadarTarget, RememberedObstacle
 from sprayavoid.vehicle.params import default_vehicle
 
 CFG = default_config()
@@ -130,6 +130,15 @@ SCENARIOS: dict[str, Callable[[], tuple[Case, Case]]] = {
         case("q7", {"avoided_forward_m": -1.6, "avoided_far_m": -1.6}, targets=()),
         # the nearest return is behind but the obstacle's remembered extent is not yet
         case("q7", {"avoided_forward_m": -1.6, "avoided_far_m": -1.4}, targets=()),
+    ),
+    # [memory] another remembered obstacle (track 2) on one side of the sidestep: go the other way
+    "q2_right_blocked_go_left": lambda: (
+        case("q2", remembered=(RememberedObstacle(2, 0.5, 1.0, -1.5, -1.2),)),
+        case("q2", remembered=(RememberedObstacle(2, 0.5, 1.0, -1.5, -1.2), RememberedObstacle(3, 0.5, 1.0, 1.2, 1.5))),
+    ),
+    "q2_left_blocked_go_right": lambda: (
+        case("q2", remembered=(RememberedObstacle(2, 1.0, 2.0, 0.8, 1.1),)),
+        case("q2", remembered=(RememberedObstacle(2, 6.0, 7.0, 0.8, 1.1),)),  # far ahead: not in the way
     ),
     "q1_shield_holds_decide": lambda: (
         case("q1", {"state_time_s": 1.5}, shield_held=1.5),
@@ -329,8 +338,6 @@ def test_dead_reckoned_pass_never_ends_while_a_side_laser_sees_something(state, 
     ("q4", False, (-1.4, -0.6), True),
 ])
 def test_sidestep_waits_for_the_remembered_extent(state, right, lateral, fires):
-    from sprayavoid.messages import RememberedObstacle
-
     ext = (RememberedObstacle(1, 0.5, 2.5, lateral[0], lateral[1]),)
     # the radar's nearest return alone already says the corner is clear (|d_b| ≥ l_DA sin α)
     db = 0.5 if right else -0.5

@@ -131,13 +131,14 @@ class Observation:
     level: liquid level clamped to [0, 1] (NaN: no data)
     v_d_mps: mission speed for d_SD, m/s
     avoided_extent: the obstacle memory's extent of the avoided obstacle, or None
+    remembered: the obstacle memory's extents of every obstacle near the vehicle
     shield_held_s: how long the collision shield has held the vehicle nearly still, s
     """
 
     __slots__ = (
         "dt_s", "radar_ok", "hit", "raw_hit", "at_max", "d", "nearest", "assoc", "avoided_lost",
         "new_threat", "data_lost", "cross_track_m", "v_lat_mps", "v_along_mps", "level", "v_d_mps",
-        "avoided_extent", "shield_held_s", "nearest_wide",
+        "avoided_extent", "shield_held_s", "nearest_wide", "remembered",
     )  # fmt: skip
 
     def __init__(self) -> None:
@@ -160,6 +161,7 @@ class Observation:
         self.avoided_extent: RememberedObstacle | None = None
         self.shield_held_s = 0.0
         self.nearest_wide: RadarTarget | None = None
+        self.remembered: tuple[RememberedObstacle, ...] = ()
 
 
 def initial_memory() -> Memory:
@@ -268,6 +270,7 @@ def step(memory: Memory, perception: Perception, config: AvoidanceConfig) -> tup
     obs.v_lat_mps = vl if _isfinite(vl) else math.nan
     va = perception.speed_along_mps
     obs.v_along_mps = va if _isfinite(va) else math.nan
+    obs.remembered = perception.remembered
     held = perception.shield_held_s
     obs.shield_held_s = held if _isfinite(held) and held > 0.0 else 0.0
 

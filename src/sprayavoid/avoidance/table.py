@@ -187,6 +187,33 @@ def clear_obstacle_right(mem: Memory, obs: Observation, cfg: AvoidanceConfig) ->
     return _front_clear(obs) and mem.avoided_lateral_m < 0.0
 
 
+def _side_blocked(mem: Memory, obs: Observation, cfg: AvoidanceConfig, right: bool) -> bool:
+    """[memory] Another remembered obstacle lies where a sidestep to this side would go: ahead
+    within d_S1 + d_s (or beside, an arm's length behind) and within 2 d_s + l_DA to that side."""
+    reach = 2.0 * cfg.safe_distance_m + cfg.arm_length_m
+    ahead = cfg.first_safe_distance_m + cfg.safe_distance_m
+    for ext in obs.remembered:
+        if mem.avoided and ext.track_id == mem.avoided_id:
+            continue
+        if ext.forward_max_m < -cfg.arm_length_m or ext.forward_min_m > ahead:
+            continue
+        if right and ext.lateral_min_m < 0.0 and ext.lateral_max_m > -reach:
+            return True
+        if not right and ext.lateral_max_m > 0.0 and ext.lateral_min_m < reach:
+            return True
+    return False
+
+
+def right_blocked(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
+    """[memory] another remembered obstacle blocks the right side and the left one is free (go left)"""
+    return cfg.safety_layer and _side_blocked(mem, obs, cfg, True) and not _side_blocked(mem, obs, cfg, False)
+
+
+def left_blocked(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
+    """[memory] another remembered obstacle blocks the left side and the right one is free (go right)"""
+    return cfg.safety_layer and _side_blocked(mem, obs, cfg, False) and not _side_blocked(mem, obs, cfg, True)
+
+
 def d3_ge_d1(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
     """otherwise d3 ≥ d1 (the left front laser is closer → go right)"""
     return not _front_clear(obs) and obs.d[2] >= obs.d[0]
@@ -523,6 +550,8 @@ def _build() -> tuple[Transition, ...]:
     rows += _safety_rows("q2", False)
     rows += [
         T("q2_safety_settle", "q2", safety_settling, "q2", "hover", layer="safety"),
+        T("q2_right_blocked_go_left", "q2", right_blocked, "q4", "left", go_left, layer="safety"),
+        T("q2_left_blocked_go_right", "q2", left_blocked, "q3", "right", go_right, layer="safety"),
         T("q2_clear_go_right", "q2", clear_obstacle_left, "q3", "right", go_right),
         T("q2_clear_go_left", "q2", clear_obstacle_right, "q4", "left", go_left),
         T("q2_d3_ge_d1_go_right", "q2", d3_ge_d1, "q3", "right", go_right),

@@ -278,8 +278,13 @@ def _raw_reference(t, nav, wp, legs, gp, gs, mode, cmd, g, tan_tilt, dt):
         yaw = psi
         if dpx * dpx + dpy * dpy > gp[GP_FACE_M] ** 2:
             # a long way to the leg start (an avoidance carried the vehicle past the leg's end, or
-            # a planned join): face where it flies, so the radar looks ahead of the motion
+            # a planned join): face where it flies, so the radar looks ahead of the motion, and
+            # fly only as fast as the heading already points that way (turn first)
             yaw = math.atan2(dpy, dpx)
+            c = math.cos(_wrap(yaw - _yaw(nav)))
+            f = c * c if c > 0.0 else 0.0
+            vx *= f
+            vy *= f
         if (
             final and abs(_wrap(psi - _yaw(nav))) < gp[GP_YAW_TOL] and abs(nav[12]) < 0.1
             and dpx * dpx + dpy * dpy < gp[GP_POS_TOL] ** 2
