@@ -136,11 +136,11 @@ def test_extents_and_blobs_of_a_seen_tree():
     # much more
     radius = blob[2] - 1.0
     assert math.hypot(blob[0], blob[1]) + 1.0 <= radius + 0.1 and radius < 2.0
-    # the shield's own rows are the seen returns, the chords between them and their shadows 0.3 m
-    # behind: on or inside the surface, or (a shadow of a grazing return) just outside it
+    # the shield's own rows are the seen returns, the chords between them and the shadows 0.3 m
+    # behind the nearest returns: on or inside the surface, never in free space
     pts, _ = mem.shield_obstacles(p, 25.0, 1.0)
     d = np.hypot(pts[:, 0], pts[:, 1])
-    assert np.all(d <= 1.05) and np.all(d > 0.5)
+    assert np.all(d <= 1.0 + 1e-6) and np.all(d > 0.5)
 
 
 def test_shadow_points_lie_behind_the_returns_along_the_ray():

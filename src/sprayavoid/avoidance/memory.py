@@ -15,8 +15,8 @@ return, a beam-width radius, merging of nearby points, expiry after a timeout):
   (it may slow or stop the vehicle if it is inside the stopping distance, never steer it).
 - **Points**: each confirmed target adds its outline (nearest, leftmost, rightmost and
   farthest-forward returns, and the chords between them) placed in the world with the
-  navigation estimate, plus a shadow point ``shadow_depth_m`` behind each return along its ray
-  (the obstacle's unseen depth); a confirmed laser return adds its hit point. A point within
+  navigation estimate, plus a shadow point ``shadow_depth_m`` behind the nearest return along
+  its ray (the obstacle's unseen depth); a confirmed laser return adds its hit point. A point within
   ``merge_m`` of a point of the same track refreshes it without moving it.
   Points carry a radius (half the radar beam width at their range, at least ``min_radius_m``) and
   the time last seen; they expire ``expiry_s`` after that.
@@ -57,8 +57,8 @@ class MemoryConfig:
     body_bottom_m: depth of the vehicle body's lowest point below the drone centre, m
     vertical_margin_m: an obstacle is a threat when its top may reach above body bottom − this, m
     hysteresis_m: a threat stops being one only below the threshold by this much, m
-    shadow_depth_m: each return also remembers a point this far behind it along the ray (the
-        obstacle's unseen depth), m
+    shadow_depth_m: the nearest return also remembers a point this far behind it along its ray
+        (the obstacle's unseen depth), m
     capacity: most points remembered (the oldest are dropped first)
     """
 
@@ -140,17 +140,18 @@ def _circle_fit(x: np.ndarray, y: np.ndarray) -> tuple[float, float, float] | No
 
 
 def _shadows(outline: tuple[tuple[float, float], ...], depth_m: float) -> list[tuple[float, float]]:
-    """For each distinct return, a point ``depth_m`` farther along the ray from the drone centre.
+    """A point ``depth_m`` farther along the ray of the nearest return, from the drone centre.
 
-    A return lies on the near surface and the obstacle is behind it: for anything at least that
-    deep (a box, a tree) the shadow point is inside; a thin pole seen from one side still gets
-    its far side covered when the vehicle later comes around it."""
-    out = []
-    for f, lat in dict.fromkeys(outline):
-        d = math.hypot(f, lat)
-        if d > 1e-6 and depth_m > 0.0:
-            out.append((f + depth_m * f / d, lat + depth_m * lat / d))
-    return out
+    The nearest return lies on the near surface, its ray about square to it, and the obstacle is
+    behind it: for anything at least that deep (a box, a tree) the shadow point is inside; a thin
+    pole seen from one side still gets its far side covered when the vehicle later comes around
+    it. (The leftmost and rightmost returns graze the outline: a shadow along their rays would
+    leave the obstacle.)"""
+    if not outline or depth_m <= 0.0:
+        return []
+    f, lat = outline[0]
+    d = math.hypot(f, lat)
+    return [(f + depth_m * f / d, lat + depth_m * lat / d)] if d > 1e-6 else []
 
 
 def _filled(outline: tuple[tuple[float, float], ...], spacing_m: float) -> list[tuple[float, float]]:

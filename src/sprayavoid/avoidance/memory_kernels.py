@@ -13,14 +13,20 @@ import math
 import numpy as np
 from numba import njit
 
+#: a merged return replaces a remembered point when its radius (half the beam width at its range)
+#: is below this fraction of the point's: seen from less than half as far
+CLOSER_LOOK = 0.5
+
 
 @njit(cache=True)
 def insert_points(x, y, r, t, tix, surf, n, new_x, new_y, radius, ti, t_s, merge_m, surface):
     """Merge points (new_x, new_y) of track ``ti`` into the first ``n`` rows: a point within
-    ``merge_m`` of a point of the same track refreshes that point (its time, and the smaller
-    radius) without moving it — the outline seen first stays, later returns from the same place
-    (a canopy's top seen from closer) do not pull it inward; others are appended, or replace the
-    oldest row when the arrays are full. ``surf`` marks the rows that are returns on the surface
+    ``merge_m`` of a point of the same track refreshes that point (its time) without moving it —
+    the outline seen first stays, later returns from about as far (a canopy's top seen once its
+    near face is below the field of view) do not pull it inward — unless the new return comes
+    from a much closer look (radius below ``CLOSER_LOOK`` times the old one: a point first seen
+    from far, with the far look's angular error, is replaced); others are appended, or replace
+    the oldest row when the arrays are full. ``surf`` marks the rows that are returns on the surface
     (not shadow points behind them). Returns the new row count."""
     cap = x.shape[0]
     m2 = merge_m * merge_m
@@ -37,9 +43,10 @@ def insert_points(x, y, r, t, tix, surf, n, new_x, new_y, radius, ti, t_s, merge
                 best, best_d = i, d
         if best >= 0:
             t[best] = t_s
-            if radius < r[best]:
-                r[best] = radius
-            if surface:
+            if radius < CLOSER_LOOK * r[best]:
+                # a much closer look (half the beam width or less) is much more accurate: it wins
+                x[best], y[best], r[best], surf[best] = qx, qy, radius, surface
+            elif surface:
                 surf[best] = True
             continue
         if n < cap:

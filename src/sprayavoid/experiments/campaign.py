@@ -4,7 +4,7 @@ summarized per group as counts of failures and clearance / coverage percentiles.
 Groups of the full campaign (``quick`` flies a few of each, 48 missions in all):
 
 ========================  =====================================================================
-``sparse-10``             random sparse 40 × 40 m fields (5–8 poles, trees and boxes, footprints
+``sparse-10``             random sparse 30 × 30 m fields (5–8 poles, trees and boxes, footprints
 ``sparse-100``            ≥ 6 m apart, 1–8 m tall) at P_LQ = 0.1 and at 1.0 (the same fields)
 ``clusters-10``           dense-cluster layouts (groups of 2–4 obstacles 2–4 m apart) at 0.1 and 1.0
 ``clusters-100``
@@ -66,8 +66,17 @@ PERCENTILES = {"min": 0.0, "p1": 1.0, "p5": 5.0, "median": 50.0}
 FULL_SIZES = {"sparse": 1000, "clusters": 200, "noise": 200, "wind": 100}
 QUICK_SIZES = {"sparse": 10, "clusters": 6, "noise": 8, "wind": 4}
 
-SPARSE = FieldOptions(obstacles=(5, 8), min_spacing_m=6.0, time_limit_s=FIELD_TIME_LIMIT_S)
-CLUSTERS = FieldOptions(obstacles=(6, 10), min_spacing_m=6.0, clusters=True, time_limit_s=FIELD_TIME_LIMIT_S)
+#: Field size of the field groups, m: 30 × 30 m (10 lines of 30 m at the 3 m gap) keeps the full
+#: campaign within 20 minutes on two cores while each field has as many obstacles (5–8) as the
+#: 40 × 40 m fields the issue measured on: denser, so no easier.
+FIELD_SIZE_M = 30.0
+SPARSE = FieldOptions(
+    size_x_m=FIELD_SIZE_M, size_y_m=FIELD_SIZE_M, obstacles=(5, 8), min_spacing_m=6.0, time_limit_s=FIELD_TIME_LIMIT_S
+)
+CLUSTERS = FieldOptions(
+    size_x_m=FIELD_SIZE_M, size_y_m=FIELD_SIZE_M, obstacles=(6, 10), min_spacing_m=6.0, clusters=True,
+    time_limit_s=FIELD_TIME_LIMIT_S,
+)
 
 
 def drag_vehicle_path() -> Path:
@@ -115,11 +124,11 @@ def plan(out_dir: str | Path, seed: int = 0, quick: bool = False) -> list[Group]
     groups: list[Group] = []
     for lv in LEVELS:
         g = _field_specs(f"sparse-{round(lv * 100)}", sparse, [lv])
-        g.description = f"random sparse 40 x 40 m fields, 5-8 obstacles >= 6 m apart, P_LQ = {lv:g}"
+        g.description = f"random sparse 30 x 30 m fields, 5-8 obstacles >= 6 m apart, P_LQ = {lv:g}"
         groups.append(g)
     for lv in LEVELS:
         g = _field_specs(f"clusters-{round(lv * 100)}", clusters, [lv])
-        g.description = f"dense clusters of 2-4 obstacles 2-4 m apart in 40 x 40 m fields, P_LQ = {lv:g}"
+        g.description = f"dense clusters of 2-4 obstacles 2-4 m apart in 30 x 30 m fields, P_LQ = {lv:g}"
         groups.append(g)
     seg3 = shipped_scenario_path("paper/segment3_gap3")
     noise = Group("segment3-noise", "Segment 3, 3 m gap, sensor noise " + ", ".join(f"{k} {v:g}" for k, v in NOISE.items()))
