@@ -77,7 +77,7 @@ def guidance_params(
     shield: bool = False,
     shield_lag_s: float = 0.3,
     shield_accel_fraction: float = 1.0,
-    face_travel_m: float = 3.0,
+    face_travel_m: float = 1.0,
 ) -> np.ndarray:
     """Pack guidance parameters (SI units, see the ``GP_*`` layout)."""
     g = np.zeros(N_GP)
