@@ -210,15 +210,27 @@ def guidance_step(t, nav, wp, legs, gp, gs, mode, cmd, g, tan_tilt, dt, sh_obs):
         dt_ = -rest if dt_ < -rest else (rest if dt_ > rest else dt_)
         dx, dy = dn * snx - dt_ * sny, dn * sny + dt_ * snx
     elif mode == MODE_VELOCITY and not hover:
-        # heading frame, lateral first: stopping a sidestep has priority over speeding up along
-        # the leg, so a lateral stop drifts as far as the identified (pure lateral) drift test
+        # heading frame, braking first: a component that slows down has priority over one that
+        # speeds up — stopping a sidestep over speeding up along the leg (so a lateral stop
+        # drifts as far as the identified, pure lateral, drift test), and stopping the forward
+        # motion over starting a sidestep (the vehicle must not coast on toward the obstacle
+        # while the sidestep takes the whole tilt); otherwise lateral first
         kk = int(gs[GS_LEG])
         c, sn = legs[kk, LT_COS], legs[kk, LT_SIN]
         df = dx * c + dy * sn
         dl = -dx * sn + dy * c
-        dl = -lim if dl < -lim else (lim if dl > lim else dl)
-        rest = math.sqrt(max(lim * lim - dl * dl, 0.0))
-        df = -rest if df < -rest else (rest if df > rest else df)
+        of = ox * c + oy * sn
+        fwd_brakes = abs(of + df) < abs(of) - 1e-9 and abs(of) > 1e-6
+        ol = -ox * sn + oy * c
+        lat_brakes = abs(ol + dl) < abs(ol) - 1e-9 and abs(ol) > 1e-6
+        if fwd_brakes and not lat_brakes:
+            df = -lim if df < -lim else (lim if df > lim else df)
+            rest = math.sqrt(max(lim * lim - df * df, 0.0))
+            dl = -rest if dl < -rest else (rest if dl > rest else dl)
+        else:
+            dl = -lim if dl < -lim else (lim if dl > lim else dl)
+            rest = math.sqrt(max(lim * lim - dl * dl, 0.0))
+            df = -rest if df < -rest else (rest if df > rest else df)
         dx, dy = df * c - dl * sn, df * sn + dl * c
     else:
         dn = math.sqrt(dx * dx + dy * dy)
