@@ -81,7 +81,15 @@ def test_boxed_in_it_hovers():
     # discs all around, the vehicle moving fast: no request keeps clear
     ring = np.array([[1.6 * math.cos(a), 1.6 * math.sin(a), 1.0] for a in np.linspace(0, 2 * math.pi, 12, endpoint=False)])
     vx, vy, kind, _, _, _ = shield_velocity(0.0, 0.0, 2.0, 0.0, 2.0, 0.0, ring, T_R, A)
-    assert kind == SH_HOVER and (vx, vy) == (0.0, 0.0)
+    assert kind == SH_HOVER and (vx, vy) == (0.0, 0.0)  # outside every disc: a plain hover
+
+
+def test_hover_inside_a_disc_retreats_slowly():
+    # inside one disc, boxed in by others: the hover pushes away from the one it is inside
+    obs = np.array([[0.0, 0.8, 1.0], [2.0, 0.0, 1.0], [-2.0, 0.0, 1.0], [0.0, -2.2, 1.0]])
+    vx, vy, kind, _, _, _ = shield_velocity(0.0, 0.0, 2.0, 2.0, 2.0, 2.0, obs, T_R, A)
+    assert kind == SH_HOVER
+    assert vy < 0.0 and abs(vx) < 1e-9 and math.hypot(vx, vy) <= 0.15 + 1e-12
 
 
 def test_predicted_path_ends_at_the_stop():
@@ -106,7 +114,7 @@ def test_a_limited_request_keeps_every_path_clear(vx, vy, cvx, cvy, discs):
     ox, oy, kind, _, _, _ = shield_velocity(0.0, 0.0, vx, vy, cvx, cvy, obs, T_R, A)
     assert math.isfinite(ox) and math.isfinite(oy)
     if kind == SH_HOVER:
-        assert (ox, oy) == (0.0, 0.0)
+        assert math.hypot(ox, oy) <= 0.15 + 1e-12  # at most the slow retreat
         return
     late = any(stop_enters(0.0, 0.0, cvx, cvy, 0.0, 0.0, x, y, R, T_R, A) for x, y, R in discs)
     if late:

@@ -138,7 +138,9 @@ def shield_velocity(px, py, vx, vy, cvx, cvy, obs, t_r, a):
             nx, ny = dx / dist, dy / dist
             vn = vx * nx + vy * ny
             tx, ty = vx - vn * nx, vy - vn * ny
-            lo, hi = -speed, vn  # the component toward the row: a retreat … the request
+            # the component toward the row: from a retreat (as fast as the speed budget allows
+            # beside the kept component along it) up to the request
+            lo, hi = -math.sqrt(max(speed * speed - tx * tx - ty * ty, 0.0)), vn
             if stop_enters(px, py, cvx, cvy, tx + lo * nx, ty + lo * ny, cx, cy, R, t_r, a):
                 b = lo  # late: even a retreat does not keep clear — retreat as fast as asked
             else:
@@ -156,5 +158,29 @@ def shield_velocity(px, py, vx, vy, cvx, cvy, obs, t_r, a):
             return vx, vy, kind, last, lnx, lny
     for i in range(k):
         if stop_enters(px, py, cvx, cvy, vx, vy, obs[i, 0], obs[i, 1], obs[i, 2], t_r, a):
-            return 0.0, 0.0, SH_HOVER, i, lnx, lny
+            hx, hy = _retreat(px, py, obs)
+            return hx, hy, SH_HOVER, i, lnx, lny
     return vx, vy, kind, last, lnx, lny
+
+
+#: speed of the retreat while hovering inside obstacle discs, m/s (a hover holds no position: a
+#: slow push away from what is too close keeps it from creeping in)
+RETREAT_MPS = 0.15
+
+
+@njit(cache=True)
+def _retreat(px, py, obs):
+    """Hover velocity: a slow push away from every disc the vehicle is inside, weighted by how far
+    inside (zero when outside them all or when the pushes cancel)."""
+    sx = sy = 0.0
+    for i in range(obs.shape[0]):
+        dx, dy = px - obs[i, 0], py - obs[i, 1]
+        d = math.sqrt(dx * dx + dy * dy)
+        depth = obs[i, 2] - d
+        if depth > 0.0 and d > 1e-9:
+            sx += depth * dx / d
+            sy += depth * dy / d
+    n = math.sqrt(sx * sx + sy * sy)
+    if n < 1e-6:
+        return 0.0, 0.0
+    return RETREAT_MPS * sx / n, RETREAT_MPS * sy / n
