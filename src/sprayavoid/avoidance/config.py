@@ -99,7 +99,7 @@ class AvoidanceConfig:
     shield: bool = False
     shield_lag_s: float = 0.5
     shield_accel_fraction: float = 1.0
-    shield_clearance_fraction: float = 0.9
+    shield_clearance_fraction: float = 1.0
     obstacle_memory: bool = False
     confirm_m: int = 2
     confirm_n: int = 3
