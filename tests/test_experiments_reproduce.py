@@ -24,42 +24,37 @@ FAST = (
     "our vehicle accelerates and brakes at its θ_max-limited rate on every leg; the paper's takes far longer at high "
     "load (its times grow 1.7× from 10 % to 100 %), so our missions are shorter"
 )
-S1_TIME_XFAIL = {
-    0.75: f"ours 26.8 s vs paper 36.5 s (−26 %, band ±25 %): {FAST}",
-}
+S1_TIME_XFAIL: dict[float, str] = {}  # every Segment 1 travel time is within ±25 % of the paper's
 S3_TIME_XFAIL = {
-    (4.0, 0.75): f"ours 116.8 s vs paper 198.1 s (−41 %): {FAST}",
-    (3.0, 0.50): f"ours 125.4 s vs paper 184.7 s (−32 %): {FAST}",
-    (3.0, 0.75): f"ours 144.1 s vs paper 254.6 s (−43 %): {FAST}",
-    (2.0, 0.75): f"ours 214.6 s vs paper 338.8 s (−37 %): {FAST}",
+    (4.0, 0.75): f"ours 125.2 s vs paper 198.1 s (−37 %): {FAST}",
+    (3.0, 0.75): f"ours 152.9 s vs paper 254.6 s (−40 %): {FAST}",
+    (2.0, 0.75): f"ours 234.6 s vs paper 338.8 s (−31 %): {FAST}",
 }
 HOLES = (
     "at the 2 m gap both lines next to obstacles 1 and 3/4 sidestep (the obstacles are 1 m from two lines), each "
     "leaving a d_s-sized hole the neighbouring line cannot fill"
 )
 S3_COVERAGE_XFAIL = {
-    (2.0, 0.10): f"ours 95.60 % vs paper 98.05 % (band ≥ 97 %): {HOLES}",
-    (2.0, 0.25): f"ours 95.36 % vs paper 98.08 %: {HOLES}",
-    (2.0, 0.50): f"ours 96.05 % vs paper 98.02 %: {HOLES}",
-    (2.0, 0.75): f"ours 96.05 % vs paper 98.13 %: {HOLES}",
-    (2.0, 1.00): f"ours 95.83 % vs paper 98.47 %: {HOLES}",
+    (2.0, 0.10): f"ours 96.21 % vs paper 98.05 % (band ≥ 97 %): {HOLES}",
+    (2.0, 0.25): f"ours 96.05 % vs paper 98.08 %: {HOLES}",
+    (2.0, 0.50): f"ours 96.41 % vs paper 98.02 %: {HOLES}",
+    (2.0, 1.00): f"ours 96.99 % vs paper 98.47 %: {HOLES}",
 }
 S3_MEAN_COVERAGE_XFAIL = {
-    3.0: "ours 97.63 % vs paper 98.46 % (band ≥ 98 %): each sidestep leaves a d_s-sized unsprayed hole behind the obstacle",
-    2.0: f"ours 95.78 % vs paper 98.15 % (band ≥ 98 %): {HOLES}",
+    2.0: f"ours 96.59 % vs paper 98.15 % (band ≥ 98 %): {HOLES}",
 }
 S3_INCREASE_XFAIL = {
-    4.0: "ours 6.25 m vs paper 2.58 m (band 1.29–5.16 m): our sidesteps are full rectangles (≈ 1.2–1.4 m out and back) on "
+    4.0: "ours 7.85 m vs paper 2.58 m (band 1.29–5.16 m): our sidesteps are full rectangles (≈ 1.2–1.4 m out and back) on "
     "3–4 passes; the paper's increase is smaller than one such detour per obstacle",
-    2.0: "ours 10.47 m vs paper 4.97 m (band 2.48–9.93 m): 8 avoidances per mission (two lines per obstacle), each "
+    2.0: "ours 13.52 m vs paper 4.97 m (band 2.48–9.93 m): 8 avoidances per mission (two lines per obstacle), each "
     "≈ 1–2 m of extra path",
 }
 S4_COVERAGE_XFAIL = {
-    0.10: "ours 89.85 % vs paper 95.41 % (band ≥ 93 %): with d_s = 2 m each sidestep moves ≥ 2 m off a 3 m-spaced line; "
+    0.10: "ours 90.98 % vs paper 95.41 % (band ≥ 93 %): with d_s = 2 m each sidestep moves ≥ 2 m off a 3 m-spaced line; "
     "the lines exactly d_s from the 2 × 2 m pillar (y = 0 and y = −6) avoid it too, and the y = −6 detour runs into "
     "obstacle 4's corridor and avoids again, so the holes are larger than the paper's",
-    0.50: "ours 90.94 % vs paper 94.87 % (band ≥ 93 %): as at 10 %",
-    1.00: "ours 91.01 % vs paper 95.35 % (band ≥ 93 %): as at 10 %",
+    0.50: "ours 92.30 % vs paper 94.87 % (band ≥ 93 %): as at 10 %",
+    1.00: "ours 92.73 % vs paper 95.35 % (band ≥ 93 %): as at 10 %",
 }
 S2_SHORTER_XFAIL = {
     ("box", -0.10): "line y = +0.10: shorter side left (0.395 vs 0.595 m) but the lasers' d3 ≥ d1 rule (SPEC §6.3 q2) "
