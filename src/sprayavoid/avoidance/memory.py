@@ -112,6 +112,8 @@ LASER_KEY = -1
 PROVISIONAL_KEY = -2
 #: the shield's rows are re-selected when the vehicle has moved this far, m
 REFILTER_M = 5.0
+#: the planning blobs are recomputed at most every this many radar scans
+BLOB_REFRESH_SCANS = 5
 #: a remembered point nearer than a scan's nearest return by this much replaces it for the machine, m
 NEARER_M = 0.05
 _FIRST_ANON_KEY = -3
@@ -339,10 +341,12 @@ class ObstacleMemory:
         the farthest of them (plus its radius), or the circle fitted to them when they lie on an
         arc. The sensors see an obstacle's near side only; for a round or squat obstacle this
         disc also covers the side not yet seen (a tree seen from one line and passed on the next).
-        Computed once per memory version; filtered by ``reach_m`` around (px, py)."""
-        if self._blob_cache is None or self._blob_cache[0] != self.version:
-            self._blob_cache = (self.version, self._all_blobs(keys))
-        return [b for b in self._blob_cache[1] if math.hypot(b[1] - px, b[2] - py) - b[3] <= reach_m]
+        Recomputed when the memory changed, at most every ``BLOB_REFRESH_SCANS`` radar scans (the
+        join planner needs no faster update); filtered by ``reach_m`` around (px, py)."""
+        cache = self._blob_cache
+        if cache is None or (cache[0] != self.version and self._scan - cache[2] >= BLOB_REFRESH_SCANS):
+            self._blob_cache = cache = (self.version, self._all_blobs(keys), self._scan)
+        return [b for b in cache[1] if math.hypot(b[1] - px, b[2] - py) - b[3] <= reach_m]
 
     def _all_blobs(self, keys: set[int]) -> list[tuple[int, float, float, float]]:
         n = self.n
