@@ -201,6 +201,7 @@ class ObstacleMemory:
         self.version = 0  # bumped whenever points or threat flags change
         self._rows_cache: tuple | None = None
         self._blob_cache: tuple | None = None
+        self._threat_cache: tuple | None = None
 
     # --- updates ---------------------------------------------------------------------------
     def update_radar(self, frame: RadarFrame | None, position_m, heading_rad: float, t_s: float) -> None:
@@ -297,7 +298,12 @@ class ObstacleMemory:
 
     # --- views -----------------------------------------------------------------------------
     def threat_keys(self) -> set[int]:
-        return {k for k, tr in self.tracks.items() if tr.confirmed and tr.threat}
+        """Keys of the confirmed threat tracks (cached per memory version)."""
+        cache = self._threat_cache
+        if cache is None or cache[0] != self.version:
+            keys = {int(self._keys[i]) for i in np.flatnonzero(self._threat[: len(self._index)])}
+            self._threat_cache = cache = (self.version, keys)
+        return cache[1]
 
     def flown_over(self) -> list[Track]:
         """Confirmed tracks judged lower than the body (flown over on purpose)."""
