@@ -64,7 +64,11 @@ def fly_and_report(scenario_path: Path, out: Path, liquid: float | None, sets: t
                 ("coverage", _fmt(s["coverage_pct"], " %")),
                 ("avoidances", f"{s['avoidances']} {s['avoidance_sides']}"),
                 ("min clearance", _fmt(s["min_clearance_m"], " m")),
-                ("collisions", str(s["collisions"])),
+                ("min body clearance", f"{_fmt(s.get('min_body_clearance_m'), ' m')} ({s.get('min_body_clearance_part')})"),
+                ("collisions", str(s["collisions"]) + (f" ({s['contact_part']})" if s.get("contact_part") else "")),
+                ("shield", f"{s.get('shield_interventions', 0)} interventions, {s.get('shield_active_s', 0.0):.1f} s"),
+                ("flown over", ", ".join(f"{f['obstacle']} ({_fmt(f['vertical_clearance_m'], ' m')} clear)"
+                                         for f in s.get("flown_over", [])) or "none"),
                 ("y max move / z max fall", f"{_fmt(s['y_max_move_cm'], ' cm', 1)} / {_fmt(s['max_z_fall_cm'], ' cm', 1)}"),
                 ("simulated / wall", f"{s['sim_time_s']:.1f} s / {s['wall_time_s']:.3f} s (rtf {s['rtf']:.0f})"),
                 ("written", ", ".join(str(p) for p in paths.values())),
