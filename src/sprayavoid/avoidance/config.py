@@ -103,7 +103,7 @@ class AvoidanceConfig:
     obstacle_memory: bool = False
     confirm_m: int = 2
     confirm_n: int = 3
-    memory_expiry_s: float = 30.0
+    memory_expiry_s: float = 600.0
     vertical_margin_m: float = 0.25
     plan_joins: bool = False
     blocked_after_s: float = 10.0

@@ -66,7 +66,7 @@ class MemoryConfig:
     confirm_n: int = 3
     gate_m: float = 1.0
     merge_m: float = 0.3
-    expiry_s: float = 30.0
+    expiry_s: float = 600.0
     min_radius_m: float = 0.05
     beam_width_rad: float = math.radians(1.0)
     body_bottom_m: float = 0.5

@@ -66,7 +66,7 @@ class AvoidanceOptions(StrictModel):
     )
     confirm_n: int = Field(3, ge=1, le=20, description="window of the radar target confirmation, scans")
     memory_expiry_s: float = Field(
-        30.0, gt=0.0, le=3600.0, description="a remembered obstacle point not seen for this long is forgotten, s"
+        600.0, gt=0.0, le=3600.0, description="a remembered obstacle point not seen for this long is forgotten, s"
     )
     vertical_margin_m: float | None = Field(
         None, ge=0.0, le=10.0,

@@ -46,6 +46,11 @@ GP_SH_ACC_FRAC = 16  # the shield's braking acceleration, fraction of g tan(tilt
 GP_FACE_M = 17  # alignment: farther than this from its target the vehicle faces where it flies, m
 N_GP = 18
 
+#: alignment far from its target: full speed within this heading error of the travel direction,
+#: rad, none beyond FACE_NONE_RAD (inside the radar's ±25° field of view)
+FACE_FULL_RAD = math.radians(5.0)
+FACE_NONE_RAD = math.radians(20.0)
+
 # guidance state
 GS_PHASE, GS_LEG, GS_VRAMP, GS_PREV_MODE, GS_DONE_T = 0, 1, 2, 3, 4
 GS_VX_REF, GS_VY_REF = 5, 6  # shaped horizontal velocity reference (world), m/s
@@ -293,8 +298,11 @@ def _raw_reference(t, nav, wp, legs, gp, gs, mode, cmd, g, tan_tilt, dt):
             # a planned join): face where it flies, so the radar looks ahead of the motion, and
             # fly only as fast as the heading already points that way (turn first)
             yaw = math.atan2(dpy, dpx)
-            c = math.cos(_wrap(yaw - _yaw(nav)))
-            f = c * c if c > 0.0 else 0.0
+            # full speed only once the travel direction is well inside the radar's field of view
+            # (within FACE_FULL_RAD of the heading), none beyond FACE_NONE_RAD
+            err = abs(_wrap(yaw - _yaw(nav)))
+            f = (FACE_NONE_RAD - err) / (FACE_NONE_RAD - FACE_FULL_RAD)
+            f = 0.0 if f < 0.0 else (1.0 if f > 1.0 else f)
             vx *= f
             vy *= f
         if (

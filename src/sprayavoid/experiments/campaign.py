@@ -42,9 +42,9 @@ from ..sim.outputs import write_json
 from .runner import RunSpec, run_all
 
 DEFAULT_OUT = Path("out/campaign")
-#: Simulated-time limit of a 40 × 40 m field mission, s: ≈ 2 × the slowest completed mission seen
-#: (≈ 340 s at P_LQ 0.1, up to ≈ 880 s at 1.0 with 5–8 avoidances).
-FIELD_TIME_LIMIT_S = 1800.0
+#: Simulated-time limit of a field mission, s: ≈ 2 × the slowest completed mission seen (a dense
+#: cluster field at P_LQ 1.0 with 13 avoidances took 1808 s; most fly 230 s at 0.1 and 560 s at 1.0).
+FIELD_TIME_LIMIT_S = 3600.0
 #: Levels of the field groups.
 LEVELS = (0.1, 1.0)
 #: Wind speed of the wind groups, m/s.
