@@ -36,17 +36,16 @@ HOLES = (
 )
 S3_COVERAGE_XFAIL = {
     (2.0, 0.10): f"ours 96.21 % vs paper 98.05 % (band ≥ 97 %): {HOLES}",
-    (2.0, 0.25): f"ours 96.05 % vs paper 98.08 %: {HOLES}",
+    (2.0, 0.25): f"ours 96.16 % vs paper 98.08 %: {HOLES}",
     (2.0, 0.50): f"ours 96.41 % vs paper 98.02 %: {HOLES}",
-    (2.0, 1.00): f"ours 96.99 % vs paper 98.47 %: {HOLES}",
 }
 S3_MEAN_COVERAGE_XFAIL = {
-    2.0: f"ours 96.59 % vs paper 98.15 % (band ≥ 98 %): {HOLES}",
+    2.0: f"ours 96.63 % vs paper 98.15 % (band ≥ 98 %): {HOLES}",
 }
 S3_INCREASE_XFAIL = {
     4.0: "ours 7.85 m vs paper 2.58 m (band 1.29–5.16 m): our sidesteps are full rectangles (≈ 1.2–1.4 m out and back) on "
     "3–4 passes; the paper's increase is smaller than one such detour per obstacle",
-    2.0: "ours 13.52 m vs paper 4.97 m (band 2.48–9.93 m): 8 avoidances per mission (two lines per obstacle), each "
+    2.0: "ours 13.63 m vs paper 4.97 m (band 2.48–9.93 m): 8 avoidances per mission (two lines per obstacle), each "
     "≈ 1–2 m of extra path",
 }
 S4_COVERAGE_XFAIL = {
