@@ -38,7 +38,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numba import njit
 
-from ..world.kernels import distances_kernel
+from ..world.kernels import distances_kernel, prism_distance
 
 if TYPE_CHECKING:
     from ..vehicle.params import Vehicle
@@ -322,46 +322,6 @@ def _lower_bound(x, y, z, obs, k):
 
 
 @njit(cache=True)
-def _distance(x, y, z, obs, edges, k):
-    """Exact 3-D distance of (x, y, z) to obstacle k's prism, 0 inside, m (as :func:`distances_kernel`)."""
-    if obs[k, 0] == 0.0:
-        return _lower_bound(x, y, z, obs, k)
-    e0 = int(obs[k, 5])
-    e1 = e0 + int(obs[k, 6])
-    inside = True
-    for e in range(e0, e1):
-        if edges[e, 0] * x + edges[e, 1] * y > edges[e, 2]:
-            inside = False
-            break
-    dh = 0.0
-    if not inside:
-        best2 = np.inf
-        for e in range(e0, e1):
-            ax = edges[e, 3]
-            ay = edges[e, 4]
-            nxt = e + 1 if e + 1 < e1 else e0
-            ex = edges[nxt, 3] - ax
-            ey = edges[nxt, 4] - ay
-            s = ((x - ax) * ex + (y - ay) * ey) / (ex * ex + ey * ey)
-            if s < 0.0:
-                s = 0.0
-            elif s > 1.0:
-                s = 1.0
-            qx = x - ax - s * ex
-            qy = y - ay - s * ey
-            q2 = qx * qx + qy * qy
-            if q2 < best2:
-                best2 = q2
-        dh = math.sqrt(best2)
-    dz = 0.0
-    if z < 0.0:
-        dz = -z
-    elif z > obs[k, 4]:
-        dz = z - obs[k, 4]
-    return math.sqrt(dh * dh + dz * dz)
-
-
-@njit(cache=True)
 def _contains(x, y, z, obs, edges, k):
     """Whether (x, y, z) lies in obstacle k's closed prism (footprint × [0, height])."""
     if z < 0.0 or z > obs[k, 4]:
@@ -396,7 +356,7 @@ def _touching_parts(px, py, pz, R, points, prims, obs, edges, k):
         cy = py + R[1, 0] * bx + R[1, 1] * by + R[1, 2] * bz
         cz = pz + R[2, 0] * bx + R[2, 1] * by + R[2, 2] * bz
         r = prims[q, 3]
-        if _lower_bound(cx, cy, cz, obs, k) > r or _distance(cx, cy, cz, obs, edges, k) > r:
+        if _lower_bound(cx, cy, cz, obs, k) > r or prism_distance(cx, cy, cz, obs, edges, k) > r:
             continue  # the primitive's bounding sphere is clear of the obstacle
         j0 = int(prims[q, 4])
         for j in range(j0, j0 + int(prims[q, 5])):
@@ -521,7 +481,7 @@ def body_clearance_kernel(pos, euler, points, prims, reach, obs, edges):
         for k in range(m):
             if _lower_bound(px, py, pz, obs, k) - reach >= best:
                 continue
-            if _distance(px, py, pz, obs, edges, k) - reach >= best:
+            if prism_distance(px, py, pz, obs, edges, k) - reach >= best:
                 continue
             if not rotated:
                 _rot_euler(euler[i, 0], euler[i, 1], euler[i, 2], R)
@@ -534,7 +494,7 @@ def body_clearance_kernel(pos, euler, points, prims, reach, obs, edges):
                 r = prims[q, 3]
                 if _lower_bound(cx, cy, cz, obs, k) - r >= best:
                     continue
-                if _distance(cx, cy, cz, obs, edges, k) - r >= best:
+                if prism_distance(cx, cy, cz, obs, edges, k) - r >= best:
                     continue
                 j0 = int(prims[q, 4])
                 for j in range(j0, j0 + int(prims[q, 5])):
@@ -544,7 +504,7 @@ def body_clearance_kernel(pos, euler, points, prims, reach, obs, edges):
                     z = pz + R[2, 0] * ux + R[2, 1] * uy + R[2, 2] * uz
                     if _lower_bound(x, y, z, obs, k) >= best:
                         continue
-                    d = _distance(x, y, z, obs, edges, k)
+                    d = prism_distance(x, y, z, obs, edges, k)
                     if d < best:
                         best = d
                         bi, bk, bp = i, k, int(prims[q, 6])

@@ -159,48 +159,51 @@ def distances_kernel(points, obs, edges):
     n = obs.shape[0]
     out = np.empty((points.shape[0], n))
     for i in range(points.shape[0]):
-        x = points[i, 0]
-        y = points[i, 1]
-        z = points[i, 2]
         for k in range(n):
-            if obs[k, 0] == 0.0:
-                dx = x - obs[k, 1]
-                dy = y - obs[k, 2]
-                d2 = math.sqrt(dx * dx + dy * dy) - obs[k, 3]
-                if d2 < 0.0:
-                    d2 = 0.0
-            else:
-                e0 = int(obs[k, 5])
-                e1 = e0 + int(obs[k, 6])
-                inside = True
-                for e in range(e0, e1):
-                    if edges[e, 0] * x + edges[e, 1] * y > edges[e, 2]:
-                        inside = False
-                        break
-                d2 = 0.0
-                if not inside:
-                    best2 = np.inf
-                    for e in range(e0, e1):
-                        ax = edges[e, 3]
-                        ay = edges[e, 4]
-                        nxt = e + 1 if e + 1 < e1 else e0
-                        ex = edges[nxt, 3] - ax
-                        ey = edges[nxt, 4] - ay
-                        s = ((x - ax) * ex + (y - ay) * ey) / (ex * ex + ey * ey)
-                        if s < 0.0:
-                            s = 0.0
-                        elif s > 1.0:
-                            s = 1.0
-                        qx = x - ax - s * ex
-                        qy = y - ay - s * ey
-                        q2 = qx * qx + qy * qy
-                        if q2 < best2:
-                            best2 = q2
-                    d2 = math.sqrt(best2)
-            dz = 0.0
-            if z < 0.0:
-                dz = -z
-            elif z > obs[k, 4]:
-                dz = z - obs[k, 4]
-            out[i, k] = math.sqrt(d2 * d2 + dz * dz)
+            out[i, k] = prism_distance(points[i, 0], points[i, 1], points[i, 2], obs, edges, k)
     return out
+
+
+@njit(cache=True)
+def prism_distance(x, y, z, obs, edges, k):
+    """Exact 3-D distance of (x, y, z) to obstacle k's prism (footprint × [0, height]), 0 inside, m."""
+    if obs[k, 0] == 0.0:
+        dx = x - obs[k, 1]
+        dy = y - obs[k, 2]
+        d2 = math.sqrt(dx * dx + dy * dy) - obs[k, 3]
+        if d2 < 0.0:
+            d2 = 0.0
+    else:
+        e0 = int(obs[k, 5])
+        e1 = e0 + int(obs[k, 6])
+        inside = True
+        for e in range(e0, e1):
+            if edges[e, 0] * x + edges[e, 1] * y > edges[e, 2]:
+                inside = False
+                break
+        d2 = 0.0
+        if not inside:
+            best2 = np.inf
+            for e in range(e0, e1):
+                ax = edges[e, 3]
+                ay = edges[e, 4]
+                nxt = e + 1 if e + 1 < e1 else e0
+                ex = edges[nxt, 3] - ax
+                ey = edges[nxt, 4] - ay
+                s = ((x - ax) * ex + (y - ay) * ey) / (ex * ex + ey * ey)
+                if s < 0.0:
+                    s = 0.0
+                elif s > 1.0:
+                    s = 1.0
+                qx = x - ax - s * ex
+                qy = y - ay - s * ey
+                q2 = qx * qx + qy * qy
+                if q2 < best2:
+                    best2 = q2
+            d2 = math.sqrt(best2)
+    dz = 0.0
+    if z < 0.0:
+        dz = -z
+    elif z > obs[k, 4]:
+        dz = z - obs[k, 4]
+    return math.sqrt(d2 * d2 + dz * dz)
