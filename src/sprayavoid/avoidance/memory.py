@@ -34,12 +34,12 @@ Everything is deterministic; the memory holds no clock of its own (times come wi
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..messages import LaserFrame, RadarFrame, RadarTarget, RememberedObstacle
-from .memory_kernels import expire_points, insert_points, nearest_row, shield_rows, track_views
+from .memory_kernels import blob_rows, expire_points, insert_points, nearest_row, shield_rows, track_views
 
 
 @dataclass(frozen=True)
@@ -117,28 +117,13 @@ BLOB_REFRESH_SCANS = 5
 #: a remembered point nearer than a scan's nearest return by this much replaces it for the machine, m
 NEARER_M = 0.05
 _FIRST_ANON_KEY = -3
+#: an empty altitude band: the next classify() runs in full
+_RECLASSIFY = (math.inf, -math.inf)
 
 
 #: a circle fitted to a track's points is used for its blob only when its radius is at most this
 #: multiple of the points' spread (points on a flat face fit a huge circle: the centroid disc then)
 BLOB_FIT_MAX_RADIUS_PER_SPREAD = 0.75
-
-
-def _circle_fit(x: np.ndarray, y: np.ndarray) -> tuple[float, float, float] | None:
-    """Least-squares circle through points (Kåsa's algebraic fit), or None when ill-posed
-    (fewer than 5 points, or nearly collinear)."""
-    if len(x) < 5:
-        return None
-    A = np.column_stack((x, y, np.ones_like(x)))
-    b = x * x + y * y
-    sol, _res, rank, sv = np.linalg.lstsq(A, b, rcond=None)
-    if rank < 3 or sv[-1] < 1e-6 * sv[0]:
-        return None
-    cx, cy = sol[0] / 2.0, sol[1] / 2.0
-    r2 = sol[2] + cx * cx + cy * cy
-    if not r2 > 0.0:
-        return None
-    return float(cx), float(cy), float(math.sqrt(r2))
 
 
 def _shadows(outline: tuple[tuple[float, float], ...], depth_m: float) -> list[tuple[float, float]]:
@@ -199,6 +184,9 @@ class ObstacleMemory:
         self._scan_keys: dict[int, int] = {}  # id(target) → track key, for the last scan
         self._scan_frame: RadarFrame | None = None
         self.version = 0  # bumped whenever points or threat flags change
+        self._threat_version = 0  # bumped whenever threat flags change
+        # classify() need not run again while nothing changed and the altitude stays in this band
+        self._classify_band = _RECLASSIFY
         self._rows_cache: tuple | None = None
         self._blob_cache: tuple | None = None
         self._threat_cache: tuple | None = None
@@ -233,17 +221,21 @@ class ObstacleMemory:
                 track.seen = []  # inconsistent position: the count starts again
             track.seen = [i for i in track.seen if i > self._scan - max(cfg.confirm_n, need)] + [self._scan]
             track.last_xy = (wx, wy)
-            track.top_hi_m = min(track.top_hi_m, tg.top_m)
+            if tg.top_m < track.top_hi_m:
+                track.top_hi_m = tg.top_m
+                self._classify_band = _RECLASSIFY
             if not track.confirmed and len(track.seen) >= need:
                 track.confirmed = True
+                self._classify_band = _RECLASSIFY
             radius = max(cfg.min_radius_m, tg.range_m * math.tan(cfg.beam_width_rad / 2.0))
             if not track.confirmed:
                 self.provisional.append((wx, wy, radius))
                 continue
-            for pts, surface in ((_filled(outline, cfg.merge_m), True), (_shadows(outline, cfg.shadow_depth_m), False)):
-                if pts:
-                    a = np.array(pts)
-                    self._insert(px + a[:, 0] * c - a[:, 1] * s, py + a[:, 0] * s + a[:, 1] * c, radius, track, t_s, surface)
+            surface = _filled(outline, cfg.merge_m)
+            a = np.array(surface + _shadows(outline, cfg.shadow_depth_m))
+            on_surface = np.zeros(len(a), dtype=np.bool_)
+            on_surface[: len(surface)] = True  # the shadow point (last) lies behind the surface
+            self._insert(px + a[:, 0] * c - a[:, 1] * s, py + a[:, 0] * s + a[:, 1] * c, radius, track, t_s, on_surface)
 
     def update_lasers(
         self, frame: LaserFrame | None, confirmed: tuple[bool, bool, bool, bool], origins_w: np.ndarray,
@@ -264,7 +256,9 @@ class ObstacleMemory:
             if track is None:
                 track = self._new_track(key)
                 track.confirmed = True
-            track.laser_seen = True
+            if not track.laser_seen:
+                track.laser_seen = True
+                self._classify_band = _RECLASSIFY
             if not track.threat:
                 track.threat = True
             self._set_threat(track)
@@ -281,8 +275,13 @@ class ObstacleMemory:
 
     def classify(self, altitude_m: float) -> None:
         """Apply the 3-D threat rule for a vehicle whose centre flies at ``altitude_m``."""
+        lo, hi = self._classify_band
+        if lo < altitude_m < hi:
+            return  # no track's answer can change (no new bound, no new track, altitude in band)
         cfg = self.config
-        threshold = altitude_m - cfg.body_bottom_m - cfg.vertical_margin_m
+        depth = cfg.body_bottom_m + cfg.vertical_margin_m
+        threshold = altitude_m - depth
+        lo, hi = -math.inf, math.inf
         for track in self.tracks.values():
             if not track.laser_seen:
                 top = track.top_hi_m
@@ -294,15 +293,22 @@ class ObstacleMemory:
                         track.classified = True
                 else:
                     track.threat = top >= threshold - (cfg.hysteresis_m if track.threat else -cfg.hysteresis_m)
+                if track.classified:
+                    # the answer holds while the altitude stays on its side of the hysteresis edge
+                    if track.threat:
+                        hi = min(hi, top + depth + cfg.hysteresis_m)
+                    else:
+                        lo = max(lo, top + depth - cfg.hysteresis_m)
             self._set_threat(track)
+        self._classify_band = (lo + 1e-9, hi - 1e-9)
 
     # --- views -----------------------------------------------------------------------------
     def threat_keys(self) -> set[int]:
         """Keys of the confirmed threat tracks (cached per memory version)."""
         cache = self._threat_cache
-        if cache is None or cache[0] != self.version:
+        if cache is None or cache[0] != self._threat_version:
             keys = {int(self._keys[i]) for i in np.flatnonzero(self._threat[: len(self._index)])}
-            self._threat_cache = cache = (self.version, keys)
+            self._threat_cache = cache = (self._threat_version, keys)
         return cache[1]
 
     def flown_over(self) -> list[Track]:
@@ -332,51 +338,35 @@ class ObstacleMemory:
             )
             cache = self._rows_cache = (self.version, (reach_m, clearance_m), px, py, rows, self._keys[idx])
         rows, keys = cache[4], cache[5]
-        found = self._blobs(self.threat_keys(), px, py, reach_m) if blobs else []
-        if found:
-            rows = np.vstack((rows, np.array([b[1:] for b in found]) + np.array([0.0, 0.0, clearance_m])))
-            keys = np.concatenate((keys, np.array([b[0] for b in found], dtype=np.int64)))
+        if blobs:
+            b_rows, b_keys = self._blobs(self.threat_keys(), px, py, reach_m)
+            if len(b_rows):
+                rows = np.vstack((rows, b_rows + np.array([0.0, 0.0, clearance_m])))
+                keys = np.concatenate((keys, b_keys))
         if self.provisional:
             prov = np.array([(x, y, r + clearance_m) for x, y, r in self.provisional])
             rows = np.vstack((rows, prov))
             keys = np.concatenate((keys, np.full(len(prov), PROVISIONAL_KEY, dtype=np.int64)))
         return np.ascontiguousarray(rows, dtype=np.float64), keys
 
-    def _blobs(self, keys: set[int], px: float, py: float, reach_m: float) -> list[tuple[int, float, float, float]]:
-        """One disc per remembered obstacle over its points: centred on their centroid, reaching
-        the farthest of them (plus its radius), or the circle fitted to them when they lie on an
-        arc. The sensors see an obstacle's near side only; for a round or squat obstacle this
-        disc also covers the side not yet seen (a tree seen from one line and passed on the next).
-        Recomputed when the memory changed, at most every ``BLOB_REFRESH_SCANS`` radar scans (the
-        join planner needs no faster update); filtered by ``reach_m`` around (px, py)."""
+    def _blobs(self, keys: set[int], px: float, py: float, reach_m: float) -> tuple[np.ndarray, np.ndarray]:
+        """One disc per remembered obstacle over its points (:func:`~.memory_kernels.blob_rows`):
+        centred on their centroid, reaching the farthest of them (plus its radius), or the circle
+        fitted to them when they lie on an arc. The sensors see an obstacle's near side only; for
+        a round or squat obstacle this disc also covers the side not yet seen (a tree seen from
+        one line and passed on the next). Recomputed when the memory changed, at most every
+        ``BLOB_REFRESH_SCANS`` radar scans (the join planner needs no faster update); filtered by
+        ``reach_m`` around (px, py). Returns rows (B, 3) x, y, radius and their track keys (B,)."""
         cache = self._blob_cache
-        if cache is None or (cache[0] != self.version and self._scan - cache[2] >= BLOB_REFRESH_SCANS):
-            self._blob_cache = cache = (self.version, self._all_blobs(keys), self._scan)
-        return [b for b in cache[1] if math.hypot(b[1] - px, b[2] - py) - b[3] <= reach_m]
-
-    def _all_blobs(self, keys: set[int]) -> list[tuple[int, float, float, float]]:
-        n = self.n
-        out = []
-        tix = self.tix[:n]
-        for key in keys:
-            if key < 0:
-                continue
-            mask = (tix == self._index[key]) & self.surf[:n]  # the surface returns, not the shadows
-            if mask.sum() < 2:
-                continue
-            x, y, r = self.x[:n][mask], self.y[:n][mask], self.r[:n][mask]
-            cx, cy = float(x.mean()), float(y.mean())
-            rad = float((np.hypot(x - cx, y - cy) + r).max())
-            fit = _circle_fit(x, y)
-            if fit is not None and fit[2] <= BLOB_FIT_MAX_RADIUS_PER_SPREAD * 2.0 * rad:
-                # the points lie on an arc (a tree or pole seen from one side): the fitted circle
-                # also covers the side not yet seen
-                fx, fy, fr = fit
-                fr = float(max(fr, (np.hypot(x - fx, y - fy) + r).max()))
-                if fr > rad:
-                    cx, cy, rad = fx, fy, fr
-            out.append((key, cx, cy, rad))
-        return out
+        if cache is None or (cache[0] != self.version and self._scan - cache[3] >= BLOB_REFRESH_SCANS):
+            ids = np.array(sorted(k for k in keys if k >= 0), dtype=np.int64)
+            tix = np.array([self._index[int(k)] for k in ids], dtype=np.int64)
+            rows = blob_rows(self.x, self.y, self.r, self.tix, self.surf, self.n, tix, BLOB_FIT_MAX_RADIUS_PER_SPREAD)
+            ok = np.isfinite(rows[:, 2])
+            self._blob_cache = cache = (self.version, rows[ok], ids[ok], self._scan)
+        rows, ids = cache[1], cache[2]
+        near = np.hypot(rows[:, 0] - px, rows[:, 1] - py) - rows[:, 2] <= reach_m
+        return rows[near], ids[near]
 
     def _views(self, position_m, heading_rad: float, mount_forward_m: float, half_fov_rad: float, range_m: float,
                behind_m: float, reach_m: float) -> np.ndarray:
@@ -409,16 +399,14 @@ class ObstacleMemory:
             v = views[self._index[key]]
             far = v[0]
             ff = tg.far_forward_m if math.isfinite(tg.far_forward_m) else tg.forward_m
-            tg = replace(tg, far_forward_m=max(ff, far) if math.isfinite(far) else ff)
-            if math.isfinite(v[5]) and v[5] < tg.range_m - NEARER_M:
+            ff = max(ff, far) if math.isfinite(far) else ff
+            d0, phi, f, lat, lat_min = tg.range_m, tg.azimuth_rad, tg.forward_m, tg.lateral_m, tg.min_abs_lateral_m
+            if math.isfinite(v[5]) and v[5] < d0 - NEARER_M:
                 # the memory knows a nearer part than this scan's nearest return (a low canopy whose
                 # near face is below the field of view while the rays still hit its top farther on)
                 d0, phi = float(v[5]), float(v[6])
-                tg = replace(
-                    tg, range_m=d0, azimuth_rad=phi, lateral_m=d0 * math.sin(phi), forward_m=d0 * math.cos(phi),
-                    min_abs_lateral_m=min(tg.min_abs_lateral_m, float(v[7])),
-                )
-            out.append(tg)
+                lat, f, lat_min = d0 * math.sin(phi), d0 * math.cos(phi), min(lat_min, float(v[7]))
+            out.append(RadarTarget(d0, phi, lat, f, lat_min, tg.track_id, tg.outline_m, tg.top_m, ff))
         for key in threat - seen:
             v = views[self._index[key]]
             if not math.isfinite(v[5]):
@@ -456,6 +444,7 @@ class ObstacleMemory:
         if len(self._index) >= self.MAX_TRACKS:
             raise RuntimeError(f"obstacle memory: more than {self.MAX_TRACKS} tracks")
         tr = self.tracks[key] = Track(key)
+        self._classify_band = _RECLASSIFY
         i = self._index[key] = len(self._index)
         self._keys[i] = key
         return tr
@@ -466,6 +455,7 @@ class ObstacleMemory:
         if self._threat[i] != flag:
             self._threat[i] = flag
             self.version += 1
+            self._threat_version += 1
 
     def _track_for(self, track_id: int, wx: float, wy: float) -> Track:
         if track_id >= 0:
@@ -488,8 +478,14 @@ class ObstacleMemory:
             return int(self._keys[self.tix[i]])
         return LASER_KEY
 
-    def _insert(self, xs: np.ndarray, ys: np.ndarray, r: float, track: Track, t_s: float, surface: bool = True) -> None:
+    def _insert(
+        self, xs: np.ndarray, ys: np.ndarray, r: float, track: Track, t_s: float, surface: np.ndarray | None = None
+    ) -> None:
+        """Merge points of ``track`` (``surface``: which of them are returns on the surface; all
+        by default)."""
         self._set_threat(track)
+        if surface is None:
+            surface = np.ones(len(xs), dtype=np.bool_)
         self.n = insert_points(
             self.x, self.y, self.r, self.t, self.tix, self.surf, self.n, np.ascontiguousarray(xs, dtype=np.float64),
             np.ascontiguousarray(ys, dtype=np.float64), r, self._index[track.key], t_s, self.config.merge_m, surface,

@@ -27,11 +27,12 @@ def insert_points(x, y, r, t, tix, surf, n, new_x, new_y, radius, ti, t_s, merge
     from a much closer look (radius below ``CLOSER_LOOK`` times the old one: a point first seen
     from far, with the far look's angular error, is replaced); others are appended, or replace
     the oldest row when the arrays are full. ``surf`` marks the rows that are returns on the surface
-    (not shadow points behind them). Returns the new row count."""
+    (not shadow points behind them); ``surface`` (len(new_x),) says which new points are. Returns the
+    new row count."""
     cap = x.shape[0]
     m2 = merge_m * merge_m
     for j in range(new_x.shape[0]):
-        qx, qy = new_x[j], new_y[j]
+        qx, qy, on_surface = new_x[j], new_y[j], surface[j]
         best = -1
         best_d = m2
         for i in range(n):
@@ -45,8 +46,8 @@ def insert_points(x, y, r, t, tix, surf, n, new_x, new_y, radius, ti, t_s, merge
             t[best] = t_s
             if radius < CLOSER_LOOK * r[best]:
                 # a much closer look (half the beam width or less) is much more accurate: it wins
-                x[best], y[best], r[best], surf[best] = qx, qy, radius, surface
-            elif surface:
+                x[best], y[best], r[best], surf[best] = qx, qy, radius, on_surface
+            elif on_surface:
                 surf[best] = True
             continue
         if n < cap:
@@ -57,7 +58,7 @@ def insert_points(x, y, r, t, tix, surf, n, new_x, new_y, radius, ti, t_s, merge
             for i in range(1, n):
                 if t[i] < t[best]:
                     best = i
-        x[best], y[best], r[best], t[best], tix[best], surf[best] = qx, qy, radius, t_s, ti, surface
+        x[best], y[best], r[best], t[best], tix[best], surf[best] = qx, qy, radius, t_s, ti, on_surface
     return n
 
 
@@ -158,3 +159,61 @@ def nearest_row(x, y, r, n, px, py):
         if d < best_d:
             best, best_d = i, d
     return best, best_d
+
+
+@njit(cache=True)
+def circle_fit(x, y):
+    """Least-squares circle through points (Kåsa's algebraic fit): (cx, cy, r), or r = NaN when
+    ill-posed (fewer than 5 points, nearly collinear)."""
+    m = x.shape[0]
+    if m < 5:
+        return 0.0, 0.0, math.nan
+    A = np.empty((m, 3))
+    b = np.empty(m)
+    for i in range(m):
+        A[i, 0], A[i, 1], A[i, 2] = x[i], y[i], 1.0
+        b[i] = x[i] * x[i] + y[i] * y[i]
+    sol, _res, rank, sv = np.linalg.lstsq(A, b)
+    if rank < 3 or sv[-1] < 1e-6 * sv[0]:
+        return 0.0, 0.0, math.nan
+    cx, cy = sol[0] / 2.0, sol[1] / 2.0
+    r2 = sol[2] + cx * cx + cy * cy
+    if not r2 > 0.0:
+        return 0.0, 0.0, math.nan
+    return cx, cy, math.sqrt(r2)
+
+
+@njit(cache=True)
+def blob_rows(x, y, r, tix, surf, n, track_ix, fit_max_per_spread):
+    """One disc (cx, cy, radius) per track of ``track_ix`` (NaN radius: fewer than 2 surface
+    points) over its surface points: centred on their centroid and reaching the farthest of them
+    (plus its radius) — or the circle fitted to them (:func:`circle_fit`) when that is at most
+    ``fit_max_per_spread`` × twice the centroid disc's radius (the points lie on an arc) and
+    larger than the centroid disc. Returns (T, 3)."""
+    out = np.full((track_ix.shape[0], 3), np.nan)
+    for q in range(track_ix.shape[0]):
+        ti = track_ix[q]
+        m = 0
+        for i in range(n):
+            if tix[i] == ti and surf[i]:
+                m += 1
+        if m < 2:
+            continue
+        px, py, pr = np.empty(m), np.empty(m), np.empty(m)
+        k = 0
+        for i in range(n):
+            if tix[i] == ti and surf[i]:
+                px[k], py[k], pr[k] = x[i], y[i], r[i]
+                k += 1
+        cx, cy = px.mean(), py.mean()
+        rad = 0.0
+        for i in range(m):
+            rad = max(rad, math.hypot(px[i] - cx, py[i] - cy) + pr[i])
+        fx, fy, fr = circle_fit(px, py)
+        if fr == fr and fr <= fit_max_per_spread * 2.0 * rad:
+            for i in range(m):
+                fr = max(fr, math.hypot(px[i] - fx, py[i] - fy) + pr[i])
+            if fr > rad:
+                cx, cy, rad = fx, fy, fr
+        out[q, 0], out[q, 1], out[q, 2] = cx, cy, rad
+    return out

@@ -12,10 +12,11 @@ Discs are rows (x, y, R) with R = point radius + safe distance (the shield's row
 
 from __future__ import annotations
 
-import heapq
 import math
 
 import numpy as np
+
+from .join_kernels import astar, occupancy, segment_clear_kernel
 
 #: occupancy grid cell, m
 GRID_M = 0.25
@@ -29,14 +30,10 @@ def segment_clear(a, b, discs: np.ndarray, margin_m: float = 0.0) -> bool:
     """True when the segment a → b stays at least R + margin from every disc centre."""
     if len(discs) == 0:
         return True
-    ax, ay = float(a[0]), float(a[1])
-    dx, dy = float(b[0]) - ax, float(b[1]) - ay
-    L2 = dx * dx + dy * dy
-    cx, cy, R = discs[:, 0], discs[:, 1], discs[:, 2] + margin_m
-    if L2 < 1e-12:
-        return bool(np.all(np.hypot(cx - ax, cy - ay) >= R))
-    s = np.clip(((cx - ax) * dx + (cy - ay) * dy) / L2, 0.0, 1.0)
-    return bool(np.all(np.hypot(ax + s * dx - cx, ay + s * dy - cy) >= R))
+    return segment_clear_kernel(
+        float(a[0]), float(a[1]), float(b[0]), float(b[1]), np.ascontiguousarray(discs, dtype=np.float64),
+        float(margin_m),
+    )
 
 
 def point_free(p, discs: np.ndarray, margin_m: float = 0.0) -> bool:
@@ -81,10 +78,7 @@ def plan_join(start, goal, discs: np.ndarray, margin_m: float = PLAN_MARGIN_M) -
     ny = int(math.ceil((hi[1] - lo[1]) / GRID_M)) + 1
     gx = lo[0] + GRID_M * np.arange(nx)
     gy = lo[1] + GRID_M * np.arange(ny)
-    X, Y = np.meshgrid(gx, gy, indexing="ij")
-    blocked = np.zeros((nx, ny), dtype=bool)
-    for cx, cy, R in d:
-        blocked |= np.hypot(X - cx, Y - cy) < R + margin_m
+    blocked = occupancy(gx, gy, np.ascontiguousarray(d, dtype=np.float64), float(margin_m))
 
     def cell(p):
         return (int(round((p[0] - lo[0]) / GRID_M)), int(round((p[1] - lo[1]) / GRID_M)))
@@ -102,10 +96,10 @@ def plan_join(start, goal, discs: np.ndarray, margin_m: float = PLAN_MARGIN_M) -
             return None
         escape = [(float(gx[free[0]]), float(gy[free[1]]))]
         s_c = free
-    path = _astar(blocked, s_c, g_c)
-    if path is None:
+    path = astar(blocked, s_c[0], s_c[1], g_c[0], g_c[1])
+    if len(path) == 0:
         return None
-    pts = escape + [(float(gx[i]), float(gy[j])) for i, j in path]
+    pts = escape + [(float(gx[i]), float(gy[j])) for i, j in path.tolist()]
     pts[-1] = goal
     # shorten by line of sight (greedy string pulling)
     out: list[tuple[float, float]] = escape[:1]
@@ -141,31 +135,4 @@ def _nearest_free(blocked: np.ndarray, s: tuple[int, int]) -> tuple[int, int] | 
                 seen.add(n)
                 nxt.append(n)
         frontier = nxt
-    return None
-
-
-def _astar(blocked: np.ndarray, s: tuple[int, int], g: tuple[int, int]) -> list[tuple[int, int]] | None:
-    nx, ny = blocked.shape
-    openq: list[tuple[float, float, tuple[int, int]]] = [(math.hypot(g[0] - s[0], g[1] - s[1]), 0.0, s)]
-    came: dict[tuple[int, int], tuple[int, int]] = {}
-    cost = {s: 0.0}
-    while openq:
-        _, c, cur = heapq.heappop(openq)
-        if cur == g:
-            path = [cur]
-            while cur in came:
-                cur = came[cur]
-                path.append(cur)
-            return path[::-1]
-        if c > cost.get(cur, math.inf):
-            continue
-        for di, dj, w in _MOVES:
-            n = (cur[0] + di, cur[1] + dj)
-            if not (0 <= n[0] < nx and 0 <= n[1] < ny) or blocked[n]:
-                continue
-            nc = c + w
-            if nc < cost.get(n, math.inf):
-                cost[n] = nc
-                came[n] = cur
-                heapq.heappush(openq, (nc + math.hypot(g[0] - n[0], g[1] - n[1]), nc, n))
     return None

@@ -160,7 +160,7 @@ def flown_over_report(result: RunResult, world: World, scenario: Scenario, vehic
     """The obstacles the 3-D threat rule judged lower than the body and flew over on purpose,
     each with its name, the radar's bound on its top and the vertical clearance of the body's
     lowest point over it (None when the vehicle never passed over it), m."""
-    from shapely import Point
+    from shapely import contains_xy
 
     from .loop import body_bottom_m
 
@@ -173,8 +173,9 @@ def flown_over_report(result: RunResult, world: World, scenario: Scenario, vehic
         k = entry["obstacle"]
         ob = scenario.obstacles[k]
         fp = footprints[k][0].buffer(reach)
-        over = [i for i in range(0, len(d), 5) if fp.contains(Point(d[i, 1], d[i, 2]))]
-        vertical = min(float(d[i, 3]) - bottom for i in over) - ob.height_m if over else None
+        sub = d[::5]
+        over = contains_xy(fp, sub[:, 1], sub[:, 2]) if len(sub) else np.zeros(0, dtype=bool)
+        vertical = float(sub[over, 3].min()) - bottom - ob.height_m if over.any() else None
         out.append({
             "obstacle": getattr(ob, "name", None) or k, "height_m": ob.height_m, "top_bound_m": entry["top_bound_m"],
             "vertical_clearance_m": vertical,
