@@ -213,6 +213,7 @@ def test_the_quick_plan_flies_every_group_with_its_settings(tmp_path):
     groups = {g.name: g for g in cmp.plan(tmp_path, seed=2, quick=True)}
     assert list(groups) == ["sparse-10", "sparse-100", "clusters-10", "clusters-100", "segment3-noise", "crosswind",
                             "headwind"]
+    assert tuple(groups) == cmp.GROUP_NAMES
     assert {s.liquid_level for s in groups["sparse-100"].specs} == {1.0}
     first = groups["segment3-noise"].specs[0]
     noise = load_scenario(first.scenario_path(), overrides=first.overrides)
@@ -227,6 +228,18 @@ def test_the_quick_plan_flies_every_group_with_its_settings(tmp_path):
     name = "fields/sparse/field_00000.toml"
     assert (tmp_path / name).read_text() != (tmp_path / "b" / name).read_text()
     assert other[4].specs[0].overrides != groups["segment3-noise"].specs[0].overrides
+
+
+def test_campaign_groups_option_flies_only_those_and_rejects_unknown_names(tmp_path):
+    runner = CliRunner()
+    bad = runner.invoke(cli, ["campaign", "--quick", "--groups", "clusters-10,nope", "--out", str(tmp_path / "x")])
+    assert bad.exit_code == 2 and "nope" in bad.output and "clusters-100" in bad.output
+    assert not (tmp_path / "x" / "campaign.json").exists()
+    ok = runner.invoke(cli, ["campaign", "--quick", "--groups", "segment3-noise", "--json", "--quiet",
+                              "--workers", "1", "--out", str(tmp_path / "y")])
+    assert ok.exit_code == 0, ok.output
+    rep = json.loads((tmp_path / "y" / "campaign.json").read_text())
+    assert [g["group"] for g in rep["groups"]] == ["segment3-noise"] and rep["runs"] == cmp.QUICK_SIZES["noise"]
 
 
 def test_group_report_counts_and_percentiles():

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import click
 
-from ..experiments.campaign import DEFAULT_OUT, run_campaign
+from ..experiments.campaign import DEFAULT_OUT, GROUP_NAMES, run_campaign
 from .common import print_json, user_errors
 
 
@@ -23,10 +23,14 @@ def _fmt(v: float | None, spec: str = ".2f") -> str:
 @click.option("--out", "out", type=click.Path(file_okay=False, path_type=Path), default=DEFAULT_OUT, show_default=True,
               help="output folder (fields, run records, campaign.json)")
 @click.option("--resume", is_flag=True, help="reuse complete stored runs made from the same inputs")
+@click.option("--groups", default=None, metavar="NAMES",
+              help="only these groups, comma-separated (e.g. clusters-10,clusters-100)  [default: all]")
 @click.option("--json", "as_json", is_flag=True, help="print the report as JSON (groups and failing runs)")
 @click.option("--quiet", is_flag=True, help="no progress")
 @user_errors
-def campaign(quick: bool, seed: int, workers: int | None, out: Path, resume: bool, as_json: bool, quiet: bool) -> None:
+def campaign(
+    quick: bool, seed: int, workers: int | None, out: Path, resume: bool, groups: str | None, as_json: bool, quiet: bool
+) -> None:
     """Fly the safety campaign's groups of missions; print per group the failures, the clearance
     (m and fraction of d_s) and coverage percentiles, and the failing runs; write --out/campaign.json.
     Exits 1 when any mission collided."""
@@ -36,8 +40,18 @@ def campaign(quick: bool, seed: int, workers: int | None, out: Path, resume: boo
         if tty:
             click.echo(f"\r  {done}/{total} missions ({spec.folder})      ", nl=False, err=True)
 
+    names = None
+    if groups is not None:
+        names = [g.strip() for g in groups.split(",") if g.strip()]
+        unknown = sorted(set(names) - set(GROUP_NAMES))
+        if unknown or not names:
+            raise click.BadParameter(
+                f"unknown group(s) {', '.join(unknown) or repr(groups)}; choose from {', '.join(GROUP_NAMES)}",
+                param_hint="'--groups'",
+            )
     try:
-        report = run_campaign(out, seed=seed, quick=quick, workers=workers, resume=resume, progress=progress)
+        report = run_campaign(out, seed=seed, quick=quick, workers=workers, resume=resume, progress=progress,
+                              groups=names)
     finally:
         if tty:
             click.echo("", err=True)

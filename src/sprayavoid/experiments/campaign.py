@@ -62,6 +62,8 @@ CLOSE_CALLS_DS = (0.9, 0.5)
 #: Percentiles reported, %.
 PERCENTILES = {"min": 0.0, "p1": 1.0, "p5": 5.0, "median": 50.0}
 
+#: The campaign's groups, in the order they are flown.
+GROUP_NAMES = ("sparse-10", "sparse-100", "clusters-10", "clusters-100", "segment3-noise", "crosswind", "headwind")
 #: Runs per set in the full and the quick campaign.
 FULL_SIZES = {"sparse": 1000, "clusters": 200, "noise": 200, "wind": 100}
 QUICK_SIZES = {"sparse": 10, "clusters": 6, "noise": 8, "wind": 4}
