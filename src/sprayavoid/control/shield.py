@@ -163,6 +163,31 @@ def shield_velocity(px, py, vx, vy, cvx, cvy, obs, t_r, a):
     return vx, vy, kind, last, lnx, lny
 
 
+#: a velocity request stays this far below the larger of the mission speed and the current speed
+#: (cross-track corrections add to the along-track speed), m/s
+SPEED_ALLOWANCE_MPS = 1.0
+
+
+def reach_bound_m(speed_cap, t_r, a, horizon_s):
+    """Largest distance from the vehicle (to a disc's edge) at which a row can matter to
+    :func:`shield_velocity` within the next ``horizon_s`` seconds, m: the shield's own reach,
+    cur · t_r + L(s) + s² / a, at speeds up to ``speed_cap`` + ``SPEED_ALLOWANCE_MPS``, plus the
+    distance flown meanwhile. Rows beyond it can be left out of the shield's input for that time
+    without changing its answer (it skips them itself)."""
+    s = speed_cap + SPEED_ALLOWANCE_MPS
+    return s * t_r + stop_distance(s, t_r, a) + s * s / a + s * horizon_s
+
+
+def rows_within(rows, keys, px, py, reach_m):
+    """The rows (K, 3: x, y, R) whose disc edge lies within ``reach_m`` of (px, py), and their keys."""
+    if len(rows) == 0:
+        return rows, keys
+    near = np.hypot(rows[:, 0] - px, rows[:, 1] - py) - rows[:, 2] <= reach_m
+    if near.all():
+        return rows, keys
+    return np.ascontiguousarray(rows[near]), keys[near]
+
+
 #: speed of the retreat while hovering inside obstacle discs, m/s (a hover holds no position: a
 #: slow push away from what is too close keeps it from creeping in)
 RETREAT_MPS = 0.15

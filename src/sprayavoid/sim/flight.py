@@ -12,8 +12,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..control.cascade import N_CTRL_STATE, controller_model
-from ..control.guidance import MODE_GUIDE, PH_TRACK, guidance_params, leg_table, new_guidance_state
+from ..control.cascade import C_G, C_TAN_TILT, N_CTRL_STATE, controller_model
+from ..control.guidance import GP_SH_ACC_FRAC, GP_SH_LAG, MODE_GUIDE, PH_TRACK, guidance_params, leg_table, new_guidance_state
+from ..control.shield import reach_bound_m
 from ..vehicle.dynamics import hover_state, plant_params
 from ..vehicle.params import Vehicle
 from ..vehicle.rotors import mixer_matrix
@@ -95,6 +96,16 @@ class Flight:
         q = self.x[6:10]
         bz = np.array([2 * (q[1] * q[3] + q[0] * q[2]), 2 * (q[2] * q[3] - q[0] * q[1]), 1 - 2 * (q[1] ** 2 + q[2] ** 2)])
         self.x[0:3] = centre + self.plant[5] * bz
+
+    def shield_reach_m(self, horizon_s: float) -> float:
+        """Distance beyond which no obstacle row can matter to the shield in the next
+        ``horizon_s`` (:func:`~sprayavoid.control.shield.reach_bound_m` at the larger of the
+        mission speed and the current speed, and the shield's braking at this level), m."""
+        speed = max(self.speed_mps, math.hypot(self._nav[3], self._nav[4]))
+        a = self.gp[GP_SH_ACC_FRAC] * self.model[C_G] * self.model[C_TAN_TILT]
+        if not a > 0.0:
+            return math.inf
+        return reach_bound_m(speed, self.gp[GP_SH_LAG], a, horizon_s)
 
     def nav(self) -> np.ndarray:
         """Navigation estimate [x, y, z, vx, vy, vz, qw, qx, qy, qz, p, q, r] of the drone centre."""

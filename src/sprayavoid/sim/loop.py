@@ -63,6 +63,7 @@ from ..control.guidance import (
     PH_DONE,
     PH_TRACK,
 )
+from ..control.shield import rows_within
 from ..messages import LaserFrame, Perception, RadarFrame
 from ..mission.join import PLAN_MARGIN_M, free_leg_start, plan_join, point_free, segment_clear
 from ..sensors.laser import Lasers
@@ -217,6 +218,8 @@ def simulate(
             machine_radar = omem.machine_frame(radar_frame, nav[:3], heading, mount_f, half_fov, radar_range)
             discs, disc_keys = omem.shield_obstacles(nav[:3], SHIELD_REACH_M, d_shield)
             if avoidance.shield:
+                # only the rows that can matter before the next tick (the shield skips the others)
+                discs, disc_keys = rows_within(discs, disc_keys, nav[0], nav[1], flight.shield_reach_m(tick_dt))
                 flight.shield_obstacles = discs
             if avoidance.plan_joins and phase == PH_ALIGN and leg >= 1:
                 join.update(flight, leg, nav, omem.shield_obstacles(nav[:3], SHIELD_REACH_M, d_s, blobs=True)[0])
