@@ -39,7 +39,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..messages import LaserFrame, RadarFrame, RadarTarget, RememberedObstacle
-from .memory_kernels import blob_rows, expire_points, insert_points, nearest_row, shield_rows, track_views
+from .memory_kernels import (
+    blob_rows,
+    expire_points,
+    insert_outline,
+    insert_points,
+    nearest_row,
+    shield_rows,
+    track_views,
+)
 
 
 @dataclass(frozen=True)
@@ -126,38 +134,6 @@ _RECLASSIFY = (math.inf, -math.inf)
 BLOB_FIT_MAX_RADIUS_PER_SPREAD = 0.75
 
 
-def _shadows(outline: tuple[tuple[float, float], ...], depth_m: float) -> list[tuple[float, float]]:
-    """A point ``depth_m`` farther along the ray of the nearest return, from the drone centre.
-
-    The nearest return lies on the near surface, its ray about square to it, and the obstacle is
-    behind it: for anything at least that deep (a box, a tree) the shadow point is inside; a thin
-    pole seen from one side still gets its far side covered when the vehicle later comes around
-    it. (The leftmost and rightmost returns graze the outline: a shadow along their rays would
-    leave the obstacle.)"""
-    if not outline or depth_m <= 0.0:
-        return []
-    f, lat = outline[0]
-    d = math.hypot(f, lat)
-    return [(f + depth_m * f / d, lat + depth_m * lat / d)] if d > 1e-6 else []
-
-
-def _filled(outline: tuple[tuple[float, float], ...], spacing_m: float) -> list[tuple[float, float]]:
-    """The outline returns plus points on the chords leftmost → nearest → rightmost, at most
-    ``spacing_m`` apart. For a convex obstacle a chord between two of its surface points lies
-    inside it, so the filled points never claim free space; they close the gaps between returns
-    (a box face seen only at its corners)."""
-    pts = list(outline)
-    if len(outline) >= 3:
-        near, left, right = outline[0], outline[1], outline[2]
-        for a, b in ((left, near), (near, right)):
-            d = math.hypot(b[0] - a[0], b[1] - a[1])
-            k = int(d / spacing_m)
-            for i in range(1, k + 1):
-                u = i / (k + 1)
-                pts.append((a[0] + u * (b[0] - a[0]), a[1] + u * (b[1] - a[1])))
-    return pts
-
-
 class ObstacleMemory:
     """World-frame memory of obstacle points (see the module docstring)."""
 
@@ -231,11 +207,13 @@ class ObstacleMemory:
             if not track.confirmed:
                 self.provisional.append((wx, wy, radius))
                 continue
-            surface = _filled(outline, cfg.merge_m)
-            a = np.array(surface + _shadows(outline, cfg.shadow_depth_m))
-            on_surface = np.zeros(len(a), dtype=np.bool_)
-            on_surface[: len(surface)] = True  # the shadow point (last) lies behind the surface
-            self._insert(px + a[:, 0] * c - a[:, 1] * s, py + a[:, 0] * s + a[:, 1] * c, radius, track, t_s, on_surface)
+            # the outline, the chords between its returns and a shadow point behind the nearest one
+            self._set_threat(track)
+            self.n = insert_outline(
+                self.x, self.y, self.r, self.t, self.tix, self.surf, self.n, np.array(outline, dtype=np.float64),
+                px, py, c, s, radius, self._index[track.key], t_s, cfg.merge_m, cfg.shadow_depth_m,
+            )
+            self.version += 1
 
     def update_lasers(
         self, frame: LaserFrame | None, confirmed: tuple[bool, bool, bool, bool], origins_w: np.ndarray,

@@ -217,3 +217,51 @@ def blob_rows(x, y, r, tix, surf, n, track_ix, fit_max_per_spread):
                 cx, cy, rad = fx, fy, fr
         out[q, 0], out[q, 1], out[q, 2] = cx, cy, rad
     return out
+
+
+@njit(cache=True)
+def insert_outline(x, y, r, t, tix, surf, n, outline, px, py, c, s, radius, ti, t_s, merge_m, shadow_depth_m):
+    """Merge one confirmed radar target of track ``ti`` (:func:`insert_points`): its outline
+    (k, 2) — nearest, leftmost, rightmost, farthest-forward return, heading frame (forward,
+    lateral) from the drone centre at (px, py), heading (cos, sin) = (c, s) — plus points on the
+    chords leftmost → nearest → rightmost at most ``merge_m`` apart (for a convex obstacle a chord
+    between two of its surface points lies inside it: they close the gaps between returns, a box
+    face seen only at its corners), all on the surface; and a shadow point ``shadow_depth_m``
+    farther along the nearest return's ray (the obstacle's unseen depth; the leftmost and
+    rightmost returns graze the outline, a shadow along their rays would leave it). Returns the
+    new row count."""
+    k = outline.shape[0]
+    n_chord = 0
+    if k >= 3:
+        for a, b in ((1, 0), (0, 2)):
+            d = math.hypot(outline[b, 0] - outline[a, 0], outline[b, 1] - outline[a, 1])
+            n_chord += int(d / merge_m)
+    m = k + n_chord + 1
+    pf = np.empty(m)
+    pl = np.empty(m)
+    on = np.ones(m, dtype=np.bool_)
+    for i in range(k):
+        pf[i], pl[i] = outline[i, 0], outline[i, 1]
+    j = k
+    if k >= 3:
+        for a, b in ((1, 0), (0, 2)):
+            d = math.hypot(outline[b, 0] - outline[a, 0], outline[b, 1] - outline[a, 1])
+            q = int(d / merge_m)
+            for i in range(1, q + 1):
+                u = i / (q + 1)
+                pf[j] = outline[a, 0] + u * (outline[b, 0] - outline[a, 0])
+                pl[j] = outline[a, 1] + u * (outline[b, 1] - outline[a, 1])
+                j += 1
+    f, lat = outline[0, 0], outline[0, 1]
+    d = math.hypot(f, lat)
+    if shadow_depth_m > 0.0 and d > 1e-6:
+        pf[j] = f + shadow_depth_m * f / d
+        pl[j] = lat + shadow_depth_m * lat / d
+        on[j] = False
+        j += 1
+    wx = np.empty(j)
+    wy = np.empty(j)
+    for i in range(j):
+        wx[i] = px + pf[i] * c - pl[i] * s
+        wy[i] = py + pf[i] * s + pl[i] * c
+    return insert_points(x, y, r, t, tix, surf, n, wx, wy, radius, ti, t_s, merge_m, on[:j])

@@ -178,14 +178,26 @@ def reach_bound_m(speed_cap, t_r, a, horizon_s):
     return s * t_r + stop_distance(s, t_r, a) + s * s / a + s * horizon_s
 
 
+@njit(cache=True)
+def _near_rows(rows, px, py, reach_m):
+    keep = np.empty(rows.shape[0], dtype=np.int64)
+    m = 0
+    for i in range(rows.shape[0]):
+        dx, dy = rows[i, 0] - px, rows[i, 1] - py
+        if math.sqrt(dx * dx + dy * dy) - rows[i, 2] <= reach_m:
+            keep[m] = i
+            m += 1
+    return keep[:m]
+
+
 def rows_within(rows, keys, px, py, reach_m):
     """The rows (K, 3: x, y, R) whose disc edge lies within ``reach_m`` of (px, py), and their keys."""
     if len(rows) == 0:
         return rows, keys
-    near = np.hypot(rows[:, 0] - px, rows[:, 1] - py) - rows[:, 2] <= reach_m
-    if near.all():
+    keep = _near_rows(rows, float(px), float(py), float(reach_m))
+    if len(keep) == len(rows):
         return rows, keys
-    return np.ascontiguousarray(rows[near]), keys[near]
+    return rows[keep], keys[keep]
 
 
 #: speed of the retreat while hovering inside obstacle discs, m/s (a hover holds no position: a
