@@ -97,6 +97,18 @@ def test_obstacles_under_the_line_touch_no_body_part(level, height):
         assert [f["obstacle"] for f in s["flown_over"]] and height <= 2.15
 
 
+def test_an_obstacle_just_at_the_threat_height_seen_in_the_climb_overshoot_is_avoided():
+    """The takeoff climb overshoots 3 m by about 0.3 m at full tank; a 2.2 m tree (threat height
+    2.15 m at 3 m) first seen from up there must still be judged at the planned altitude — not
+    flown over with the gear 0.2 m above its top (found on random fields)."""
+    route = "mission.waypoints_m=[[0.0, 0.0, 0.0], [0.0, 0.0, 3.0], [30.0, 0.0, 3.0], [30.0, 3.0, 3.0], [0.0, 3.0, 3.0]]"
+    tree = {"type": "cylinder", "center_m": [29.75, 1.38], "diameter_m": 2.81, "height_m": 2.2}
+    s = fly(SEG1, obstacles(tree), route, liquid=1.0)
+    assert s["status"] == "completed" and s["collisions"] == 0
+    assert s["flown_over"] == []
+    assert s["min_body_clearance_m"] > 0.25
+
+
 def test_noisy_segment3_has_no_collision_and_counts_the_shield():
     noise = ("sensor_noise.radar_range_sigma_m=0.1", "sensor_noise.radar_azimuth_sigma_deg=1.0",
              "sensor_noise.laser_range_sigma_m=0.02", "sensor_noise.dropout_prob=0.02", "sensor_noise.false_return_prob=0.01")

@@ -101,6 +101,24 @@ def test_threat_rule_in_3d_with_hysteresis():
     assert mem.threat_keys() == set()
 
 
+def test_a_flown_over_obstacle_is_a_threat_as_soon_as_it_reaches_the_threshold():
+    """The hysteresis is on the safe side only: a non-threat whose top bound reaches the threshold
+    (the vehicle sank) is a threat at once, so the vertical margin is never eaten into."""
+    cfg = MemoryConfig(body_bottom_m=0.6, vertical_margin_m=0.3, hysteresis_m=0.1)
+    mem = ObstacleMemory(cfg)
+    for i in range(2):
+        scan(mem, 0.1 * i, [target(6.0, 0.0, tid=0, top=1.9)])  # threshold at 3 m: 2.1 m
+    assert mem.threat_keys() == set()
+    mem.classify(2.95)  # threshold 2.05: still above the bound
+    assert mem.threat_keys() == set()
+    mem.classify(2.79)  # threshold 1.89: the bound 1.9 reaches it
+    assert mem.threat_keys() == {0}
+    mem.classify(2.88)  # back up: a threat stays one until the bound is 0.1 m below the threshold
+    assert mem.threat_keys() == {0}
+    mem.classify(2.91)  # threshold 2.01: 1.9 < 1.91
+    assert mem.threat_keys() == set()
+
+
 def test_a_laser_return_makes_its_obstacle_a_threat():
     mem = ObstacleMemory()
     for i in range(2):

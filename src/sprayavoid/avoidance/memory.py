@@ -23,10 +23,11 @@ return, a beam-width radius, merging of nearby points, expiry after a timeout):
 - **3-D threat rule**: the radar's elevation grid bounds each obstacle's top from above (its
   highest return plus one row spacing). An obstacle is a threat when that bound reaches above
   the vehicle body's lowest point minus ``vertical_margin_m``; below, it is flown over on
-  purpose. The first finite bound decides; after that a hysteresis of ``hysteresis_m`` either way
-  keeps the answer while the altitude (and so the threshold) moves a little, so the machine
-  cannot flicker between q1 and q0 near that height. A laser return (the lasers sit in the
-  rotor plane) makes its obstacle a threat.
+  purpose. The first finite bound decides; after that a threat stops being one only
+  ``hysteresis_m`` below the threshold (an obstacle reaching the threshold is a threat at once),
+  so the machine cannot flicker between q1 and q0 near that height while the altitude (and so
+  the threshold) moves a little, and the hysteresis never eats into the vertical margin. A
+  laser return (the lasers sit in the rotor plane) makes its obstacle a threat.
 
 Everything is deterministic; the memory holds no clock of its own (times come with the frames).
 """
@@ -64,7 +65,8 @@ class MemoryConfig:
     beam_width_rad: the radar's angular resolution (point radius = range · tan(width / 2)), rad
     body_bottom_m: depth of the vehicle body's lowest point below the drone centre, m
     vertical_margin_m: an obstacle is a threat when its top may reach above body bottom − this, m
-    hysteresis_m: a threat stops being one only below the threshold by this much, m
+    hysteresis_m: a threat stops being one only below the threshold by this much, m (a non-threat
+        becomes one as soon as its bound reaches the threshold)
     shadow_depth_m: the nearest return also remembers a point this far behind it along its ray
         (the obstacle's unseen depth), m
     capacity: most points remembered (the oldest are dropped first)
@@ -252,7 +254,9 @@ class ObstacleMemory:
             self.version += 1
 
     def classify(self, altitude_m: float) -> None:
-        """Apply the 3-D threat rule for a vehicle whose centre flies at ``altitude_m``."""
+        """Apply the 3-D threat rule for a vehicle whose centre flies at ``altitude_m`` (the
+        caller passes the lower of the current and the planned altitude, so a climb's overshoot
+        cannot let an obstacle pass as low)."""
         lo, hi = self._classify_band
         if lo < altitude_m < hi:
             return  # no track's answer can change (no new bound, no new track, altitude in band)
@@ -270,13 +274,15 @@ class ObstacleMemory:
                         track.threat = top >= threshold
                         track.classified = True
                 else:
-                    track.threat = top >= threshold - (cfg.hysteresis_m if track.threat else -cfg.hysteresis_m)
+                    # a threat stops being one only clearly below the threshold; anything reaching
+                    # it is one at once (the hysteresis never eats into the vertical margin)
+                    track.threat = top >= threshold - (cfg.hysteresis_m if track.threat else 0.0)
                 if track.classified:
                     # the answer holds while the altitude stays on its side of the hysteresis edge
                     if track.threat:
                         hi = min(hi, top + depth + cfg.hysteresis_m)
                     else:
-                        lo = max(lo, top + depth - cfg.hysteresis_m)
+                        lo = max(lo, top + depth)
             self._set_threat(track)
         self._classify_band = (lo + 1e-9, hi - 1e-9)
 

@@ -214,7 +214,8 @@ def simulate(
                 origins = nav[:3] + lasers.positions_body_m @ R.T
                 omem.update_lasers(laser_frame, confirmed, origins, lasers.directions_body @ R.T, t)
             omem.expire(t)
-            omem.classify(float(nav[2]))
+            # the 3-D rule at the lower of the current and the planned altitude (a climb may overshoot)
+            omem.classify(min(float(nav[2]), float(flight.waypoints[min(leg + 1, len(flight.waypoints) - 1), 2])))
             machine_radar = omem.machine_frame(radar_frame, nav[:3], heading, mount_f, half_fov, radar_range)
             discs, disc_keys = omem.shield_obstacles(nav[:3], SHIELD_REACH_M, d_shield)
             if avoidance.shield:
