@@ -50,12 +50,13 @@ def test_threat_lost_in_q1_returns_to_q0_and_repeats_are_kept_in_order():
     assert state_sequence(trs) == ["q0", "q1", "q0", "q1"]
 
 
-def test_events_without_a_state_prefix_are_ignored():
-    trs = [{"t": 1.0, "from": "q0", "to": "q1", "events": ["safety_stop", "q0_threat_in_range"]}]
+def test_events_that_are_not_transitions_are_ignored():
+    """An event's state comes from the transition table, not from its name's prefix."""
+    trs = [{"t": 1.0, "from": "q0", "to": "q1", "events": ["safety_stop", "q3_made_up", "q0_threat_in_range"]}]
     assert state_sequence(trs) == ["q0", "q1"]
-    assert event_source("safety_stop") is None
+    assert event_source("safety_stop") is None and event_source("q3_made_up") is None
     assert event_source("q10_timer_done") == "q10"
-    assert event_source("q2") == "q2"
+    assert event_source("q2_clear_go_right") == "q2"
 
 
 def test_safety_restart_into_q2_from_a_later_state():

@@ -15,38 +15,12 @@ starts with its source state (``q2_...``), so the full sequence is recovered fro
 
 from __future__ import annotations
 
-import re
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
-_STATE = re.compile(r"^(q\d+)(?:_|$)")
+from ..results import event_source, state_sequence
 
-
-def event_source(event: str) -> str | None:
-    """The state an event belongs to (``"q2_clear_go_right"`` → ``"q2"``), or None."""
-    m = _STATE.match(event)
-    return m.group(1) if m else None
-
-
-def state_sequence(transitions: Iterable[Mapping[str, Any]], initial: str = "q0") -> list[str]:
-    """Every state visited, in order, instantaneous ones (q2) included; repeats collapsed.
-
-    ``transitions`` are the loop's records (``from``, ``to``, ``events``). Without transitions the
-    sequence is ``[initial]``.
-    """
-    seq: list[str] = []
-    for tr in transitions:
-        if not seq:
-            seq.append(str(tr.get("from", initial)))
-        for ev in tr.get("events", ()) or ():
-            src = event_source(str(ev))
-            if src is not None and src != seq[-1]:
-                seq.append(src)
-        to = str(tr["to"])
-        if to != seq[-1]:
-            seq.append(to)
-    return seq or [initial]
-
+__all__ = ["avoidance_timeline", "event_source", "first_entry_times", "state_sequence"]
 
 def first_entry_times(transitions: Sequence[Mapping[str, Any]]) -> dict[str, float]:
     """Time each state was first entered (q2 at its transition's time), s."""

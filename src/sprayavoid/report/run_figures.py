@@ -4,6 +4,7 @@ and command time series (like Fig. 10c)."""
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
 
 import matplotlib.pyplot as plt
@@ -15,13 +16,13 @@ from ..sim.outputs import read_table
 from .figures import save, sensor_time_series, top_view
 
 
-def run_figures(run_dir: Path, scenario: Scenario) -> dict[str, Path]:
-    """Draw ``top_view.png`` and ``timeseries.png`` into ``run_dir`` from its saved tables."""
-    traj = read_table(run_dir / "trajectory.parquet")
-    ticks = read_table(run_dir / "log.parquet")
+def top_view_figure(scenario: Scenario, trajectory: Mapping[str, np.ndarray]):
+    """The top view of a run (like the paper's Figs. 10a/15): path, obstacles with their d_s
+    rings, waypoints, sprayed and uncovered areas; ``trajectory`` as in ``trajectory.parquet``
+    (columns ``x``, ``y``, ``phase``). Returns the matplotlib figure."""
     mission = scenario.mission()
-    xy = np.column_stack([traj["x"], traj["y"]])
-    spraying = (traj["phase"] == 1) | (traj["phase"] == 2)
+    xy = np.column_stack([trajectory["x"], trajectory["y"]])
+    spraying = (np.asarray(trajectory["phase"]) == 1) | (np.asarray(trajectory["phase"]) == 2)
     cov = coverage(mission, xy, spraying)
     fig, ax = plt.subplots(figsize=(10, 5))
     top_view(
@@ -32,7 +33,18 @@ def run_figures(run_dir: Path, scenario: Scenario) -> dict[str, Path]:
                  f"(uncovered in red)")
     ax.legend(fontsize=8, loc="best")
     fig.tight_layout()
-    out = {"top_view": save(fig, run_dir / "top_view.png")}
-    out["timeseries"] = save(sensor_time_series(ticks, title=f"{scenario.name}: sensors, commands and states"),
-                             run_dir / "timeseries.png")
+    return fig
+
+
+def timeseries_figure(scenario: Scenario, ticks: Mapping[str, np.ndarray]):
+    """Sensors, commands and states over time (like Fig. 10c) from the tick log (``log.parquet``)."""
+    return sensor_time_series(ticks, title=f"{scenario.name}: sensors, commands and states")
+
+
+def run_figures(run_dir: Path, scenario: Scenario) -> dict[str, Path]:
+    """Draw ``top_view.png`` and ``timeseries.png`` into ``run_dir`` from its saved tables."""
+    traj = read_table(run_dir / "trajectory.parquet")
+    ticks = read_table(run_dir / "log.parquet")
+    out = {"top_view": save(top_view_figure(scenario, traj), run_dir / "top_view.png")}
+    out["timeseries"] = save(timeseries_figure(scenario, ticks), run_dir / "timeseries.png")
     return out

@@ -82,7 +82,7 @@ def quat_from_matrix(r00, r01, r02, r10, r11, r12, r20, r21, r22):
 
 def quat_to_matrix(q: np.ndarray) -> np.ndarray:
     """Rotation matrix (body → world) of a unit quaternion [w, x, y, z]."""
-    w, x, y, z = q
+    w, x, y, z = np.asarray(q, dtype=np.float64).tolist()  # Python floats: far faster arithmetic
     return np.array(
         [
             [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
