@@ -41,11 +41,13 @@ import numpy as np
 
 from ..messages import LaserFrame, RadarFrame, RadarTarget, RememberedObstacle
 from .memory_kernels import (
+    RETURN,
     blob_rows,
     expire_points,
     insert_outline,
     insert_points,
     nearest_row,
+    round_rows,
     shield_rows,
     track_views,
 )
@@ -134,6 +136,10 @@ _RECLASSIFY = (math.inf, -math.inf)
 #: a circle fitted to a track's points is used for its blob only when its radius is at most this
 #: multiple of the points' spread (points on a flat face fit a huge circle: the centroid disc then)
 BLOB_FIT_MAX_RADIUS_PER_SPREAD = 0.75
+#: a track's radar returns count as an arc of a circle (a pole, a tree) when at least this many
+#: lie on it within this RMS distance, m (exact for a cylinder; noisy returns are refused)
+ROUND_MIN_POINTS = 6
+ROUND_MAX_RMS_M = 0.03
 
 
 class ObstacleMemory:
@@ -142,15 +148,16 @@ class ObstacleMemory:
     #: most tracks remembered (radar ids, anonymous returns, laser returns)
     MAX_TRACKS = 4096
 
-    def __init__(self, config: MemoryConfig | None = None):
+    def __init__(self, config: MemoryConfig | None = None, round_discs: bool = True):
         self.config = config if config is not None else MemoryConfig()
+        self.round_discs = round_discs  # the shield also keeps off the circle of round obstacles
         cap = self.config.capacity
         self.x = np.zeros(cap)
         self.y = np.zeros(cap)
         self.r = np.zeros(cap)
         self.t = np.zeros(cap)
         self.tix = np.zeros(cap, dtype=np.int64)  # track index of each point
-        self.surf = np.zeros(cap, dtype=np.bool_)  # a return on the surface (not a shadow point)
+        self.surf = np.zeros(cap, dtype=np.int8)  # each point's kind: SHADOW, CHORD or RETURN
         self.n = 0
         self.tracks: dict[int, Track] = {}
         self._index: dict[int, int] = {}  # track key → track index
@@ -303,7 +310,8 @@ class ObstacleMemory:
         self, position_m, reach_m: float, clearance_m: float, blobs: bool = False
     ) -> tuple[np.ndarray, np.ndarray]:
         """The discs the shield must keep ``clearance_m`` from: (K, 3) rows (x, y, radius +
-        clearance) within ``reach_m`` of the vehicle, threats only — every remembered point, with
+        clearance) within ``reach_m`` of the vehicle, threats only — every remembered point, the
+        circle of each round obstacle (:meth:`_round`, unless ``round_discs`` is off), with
         ``blobs`` also one disc per obstacle over its points (:meth:`_blobs`; the join planner
         keeps off those), and the last scan's unconfirmed returns; and their track keys (K,)
         (``PROVISIONAL_KEY`` for unconfirmed ones).
@@ -322,6 +330,11 @@ class ObstacleMemory:
             )
             cache = self._rows_cache = (self.version, (reach_m, clearance_m), px, py, rows, self._keys[idx])
         rows, keys = cache[4], cache[5]
+        if self.round_discs:
+            c_rows, c_keys = self._round(self.threat_keys(), px, py, reach_m)
+            if len(c_rows):
+                rows = np.vstack((rows, c_rows + np.array([0.0, 0.0, clearance_m])))
+                keys = np.concatenate((keys, c_keys))
         if blobs:
             b_rows, b_keys = self._blobs(self.threat_keys(), px, py, reach_m)
             if len(b_rows):
@@ -341,16 +354,32 @@ class ObstacleMemory:
         one line and passed on the next). Recomputed when the memory changed, at most every
         ``BLOB_REFRESH_SCANS`` radar scans (the join planner needs no faster update); filtered by
         ``reach_m`` around (px, py). Returns rows (B, 3) x, y, radius and their track keys (B,)."""
-        cache = self._blob_cache
-        if cache is None or (cache[0] != self.version and self._scan - cache[3] >= BLOB_REFRESH_SCANS):
-            ids = np.array(sorted(k for k in keys if k >= 0), dtype=np.int64)
-            tix = np.array([self._index[int(k)] for k in ids], dtype=np.int64)
-            rows = blob_rows(self.x, self.y, self.r, self.tix, self.surf, self.n, tix, BLOB_FIT_MAX_RADIUS_PER_SPREAD)
-            ok = np.isfinite(rows[:, 2])
-            self._blob_cache = cache = (self.version, rows[ok], ids[ok], self._scan)
-        rows, ids = cache[1], cache[2]
+        rows, ids = self._track_discs(keys)[:2]
         near = np.hypot(rows[:, 0] - px, rows[:, 1] - py) - rows[:, 2] <= reach_m
         return rows[near], ids[near]
+
+    def _round(self, keys: set[int], px: float, py: float, reach_m: float) -> tuple[np.ndarray, np.ndarray]:
+        """The circle of each remembered obstacle whose radar returns lie on one (a pole or tree
+        seen from one side, :func:`~.memory_kernels.round_rows`): it stands for the whole
+        obstacle, its unseen side included, for the shield. Same refresh and filter as
+        :meth:`_blobs`."""
+        rows, ids = self._track_discs(keys)[2:]
+        near = np.hypot(rows[:, 0] - px, rows[:, 1] - py) - rows[:, 2] <= reach_m
+        return rows[near], ids[near]
+
+    def _track_discs(self, keys: set[int]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Planning blobs and round circles of the threat tracks with a radar id (cached)."""
+        cache = self._blob_cache
+        if cache is None or (cache[0] != self.version and self._scan - cache[5] >= BLOB_REFRESH_SCANS):
+            ids = np.array(sorted(k for k in keys if k >= 0), dtype=np.int64)
+            tix = np.array([self._index[int(k)] for k in ids], dtype=np.int64)
+            blobs = blob_rows(self.x, self.y, self.r, self.tix, self.surf, self.n, tix, BLOB_FIT_MAX_RADIUS_PER_SPREAD)
+            ok = np.isfinite(blobs[:, 2])
+            rounds = round_rows(self.x, self.y, self.r, self.tix, self.surf, self.n, tix, ROUND_MAX_RMS_M,
+                                ROUND_MIN_POINTS)
+            fit = np.isfinite(rounds[:, 2])
+            self._blob_cache = cache = (self.version, blobs[ok], ids[ok], rounds[fit], ids[fit], self._scan)
+        return cache[1], cache[2], cache[3], cache[4]
 
     def _views(self, position_m, heading_rad: float, mount_forward_m: float, half_fov_rad: float, range_m: float,
                behind_m: float, reach_m: float) -> np.ndarray:
@@ -465,11 +494,11 @@ class ObstacleMemory:
     def _insert(
         self, xs: np.ndarray, ys: np.ndarray, r: float, track: Track, t_s: float, surface: np.ndarray | None = None
     ) -> None:
-        """Merge points of ``track`` (``surface``: which of them are returns on the surface; all
-        by default)."""
+        """Merge points of ``track`` (``surface``: their kinds, ``SHADOW`` / ``CHORD`` / ``RETURN``;
+        all returns by default)."""
         self._set_threat(track)
         if surface is None:
-            surface = np.ones(len(xs), dtype=np.bool_)
+            surface = np.full(len(xs), RETURN, dtype=np.int8)
         self.n = insert_points(
             self.x, self.y, self.r, self.t, self.tix, self.surf, self.n, np.ascontiguousarray(xs, dtype=np.float64),
             np.ascontiguousarray(ys, dtype=np.float64), r, self._index[track.key], t_s, self.config.merge_m, surface,

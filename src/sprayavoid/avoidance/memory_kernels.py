@@ -13,6 +13,10 @@ import math
 import numpy as np
 from numba import njit
 
+#: kinds of remembered points (``surf``): a shadow point behind a return, a point on a chord
+#: between returns (inside a convex obstacle), a return on the obstacle's surface
+SHADOW, CHORD, RETURN = 0, 1, 2
+
 #: a merged return replaces a remembered point when its radius (half the beam width at its range)
 #: is below this fraction of the point's: seen from less than half as far
 CLOSER_LOOK = 0.5
@@ -25,10 +29,11 @@ def insert_points(x, y, r, t, tix, surf, n, new_x, new_y, radius, ti, t_s, merge
     the outline seen first stays, later returns from about as far (a canopy's top seen once its
     near face is below the field of view) do not pull it inward — unless the new return comes
     from a much closer look (radius below ``CLOSER_LOOK`` times the old one: a point first seen
-    from far, with the far look's angular error, is replaced); others are appended, or replace
-    the oldest row when the arrays are full. ``surf`` marks the rows that are returns on the surface
-    (not shadow points behind them); ``surface`` (len(new_x),) says which new points are. Returns the
-    new row count."""
+    from far, with the far look's angular error, is replaced) or is of a truer kind (a return
+    replaces a chord or shadow point); others are appended, or replace
+    the oldest row when the arrays are full. ``surf`` holds each row's kind (``SHADOW``, ``CHORD``,
+    ``RETURN``; a merge keeps the higher one), ``surface`` (len(new_x),) the new points' kinds.
+    Returns the new row count."""
     cap = x.shape[0]
     m2 = merge_m * merge_m
     for j in range(new_x.shape[0]):
@@ -44,11 +49,10 @@ def insert_points(x, y, r, t, tix, surf, n, new_x, new_y, radius, ti, t_s, merge
                 best, best_d = i, d
         if best >= 0:
             t[best] = t_s
-            if radius < CLOSER_LOOK * r[best]:
-                # a much closer look (half the beam width or less) is much more accurate: it wins
+            if radius < CLOSER_LOOK * r[best] or on_surface > surf[best]:
+                # a much closer look (half the beam width or less) is much more accurate, and a
+                # return is truer than a point on a chord or a shadow point: it wins
                 x[best], y[best], r[best], surf[best] = qx, qy, radius, on_surface
-            elif on_surface:
-                surf[best] = True
             continue
         if n < cap:
             best = n
@@ -226,7 +230,7 @@ def insert_outline(x, y, r, t, tix, surf, n, outline, px, py, c, s, radius, ti, 
     lateral) from the drone centre at (px, py), heading (cos, sin) = (c, s) — plus points on the
     chords leftmost → nearest → rightmost at most ``merge_m`` apart (for a convex obstacle a chord
     between two of its surface points lies inside it: they close the gaps between returns, a box
-    face seen only at its corners), all on the surface; and a shadow point ``shadow_depth_m``
+    face seen only at its corners; kind ``CHORD``); and a shadow point ``shadow_depth_m``
     farther along the nearest return's ray (the obstacle's unseen depth; the leftmost and
     rightmost returns graze the outline, a shadow along their rays would leave it). Returns the
     new row count."""
@@ -239,7 +243,7 @@ def insert_outline(x, y, r, t, tix, surf, n, outline, px, py, c, s, radius, ti, 
     m = k + n_chord + 1
     pf = np.empty(m)
     pl = np.empty(m)
-    on = np.ones(m, dtype=np.bool_)
+    on = np.full(m, RETURN, dtype=np.int8)
     for i in range(k):
         pf[i], pl[i] = outline[i, 0], outline[i, 1]
     j = k
@@ -251,13 +255,14 @@ def insert_outline(x, y, r, t, tix, surf, n, outline, px, py, c, s, radius, ti, 
                 u = i / (q + 1)
                 pf[j] = outline[a, 0] + u * (outline[b, 0] - outline[a, 0])
                 pl[j] = outline[a, 1] + u * (outline[b, 1] - outline[a, 1])
+                on[j] = CHORD
                 j += 1
     f, lat = outline[0, 0], outline[0, 1]
     d = math.hypot(f, lat)
     if shadow_depth_m > 0.0 and d > 1e-6:
         pf[j] = f + shadow_depth_m * f / d
         pl[j] = lat + shadow_depth_m * lat / d
-        on[j] = False
+        on[j] = SHADOW
         j += 1
     wx = np.empty(j)
     wy = np.empty(j)
@@ -265,3 +270,42 @@ def insert_outline(x, y, r, t, tix, surf, n, outline, px, py, c, s, radius, ti, 
         wx[i] = px + pf[i] * c - pl[i] * s
         wy[i] = py + pf[i] * s + pl[i] * c
     return insert_points(x, y, r, t, tix, surf, n, wx, wy, radius, ti, t_s, merge_m, on[:j])
+
+
+@njit(cache=True)
+def round_rows(x, y, r, tix, surf, n, track_ix, max_rms_m, min_points):
+    """The circle (cx, cy, radius) of each track of ``track_ix`` whose returns (kind ``RETURN``)
+    lie on one — a pole or a tree seen from one side: at least ``min_points`` returns, their RMS
+    distance to the fitted circle (:func:`circle_fit`) at most ``max_rms_m``, and the circle's
+    radius at most the returns' spread (they cover at least a sixth of its turn; points on a flat
+    face fit a huge circle and are refused) — NaN otherwise. The circle then stands for the whole
+    obstacle, its unseen side included. Returns (T, 3)."""
+    out = np.full((track_ix.shape[0], 3), np.nan)
+    for q in range(track_ix.shape[0]):
+        ti = track_ix[q]
+        m = 0
+        for i in range(n):
+            if tix[i] == ti and surf[i] == RETURN:
+                m += 1
+        if m < min_points:
+            continue
+        px, py = np.empty(m), np.empty(m)
+        k = 0
+        for i in range(n):
+            if tix[i] == ti and surf[i] == RETURN:
+                px[k], py[k] = x[i], y[i]
+                k += 1
+        fx, fy, fr = circle_fit(px, py)
+        if math.isnan(fr):
+            continue
+        spread = 0.0
+        ss = 0.0
+        for i in range(m):
+            e = math.hypot(px[i] - fx, py[i] - fy) - fr
+            ss += e * e
+            for j in range(i + 1, m):
+                spread = max(spread, math.hypot(px[i] - px[j], py[i] - py[j]))
+        if math.sqrt(ss / m) > max_rms_m or fr > spread:
+            continue
+        out[q, 0], out[q, 1], out[q, 2] = fx, fy, fr
+    return out
