@@ -29,10 +29,10 @@ def insert_points(x, y, r, t, tix, surf, n, new_x, new_y, radius, ti, t_s, merge
     the outline seen first stays, later returns from about as far (a canopy's top seen once its
     near face is below the field of view) do not pull it inward — unless the new return comes
     from a much closer look (radius below ``CLOSER_LOOK`` times the old one: a point first seen
-    from far, with the far look's angular error, is replaced) or is of a truer kind (a return
-    replaces a chord or shadow point); others are appended, or replace
+    from far, with the far look's angular error, is replaced); others are appended, or replace
     the oldest row when the arrays are full. ``surf`` holds each row's kind (``SHADOW``, ``CHORD``,
-    ``RETURN``; a merge keeps the higher one), ``surface`` (len(new_x),) the new points' kinds.
+    ``RETURN``; a shadow point merged with a surface point becomes ``CHORD``: only points placed
+    by a return are ``RETURN``), ``surface`` (len(new_x),) the new points' kinds.
     Returns the new row count."""
     cap = x.shape[0]
     m2 = merge_m * merge_m
@@ -49,10 +49,13 @@ def insert_points(x, y, r, t, tix, surf, n, new_x, new_y, radius, ti, t_s, merge
                 best, best_d = i, d
         if best >= 0:
             t[best] = t_s
-            if radius < CLOSER_LOOK * r[best] or on_surface > surf[best]:
-                # a much closer look (half the beam width or less) is much more accurate, and a
-                # return is truer than a point on a chord or a shadow point: it wins
+            if radius < CLOSER_LOOK * r[best]:
+                # a much closer look (half the beam width or less) is much more accurate: it wins
                 x[best], y[best], r[best], surf[best] = qx, qy, radius, on_surface
+            elif on_surface != SHADOW and surf[best] == SHADOW:
+                # a shadow point met by the surface is on it, but not where a return was: it counts
+                # as surface for the blobs, never as a return for the circle of a round obstacle
+                surf[best] = CHORD
             continue
         if n < cap:
             best = n
