@@ -357,13 +357,22 @@ def test_bad_boustrophedon(tmp_path: Path, old: str, new: str, words: tuple[str,
         assert w in str(err), str(err)
 
 
-def test_concave_polygon_field_rejected(tmp_path: Path) -> None:
-    text = BOUS.replace(
-        "x_range_m = [-20.0, 20.0]\ny_range_m = [-12.0, 0.0]", "polygon_m = [[0, 0], [10, 0], [10, 4], [4, 4], [4, 10], [0, 10]]"
-    )
-    p = write(tmp_path, text)
-    err = error_of(p)
-    assert err.field == "mission.boustrophedon" and "convex" in str(err)
+def test_concave_polygon_field_gets_a_cell_route(tmp_path: Path) -> None:
+    u_shape = "polygon_m = [[0, 0], [12, 0], [12, 10], [8, 10], [8, 4], [4, 4], [4, 10], [0, 10]]"
+    text = BOUS.replace("x_range_m = [-20.0, 20.0]\ny_range_m = [-12.0, 0.0]", u_shape)
+    sc = load_scenario(write(tmp_path, text))
+    plan = sc.coverage_plan()
+    assert plan is not None and len(plan.cells) >= 2
+    field = sc.field_polygon().buffer(1e-9)
+    assert all(field.covers(line) for line in plan.line_strings())
+    m = sc.mission()
+    assert m.spray_legs is not None and len(m.spray_legs) == len(m.legs)
+
+
+def test_self_intersecting_polygon_field_rejected(tmp_path: Path) -> None:
+    text = BOUS.replace("x_range_m = [-20.0, 20.0]\ny_range_m = [-12.0, 0.0]", "polygon_m = [[0, 0], [10, 10], [10, 0], [0, 10]]")
+    err = error_of(write(tmp_path, text))
+    assert err.field == "mission.boustrophedon" and "self-intersection" in str(err)
 
 
 def test_convex_polygon_field(tmp_path: Path) -> None:
@@ -477,11 +486,11 @@ def test_override_cannot_place_obstacle_on_takeoff(tmp_path: Path) -> None:
 # --- the format documentation covers every field -----------------------------------------
 def _documented_fields() -> dict[str, list[str]]:
     from sprayavoid.avoidance.options import AvoidanceOptions
-    from sprayavoid.mission.scenario import BoustrophedonSpec, MissionSpec, ScenarioFile, SimOptions
+    from sprayavoid.mission.scenario import BoustrophedonSpec, GeoSpec, MissionSpec, ScenarioFile, SimOptions
     from sprayavoid.sensors.noise import SensorNoise
     from sprayavoid.world.specs import BoxSpec, CylinderSpec, FieldSpec, PolygonSpec
 
-    models = [ScenarioFile, MissionSpec, BoustrophedonSpec, SimOptions, AvoidanceOptions, SensorNoise]
+    models = [ScenarioFile, MissionSpec, BoustrophedonSpec, GeoSpec, SimOptions, AvoidanceOptions, SensorNoise]
     models += [CylinderSpec, BoxSpec, PolygonSpec, FieldSpec]
     return {m.__name__: list(m.model_fields) for m in models}
 

@@ -222,11 +222,21 @@ def swath(paths_xy: list[np.ndarray], width_m: float, tolerance_m: float = 0.0) 
 def ideal_region(mission: Mission) -> BaseGeometry:
     """Swath of the ideal spray path: the legs (waypoints 1 … N−1), without the vertical takeoff.
 
-    Empty for a mission without legs.
+    For a coverage route over a field with keep-out zones (docs/fields.md) only the spraying legs
+    count (the connections between cells do not spray), each run of consecutive spraying legs
+    being one path, and the keep-out zones are taken out. Empty for a mission without legs.
     """
     if not mission.legs:
         return shapely.Polygon()
-    return swath([mission.spray_path_xy], mission.path_gap_m)
+    if mission.spray_legs is None and not mission.keep_out:
+        return swath([mission.spray_path_xy], mission.path_gap_m)
+    runs = mission.spray_runs_xy
+    if not runs:
+        return shapely.Polygon()
+    region = swath(runs, mission.path_gap_m)
+    if mission.keep_out:
+        region = shapely.difference(region, shapely.union_all(list(mission.keep_out)))
+    return region
 
 
 def spraying_runs(xy: np.ndarray, spraying: np.ndarray) -> list[np.ndarray]:

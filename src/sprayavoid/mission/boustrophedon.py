@@ -20,7 +20,7 @@ exactly:
 - Waypoint 0 is the first line's start on the ground (z = 0), waypoint 1 the point above it
   at ``altitude_m`` (the vertical takeoff), then the lines' ends in flight order.
 
-For concave fields split the field first, or plan the route with Fields2Cover.
+Concave fields and fields with keep-out holes are planned by :mod:`sprayavoid.mission.coverage_plan`.
 
 >>> wp = boustrophedon_waypoints(rectangle(-20, 20, -12, 0), 4.0, altitude_m=3.0, start_corner="nw")
 >>> wp[:5].tolist()
@@ -82,7 +82,7 @@ def _check_convex(poly: Polygon) -> None:
         raise ValueError("the field must not have holes")
     hull = poly.convex_hull.area
     if hull - poly.area > 1e-9 * max(1.0, hull):
-        raise ValueError("the boustrophedon generator needs a convex field (split a concave field, or use Fields2Cover)")
+        raise ValueError("the boustrophedon generator needs a convex field (plan a concave one with coverage_plan.plan_coverage)")
 
 
 def _line_positions(v_lo: float, v_hi: float, gap: float, offset: float, last_line: LastLine) -> list[float]:

@@ -22,6 +22,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
+import shapely
 from pydantic import Field, field_validator, model_validator
 from shapely.geometry import Point, Polygon
 
@@ -32,6 +33,7 @@ from ..sensors.noise import SensorNoise
 from ..vehicle.params import Vehicle, default_vehicle_path, load_vehicle
 from ..world.specs import BoxSpec, CylinderSpec, FieldSpec, ObstacleSpec, PolygonSpec
 from .boustrophedon import boustrophedon_waypoints, rectangle
+from .coverage_plan import CoveragePlan, best_direction, plan_coverage
 from .waypoints import MIN_LEG_HORIZONTAL_M, TAKEOFF_XY_TOLERANCE_M, Mission
 
 Finite = Annotated[float, Field(allow_inf_nan=False)]
@@ -48,21 +50,36 @@ CYLINDER_SEGMENTS = 128
 
 # --- file model ---------------------------------------------------------------------------
 class BoustrophedonSpec(StrictModel):
-    """``[mission.boustrophedon]``: a back-and-forth route over a rectangle or convex polygon."""
+    """``[mission.boustrophedon]``: a back-and-forth route over a rectangle or a polygon field.
+
+    A convex field without holes gets the single boustrophedon of
+    :func:`~sprayavoid.mission.boustrophedon.boustrophedon_waypoints` (the paper's routes); a concave
+    field or one with ``holes_m`` gets a cell decomposition
+    (:func:`~sprayavoid.mission.coverage_plan.plan_coverage`, docs/fields.md).
+    """
 
     x_range_m: tuple[Finite, Finite] | None = Field(None, description="field rectangle [x_min, x_max], m")
     y_range_m: tuple[Finite, Finite] | None = Field(None, description="field rectangle [y_min, y_max], m")
-    polygon_m: list[Point2] | None = Field(None, description="convex field polygon vertices, m (instead of the ranges)")
+    polygon_m: list[Point2] | None = Field(
+        None, description="field polygon vertices (concave allowed), m (instead of the ranges)"
+    )
+    holes_m: list[list[Point2]] = Field(
+        default_factory=list, description="keep-out zones inside the field (ponds, buildings), each a vertex list, m"
+    )
     path_gap_m: float = Field(gt=0.0, le=1000.0, description="L_SP: line spacing and swath width, m")
     altitude_m: float = Field(gt=0.0, le=500.0, description="flight altitude of the lines, m")
     start_corner: Literal["sw", "se", "nw", "ne"] | Point2 = Field(
         "nw", description="bounding-box corner (sw, se, nw, ne) or [x, y] point the route starts nearest"
     )
-    direction_deg: float = Field(0.0, ge=-360.0, le=360.0, description="line direction, CCW from world x, deg")
+    direction_deg: Annotated[float, Field(ge=-360.0, le=360.0)] | Literal["auto"] = Field(
+        0.0, description="line direction, CCW from world x, deg, or \"auto\" (the direction with the fewest lines)"
+    )
     last_line: Literal["far_edge", "within"] = Field(
         "far_edge", description="width not a multiple of the gap: add a line on the far edge, or keep whole gaps only"
     )
-    edge_offset_m: float = Field(0.0, ge=0.0, le=1000.0, description="first/last line distance from the field edge, m")
+    edge_offset_m: float = Field(
+        0.0, ge=0.0, le=1000.0, description="headland: first/last line distance from the field's outer edge, m"
+    )
 
     @field_validator("start_corner", mode="before")
     @classmethod
@@ -71,6 +88,13 @@ class BoustrophedonSpec(StrictModel):
             raise ValueError(f"must be one of 'sw', 'se', 'nw', 'ne' or an [x, y] point, got {v!r}")
         if not isinstance(v, (str, list, tuple)):
             raise ValueError(f"must be one of 'sw', 'se', 'nw', 'ne' or an [x, y] point, got {v!r}")
+        return v
+
+    @field_validator("direction_deg", mode="before")
+    @classmethod
+    def _direction(cls, v: Any) -> Any:
+        if isinstance(v, str) and v != "auto":
+            raise ValueError(f"must be a number of degrees or \"auto\", got {v!r}")
         return v
 
     @model_validator(mode="after")
@@ -89,16 +113,53 @@ class BoustrophedonSpec(StrictModel):
         else:
             poly = Polygon(self.polygon_m)
             if len(self.polygon_m) < 3 or not poly.is_valid or poly.area <= 0.0:
-                raise ValueError("polygon_m must be a simple polygon with at least 3 vertices and positive area")
-            if poly.convex_hull.area - poly.area > 1e-9 * max(1.0, poly.area):
-                raise ValueError("polygon_m must be convex (split a concave field, or plan it with Fields2Cover)")
+                raise ValueError(
+                    "polygon_m must be a simple polygon (no self-intersection) with at least 3 vertices and positive area"
+                )
+        outer = self.outer_polygon()
+        for i, h in enumerate(self.holes_m):
+            hole = Polygon(h)
+            if len(h) < 3 or not hole.is_valid or hole.area <= 0.0:
+                raise ValueError(f"holes_m[{i}] must be a simple polygon with at least 3 vertices and positive area")
+            if not outer.intersects(hole):
+                raise ValueError(f"holes_m[{i}] lies outside the field")
+        if self.holes_m and Polygon(outer.exterior).difference(shapely.union_all(self.keep_out())).area <= 0.0:
+            raise ValueError("holes_m cover the whole field")
         return self
 
-    def field_polygon(self) -> Polygon:
+    def outer_polygon(self) -> Polygon:
+        """The field's outer boundary (without the holes)."""
         if self.polygon_m is not None:
             return Polygon(self.polygon_m)
         assert self.x_range_m is not None and self.y_range_m is not None
         return rectangle(self.x_range_m[0], self.x_range_m[1], self.y_range_m[0], self.y_range_m[1])
+
+    def keep_out(self) -> list[Polygon]:
+        """The keep-out zones, as polygons."""
+        return [shapely.normalize(Polygon(h)) for h in self.holes_m]
+
+    def field_polygon(self) -> Polygon:
+        return self.outer_polygon()
+
+    def needs_cells(self) -> bool:
+        """True when the field is concave or has holes: the route is a cell decomposition."""
+        if self.holes_m:
+            return True
+        poly = self.outer_polygon()
+        return poly.convex_hull.area - poly.area > 1e-9 * max(1.0, poly.area)
+
+
+class GeoSpec(StrictModel):
+    """``[geo]``: where the local ENU frame of an imported field lies on the Earth (``sprayavoid fields import``).
+
+    x is east, y north, in metres, from the origin at ground level; map results back with
+    :func:`sprayavoid.mission.gis.to_lonlat`.
+    """
+
+    source_file: str = Field("", max_length=1000, description="the GIS file the field was imported from")
+    source_crs: str = Field(min_length=1, max_length=2000, description="CRS of the file's coordinates (e.g. EPSG:4326)")
+    origin_lon_deg: float = Field(ge=-180.0, le=180.0, allow_inf_nan=False, description="ENU origin longitude (WGS84), deg")
+    origin_lat_deg: float = Field(ge=-90.0, le=90.0, allow_inf_nan=False, description="ENU origin latitude (WGS84), deg")
 
 
 class MissionSpec(StrictModel):
@@ -194,6 +255,7 @@ class ScenarioFile(StrictModel):
     mission: MissionSpec
     obstacles: list[ObstacleSpec] = Field(default_factory=list)
     field: FieldSpec | None = None
+    geo: GeoSpec | None = None
     avoidance: AvoidanceOptions = AvoidanceOptions()
     sensor_noise: SensorNoise = SensorNoise()
     seed: int = Field(0, ge=0, le=2**63 - 1, description="seed of all randomness (sensor noise, faults)")
@@ -336,6 +398,7 @@ class Scenario:
     time_limit_s: float
     _mission: Mission
     overrides: tuple[str, ...] = ()
+    _plan: CoveragePlan | None = None
 
     # --- convenient views ---
     @property
@@ -374,6 +437,14 @@ class Scenario:
     def mission(self) -> Mission:
         return self._mission
 
+    def coverage_plan(self) -> CoveragePlan | None:
+        """The cell-decomposition plan of a concave field or one with holes, else None."""
+        return self._plan
+
+    def keep_out_polygons(self) -> list[Polygon]:
+        """The mission's keep-out zones (``mission.boustrophedon.holes_m``)."""
+        return list(self._mission.keep_out)
+
     def obstacle_footprints(self) -> list[tuple[Polygon, float]]:
         """``(footprint, height m)`` per obstacle, for :mod:`sprayavoid.metrics.safety`."""
         return [(obstacle_footprint(o), o.height_m) for o in self.spec.obstacles]
@@ -385,7 +456,7 @@ class Scenario:
         """Every resolved parameter, JSON-friendly (for ``summary.json``)."""
         m = self._mission
         spec = self.spec.model_dump(mode="json")
-        return {
+        out = {
             "name": self.name,
             "scenario_file": None if self.file is None else str(self.file),
             "overrides": list(self.overrides),
@@ -404,30 +475,57 @@ class Scenario:
             "sensor_noise": spec["sensor_noise"],
             "sim": spec["sim"],
         }
+        if spec.get("geo") is not None:
+            out["geo"] = spec["geo"]
+        return out
 
 
-def _build_mission(spec: MissionSpec, file: Path | None) -> tuple[Mission, FieldSpec | None]:
+def _start_point(b: BoustrophedonSpec, poly: Polygon) -> tuple[float, float]:
+    if isinstance(b.start_corner, str):
+        x0, y0, x1, y1 = poly.bounds
+        return {"sw": (x0, y0), "se": (x1, y0), "nw": (x0, y1), "ne": (x1, y1)}[b.start_corner]
+    return (float(b.start_corner[0]), float(b.start_corner[1]))
+
+
+def _build_mission(
+    spec: MissionSpec, file: Path | None, safe_distance_m: float
+) -> tuple[Mission, FieldSpec | None, CoveragePlan | None]:
     if spec.boustrophedon is not None:
         b = spec.boustrophedon
         poly = b.field_polygon()
+        ring = list(poly.exterior.coords)[:-1]
         try:
+            if b.needs_cells():
+                plan = plan_coverage(
+                    poly, b.path_gap_m, direction_deg=b.direction_deg, keep_out_buffer_m=safe_distance_m,
+                    edge_offset_m=b.edge_offset_m, start_xy=_start_point(b, poly), last_line=b.last_line,
+                    keep_out=b.keep_out(),
+                )
+                xy = plan.route_xy
+                z = float(b.altitude_m)
+                wp = [(xy[0, 0], xy[0, 1], 0.0)] + [(x, y, z) for x, y in xy]
+                mission = Mission(wp, spec.speed_mps, b.path_gap_m, spec.takeoff_hold_s, spray_legs=plan.spray,
+                                  keep_out=tuple(b.keep_out()))
+                return mission, FieldSpec(boundary_m=ring), plan
+            direction = b.direction_deg
+            if direction == "auto":
+                direction = best_direction(poly, b.path_gap_m, edge_offset_m=b.edge_offset_m, last_line=b.last_line)
             wp = boustrophedon_waypoints(
                 poly,
                 b.path_gap_m,
                 altitude_m=b.altitude_m,
                 start_corner=b.start_corner,
-                direction_deg=b.direction_deg,
+                direction_deg=direction,
                 last_line=b.last_line,
                 edge_offset_m=b.edge_offset_m,
             )
         except ValueError as exc:
             raise ConfigError(str(exc), file=file, field="mission.boustrophedon") from None
-        ring = list(poly.exterior.coords)[:-1]
-        return Mission(wp, spec.speed_mps, b.path_gap_m, spec.takeoff_hold_s), FieldSpec(boundary_m=ring)
+        return Mission(wp, spec.speed_mps, b.path_gap_m, spec.takeoff_hold_s), FieldSpec(boundary_m=ring), None
     assert spec.waypoints_m is not None
     swath = spec.swath_width_m if spec.swath_width_m is not None else DEFAULT_SWATH_WIDTH_M
     try:
-        return Mission(spec.waypoints_m, spec.speed_mps, swath, spec.takeoff_hold_s), None
+        return Mission(spec.waypoints_m, spec.speed_mps, swath, spec.takeoff_hold_s), None, None
     except ValueError as exc:  # the model validators catch these first; keep the message if not
         raise ConfigError(str(exc), file=file, field="mission.waypoints_m") from None
 
@@ -483,7 +581,8 @@ def scenario_from_dict(
         if not profile_path.is_file():
             raise ConfigError(f"avoidance profile file not found: {profile_path}", file=file_p, field="profile")
 
-    mission, route_field = _build_mission(spec.mission, file_p)
+    safe_distance = spec.avoidance.safe_distance_multiplier * vehicle.frame.arm_length_m
+    mission, route_field, plan = _build_mission(spec.mission, file_p, safe_distance)
 
     # cross-field checks
     arm = vehicle.frame.arm_length_m
@@ -511,6 +610,7 @@ def scenario_from_dict(
         time_limit_s=float(time_limit),
         overrides=tuple(overrides),
         _mission=mission,
+        _plan=plan,
     )
 
 

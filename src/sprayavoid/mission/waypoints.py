@@ -6,7 +6,9 @@ Conventions (shared with the guidance in :mod:`sprayavoid.control.guidance`):
 - Waypoint 0 → 1 is the vertical takeoff climb: waypoint 1 is directly above waypoint 0.
   After the climb the vehicle holds for ``takeoff_hold_s`` before the main flight.
 - Leg *k* (k = 1 … N−2) goes from waypoint *k* to waypoint *k+1*. It is flown at a fixed
-  heading with the sprayer on. A trajectory's ``leg`` column carries this *k*; 0 means the
+  heading with the sprayer on, unless ``spray_legs`` marks it as a connection (a transit between
+  the cells of a coverage route, flown with the sprayer off). ``spray_legs = None`` (the default)
+  sprays every leg. A trajectory's ``leg`` column carries this *k*; 0 means the
   takeoff (climb and hold).
 - The ideal length is the waypoint polyline's 3-D length, takeoff included (SPEC §9).
 
@@ -19,6 +21,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -91,6 +94,8 @@ class Mission:
     speed_mps: v_D, the mission speed along the legs, m/s
     path_gap_m: L_SP, the swath width (= the boustrophedon path gap), m
     takeoff_hold_s: hold after the takeoff climb before the main flight, s (paper: 5 s)
+    spray_legs: one flag per leg (N − 2 of them), True where the sprayer is on; None: all on
+    keep_out: keep-out zones (shapely polygons) inside the field: never part of the ideal region
 
     Raises
     ------
@@ -104,6 +109,8 @@ class Mission:
     speed_mps: float
     path_gap_m: float
     takeoff_hold_s: float = 5.0
+    spray_legs: tuple[bool, ...] | None = None
+    keep_out: tuple[Any, ...] = ()
     _legs: tuple[Leg, ...] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -127,6 +134,12 @@ class Mission:
             raise ValueError(f"path_gap_m must be > 0, got {self.path_gap_m}")
         if not (math.isfinite(self.takeoff_hold_s) and self.takeoff_hold_s >= 0.0):
             raise ValueError(f"takeoff_hold_s must be >= 0, got {self.takeoff_hold_s}")
+        if self.spray_legs is not None:
+            flags = tuple(bool(f) for f in self.spray_legs)
+            if len(flags) != wp.shape[0] - 2:
+                raise ValueError(f"spray_legs needs one flag per leg ({wp.shape[0] - 2}), got {len(flags)}")
+            object.__setattr__(self, "spray_legs", flags)
+        object.__setattr__(self, "keep_out", tuple(self.keep_out))
         wp.flags.writeable = False
         object.__setattr__(self, "waypoints", wp)
         object.__setattr__(self, "speed_mps", float(self.speed_mps))
@@ -164,6 +177,33 @@ class Mission:
             raise IndexError(f"leg index {index} outside 1..{len(self._legs)}")
         return self._legs[index - 1]
 
+    def sprays(self, index: int) -> bool:
+        """Whether the sprayer is on along leg ``index`` (1 … N−2); the takeoff (0) never sprays."""
+        return 1 <= index <= len(self._legs) and (self.spray_legs is None or self.spray_legs[index - 1])
+
+    def spray_mask(self, leg: np.ndarray) -> np.ndarray:
+        """:meth:`sprays` for an array of leg indices (a trajectory's ``leg`` column)."""
+        leg = np.asarray(leg, dtype=np.int64)
+        flags = np.concatenate(([False], np.ones(len(self._legs), dtype=bool) if self.spray_legs is None
+                                else np.asarray(self.spray_legs, dtype=bool), [False]))
+        return flags[np.clip(leg, 0, len(flags) - 1)]
+
+    @property
+    def spray_runs_xy(self) -> list[np.ndarray]:
+        """Horizontal polylines of the runs of consecutive spraying legs, each (n ≥ 2, 2), m."""
+        xy = self.waypoints[:, :2]
+        if self.spray_legs is None:
+            return [np.array(xy[1:])] if self._legs else []
+        runs: list[np.ndarray] = []
+        start = None
+        for k, on in enumerate((*self.spray_legs, False), start=1):
+            if on and start is None:
+                start = k
+            elif not on and start is not None:
+                runs.append(np.array(xy[start : k + 1]))
+                start = None
+        return runs
+
     @property
     def spray_path_xy(self) -> np.ndarray:
         """Horizontal polyline of the legs (waypoints 1 … N−1), (N−1, 2), m: the ideal spray path."""
@@ -182,10 +222,15 @@ class Mission:
 
     def to_dict(self) -> dict:
         """JSON-friendly description (for summaries)."""
-        return {
+        out = {
             "waypoints_m": self.waypoints.tolist(),
             "speed_mps": self.speed_mps,
             "path_gap_m": self.path_gap_m,
             "takeoff_hold_s": self.takeoff_hold_s,
             "ideal_length_m": self.ideal_length_m,
         }
+        if self.spray_legs is not None:
+            out["spray_legs"] = list(self.spray_legs)
+        if self.keep_out:
+            out["keep_out_m"] = [[list(p) for p in list(z.exterior.coords)[:-1]] for z in self.keep_out]
+        return out

@@ -113,6 +113,7 @@ class LoopSettings:
     wind_mps: tuple[float, float, float] = (0.0, 0.0, 0.0)
     drain_kg_per_m: float = 0.0  # tank drain while spraying, kg per metre flown (0: off)
     drain_kg_per_s: float = 0.0  # tank drain while spraying at a constant flow, kg/s (0: off)
+    spray_legs: tuple[bool, ...] | None = None  # sprayer on per leg (Mission.spray_legs); None: every leg
 
 
 @dataclass
@@ -259,7 +260,7 @@ def simulate(
             cmd_l = -vxr * math.sin(psi) + vyr * math.cos(psi)
         c2 = time.perf_counter()
         # --- 5. log and fly
-        spraying = phase in (PH_ALIGN, PH_TRACK)
+        spraying = phase in (PH_ALIGN, PH_TRACK) and (settings.spray_legs is None or settings.spray_legs[leg - 1])
         nt = radar_frame.nearest() if radar_frame is not None else None
         e = euler_scalar(nav[6], nav[7], nav[8], nav[9])
         gs = flight.gs

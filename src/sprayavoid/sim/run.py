@@ -17,6 +17,7 @@ from ..errors import ConfigError
 from ..metrics.summary import scenario_metrics
 from ..metrics.trajectory import Trajectory
 from ..mission.scenario import Scenario
+from ..mission.waypoints import Mission
 from ..sysid.profile import Profile, default_profile, load_profile
 from ..vehicle.params import Vehicle
 from ..vehicle.quat import euler_from_quat
@@ -103,22 +104,22 @@ def loop_settings(scenario: Scenario) -> LoopSettings:
         wind_mps=tuple(sim.wind_mps),
         drain_kg_per_m=drain_kg_per_m,
         drain_kg_per_s=drain_kg_per_s,
+        spray_legs=m.spray_legs,
     )
 
 
-def trajectory_of(result: RunResult) -> Trajectory:
-    """The metrics' view of the dense log (spraying on during the legs and their alignments)."""
+def trajectory_of(result: RunResult, mission: Mission | None = None) -> Trajectory:
+    """The metrics' view of the dense log (spraying on during the legs and their alignments,
+    on the legs the ``mission`` sprays)."""
     d = result.dense
     if len(d) == 0:
         raise ValueError("the run produced no samples")
     phase = d[:, 14]
-    return Trajectory(
-        t=d[:, 0],
-        pos=d[:, 1:4],
-        euler=euler_from_quat(d[:, 7:11]),
-        spraying=(phase == PH_ALIGN) | (phase == PH_TRACK),
-        leg=d[:, 15].astype(np.int64),
-    )
+    leg = d[:, 15].astype(np.int64)
+    spraying = (phase == PH_ALIGN) | (phase == PH_TRACK)
+    if mission is not None and mission.spray_legs is not None:
+        spraying &= mission.spray_mask(leg)
+    return Trajectory(t=d[:, 0], pos=d[:, 1:4], euler=euler_from_quat(d[:, 7:11]), spraying=spraying, leg=leg)
 
 
 def run_scenario(scenario: Scenario, progress=None) -> RunOutcome:
@@ -129,7 +130,7 @@ def run_scenario(scenario: Scenario, progress=None) -> RunOutcome:
     avoidance = AvoidanceConfig.from_vehicle(vehicle, scenario.avoidance, profile.velocity())
     settings = loop_settings(scenario)
     result = simulate(vehicle, world, avoidance, settings, noise=scenario.sensor_noise, progress=progress)
-    traj = trajectory_of(result)
+    traj = trajectory_of(result, scenario.mission())
     end = result.mission_time_s if math.isfinite(result.mission_time_s) else None
     # avoidances are counted from the machine's state per tick (the tick log)
     metrics = scenario_metrics(traj, scenario, states=result.ticks["state"], end_time_s=end)
