@@ -138,3 +138,83 @@ def generate(out: Path, count: int, seed: int, size: str, path_gap: float, speed
              ("written", str(out))],
             title=f"random {'cluster' if clusters else 'sparse'} fields {sx:g} x {sy:g} m",
         )
+
+
+def parse_direction(text: str) -> float | str:
+    """``auto`` or a number of degrees."""
+    if text.strip().lower() == "auto":
+        return "auto"
+    try:
+        v = float(text)
+    except ValueError:
+        raise ConfigError(f"{text!r}: give auto or a direction in degrees (-360 … 360)", field="--direction") from None
+    if not (math.isfinite(v) and -360.0 <= v <= 360.0):
+        raise ConfigError(f"{text!r}: allowed range -360 … 360 deg, or auto", field="--direction")
+    return v
+
+
+@fields_group.command("import")
+@click.argument("file", type=click.Path(dir_okay=False, path_type=Path))
+@click.option("--out", "out", type=click.Path(dir_okay=False, path_type=Path), required=True, help="scenario file to write")
+@click.option("--crs", default="EPSG:4326", show_default=True, help="CRS of the file's coordinates (e.g. EPSG:32632)")
+@click.option("--gap", "gap", type=float, default=3.0, show_default=True, help="line spacing and swath L_SP, m")
+@click.option("--altitude", "altitude", type=float, default=3.0, show_default=True, help="flight altitude, m")
+@click.option("--speed", "speed", type=float, default=3.5, show_default=True, help="mission speed v_D, m/s")
+@click.option("--direction", "direction", default="auto", show_default=True, help="line direction: auto or DEG (CCW from east)")
+@click.option("--edge-offset", "edge_offset", type=float, default=0.0, show_default=True,
+              help="headland: outermost lines' distance from the field edge, m")
+@click.option("--vehicle", "vehicle", default=None, help="vehicle file, as written into the scenario (default: shipped)")
+@click.option("--liquid", type=float, default=0.1, show_default=True, help="liquid level P_LQ in [0, 1]")
+@click.option("--start-corner", type=click.Choice(["sw", "se", "nw", "ne"]), default="sw", show_default=True)
+@click.option("--keep-out", "keep_out", multiple=True, type=click.Path(dir_okay=False, path_type=Path),
+              help="GIS file of keep-out polygons (repeatable)")
+@click.option("--obstacles", "obstacles", multiple=True, type=click.Path(dir_okay=False, path_type=Path),
+              help="GIS file of known obstacles: points (diameter_m) or polygons, with height_m (repeatable)")
+@click.option("--obstacle-diameter", "ob_diameter", type=float, default=0.5, show_default=True,
+              help="diameter of point obstacles without a diameter_m property, m")
+@click.option("--obstacle-height", "ob_height", type=float, default=6.0, show_default=True,
+              help="height of obstacles without a height_m property, m")
+@click.option("--part", type=int, default=None, help="which part of a MultiPolygon field to import (0, 1, ...)")
+@click.option("--name", default="", help="scenario name (default: the file name)")
+@click.option("--json", "as_json", is_flag=True, help="print a JSON object (file, origin, lines, cells)")
+@user_errors
+def import_(file: Path, out: Path, crs: str, gap: float, altitude: float, speed: float, direction: str, edge_offset: float,
+            vehicle: str | None, liquid: float, start_corner: str, keep_out: tuple[Path, ...], obstacles: tuple[Path, ...],
+            ob_diameter: float, ob_height: float, part: int | None, name: str, as_json: bool) -> None:
+    """Import a field from a GeoJSON, KML or WKT FILE (lon/lat, or a projected CRS with --crs) into a
+    scenario with a coverage route: local ENU metres around the field's centre, origin recorded in [geo]."""
+    import tomllib
+
+    from ..files import write_bytes_atomic
+    from ..mission.fields import to_toml
+    from ..mission.gis import import_field, scenario_table
+    from ..mission.scenario import scenario_from_dict
+
+    imported = import_field(file, crs=crs, keep_out_files=keep_out, obstacle_files=obstacles,
+                            obstacle_diameter_m=ob_diameter, obstacle_height_m=ob_height, part=part)
+    raw = scenario_table(imported, path_gap_m=gap, altitude_m=altitude, speed_mps=speed, direction=parse_direction(direction),
+                         liquid_level=liquid, edge_offset_m=edge_offset, vehicle=vehicle, name=name, start_corner=start_corner)
+    text = to_toml(raw, [f"Imported by sprayavoid fields import from {file.name} ({crs}).",
+                         "x east, y north in metres from the [geo] origin (WGS84, ground level)."])
+    option_of = {"mission.boustrophedon.path_gap_m": "--gap", "mission.boustrophedon.altitude_m": "--altitude",
+                 "mission.speed_mps": "--speed", "liquid_level": "--liquid",
+                 "mission.boustrophedon.edge_offset_m": "--edge-offset"}
+    try:
+        sc = scenario_from_dict(tomllib.loads(text), base_dir=out.resolve().parent, file=out)
+    except ConfigError as exc:
+        if exc.field in option_of:
+            raise ConfigError(exc.message.split("\n")[0], field=option_of[exc.field]) from None
+        raise ConfigError(exc.message.split("\n")[0], file=file, field=exc.field) from None
+    write_bytes_atomic(out, text)
+    plan = sc.coverage_plan()
+    m = sc.mission()
+    info = {"out": str(out), "origin_lon_deg": imported.frame.origin_lon_deg, "origin_lat_deg": imported.frame.origin_lat_deg,
+            "area_m2": round(float(imported.polygon().area), 2), "keep_out_zones": len(imported.holes_m),
+            "obstacles": len(imported.obstacles), "waypoints": m.n_waypoints,
+            "cells": len(plan.cells) if plan is not None else 1,
+            "direction_deg": plan.direction_deg if plan is not None else None}
+    if as_json:
+        print_json(info)
+    else:
+        print_table([(k, str(v)) for k, v in info.items() if k != "out"] + [("written", str(out))],
+                    title=f"field {file.name} imported")

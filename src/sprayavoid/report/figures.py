@@ -72,6 +72,30 @@ def top_view(
     ax.set_ylabel("y (m, north)")
 
 
+def draw_plan(ax: Axes, plan, keep_out: Sequence[BaseGeometry] = ()) -> None:
+    """A coverage plan (:class:`~sprayavoid.mission.coverage_plan.CoveragePlan`) under a top view:
+    the field outline, the keep-out zones (hatched) with their d_s buffer, the cells (tinted,
+    numbered), the spray lines and the non-spraying connections."""
+    cmap = matplotlib.colormaps["tab10"]
+    for i, cell in enumerate(plan.cells):
+        draw_geometry(ax, cell, facecolor=cmap(i % 10), edgecolor="none", alpha=0.12)
+        if not cell.is_empty:
+            p = cell.representative_point()
+            ax.text(p.x, p.y, str(i), fontsize=7, color=cmap(i % 10), ha="center", va="center", alpha=0.9)
+    draw_geometry(ax, plan.field, facecolor="none", edgecolor="k", linewidth=1.2)
+    for zone in keep_out:
+        draw_geometry(ax, zone, facecolor="0.85", edgecolor="0.3", hatch="///", linewidth=0.8)
+    for ring in plan.transit.interiors:
+        xy = np.asarray(ring.coords)
+        ax.plot(xy[:, 0], xy[:, 1], color="#fdae61", linestyle=":", linewidth=1.0)
+    for k, (p, q) in enumerate(plan.lines):
+        ax.plot([p[0], q[0]], [p[1], q[1]], color="0.35", linewidth=0.6, label="spray lines" if k == 0 else None)
+    for k, conn in enumerate(plan.connections()):
+        xy = np.asarray(conn.coords)
+        ax.plot(xy[:, 0], xy[:, 1], color="#7b3294", linestyle="--", linewidth=1.0,
+                label="connections (no spray)" if k == 0 else None)
+
+
 def mark_states(ax: Axes, t: np.ndarray, states: np.ndarray) -> None:
     """Vertical lines at each state change, labelled with the new state."""
     changes = np.nonzero(states[1:] != states[:-1])[0] + 1

@@ -12,7 +12,7 @@ import numpy as np
 from ..metrics.coverage import coverage
 from ..mission.scenario import Scenario
 from ..sim.outputs import read_table
-from .figures import save, sensor_time_series, top_view
+from .figures import draw_plan, save, sensor_time_series, top_view
 
 
 def run_figures(run_dir: Path, scenario: Scenario) -> dict[str, Path]:
@@ -22,12 +22,18 @@ def run_figures(run_dir: Path, scenario: Scenario) -> dict[str, Path]:
     mission = scenario.mission()
     xy = np.column_stack([traj["x"], traj["y"]])
     spraying = (traj["phase"] == 1) | (traj["phase"] == 2)
+    if mission.spray_legs is not None:  # a cell route: the connections do not spray
+        spraying &= mission.spray_mask(traj["leg"])
     cov = coverage(mission, xy, spraying)
-    fig, ax = plt.subplots(figsize=(10, 5))
+    plan = scenario.coverage_plan()
+    fig, ax = plt.subplots(figsize=(10, 5) if plan is None else (9, 8))
     top_view(
         ax, xy, [fp for fp, _ in scenario.obstacle_footprints()], scenario.safe_distance_m,
-        waypoints=np.asarray(mission.waypoints), ideal=cov.ideal, sprayed=cov.sprayed, uncovered=cov.uncovered,
+        waypoints=np.asarray(mission.waypoints) if plan is None else None, ideal=cov.ideal, sprayed=cov.sprayed,
+        uncovered=cov.uncovered,
     )
+    if plan is not None:
+        draw_plan(ax, plan, scenario.keep_out_polygons())
     ax.set_title(f"{scenario.name}: liquid {100 * scenario.liquid_level:.0f} %, coverage {cov.coverage_pct:.2f} % "
                  f"(uncovered in red)")
     ax.legend(fontsize=8, loc="best")
