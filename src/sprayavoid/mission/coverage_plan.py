@@ -27,8 +27,8 @@ The rules:
   cut by the line region into intervals, and every interval is a spray line.
 - ``direction_deg = "auto"`` tries the directions of the field's edges (exterior and holes) and
   every 5° and keeps the one giving the fewest spray lines (each line costs two turns), ties
-  broken by the shorter total route — Fields2Cover's "number of turns" swath-angle objective
-  evaluated by brute force.
+  broken by the larger share of the field within the lines' swath, then by the shorter route —
+  Fields2Cover's "number of turns" swath-angle objective evaluated by brute force.
 - Inside a cell the lines are flown in alternating directions; the turn from one line to the
   next is the straight segment between their ends when it lies in the line region (it sprays,
   like the paper's turns), otherwise the shortest path in the transit region (no spraying).
@@ -254,6 +254,23 @@ def _path_length(p: np.ndarray) -> float:
 
 
 # --- the planner -----------------------------------------------------------------------------
+def _blocked(holes: list[Polygon], distance_m: float) -> BaseGeometry:
+    """The zones grown by ``distance_m`` with polygonal round corners pushed out (chords, not
+    vertices, at the full distance), so every point outside keeps at least ``distance_m``."""
+    zones = shapely.union_all(holes)
+    grow = distance_m
+    blocked = zones
+    for _ in range(3):
+        blocked = shapely.union_all([h.buffer(grow, quad_segs=QUAD_SEGS) for h in holes])
+        if distance_m <= 0.0:
+            break
+        reach = float(zones.distance(blocked.boundary))
+        if reach >= distance_m * (1.0 - 1e-9):
+            break
+        grow *= (distance_m / reach) * (1.0 + 1e-9)
+    return blocked
+
+
 def keep_out_zones(field: Polygon, keep_out: Sequence[Polygon] = ()) -> list[Polygon]:
     """The keep-out zones of a field: its interior rings and the extra polygons ``keep_out``."""
     return [Polygon(r) for r in field.interiors] + [Polygon(k.exterior) for k in keep_out]
@@ -267,7 +284,7 @@ def plan_regions(
         raise ValueError("the field must be a valid polygon with positive area")
     outer = Polygon(field.exterior)
     holes = keep_out_zones(field, keep_out)
-    blocked = shapely.union_all([h.buffer(keep_out_buffer_m, quad_segs=QUAD_SEGS) for h in holes]) if holes else None
+    blocked = _blocked(holes, keep_out_buffer_m) if holes else None
     transit = outer if blocked is None else outer.difference(blocked)
     parts = _polys(transit)
     if not parts:
@@ -376,7 +393,8 @@ def count_lines(field: Polygon, path_gap_m: float, direction_deg: float, *, keep
 
 def best_direction(field: Polygon, path_gap_m: float, *, keep_out_buffer_m: float = 0.0, edge_offset_m: float = 0.0,
                    last_line: LastLine = "far_edge", keep_out: Sequence[Polygon] = ()) -> float:
-    """The line direction (deg, in [0, 180)) with the fewest spray lines; ties: the shortest route."""
+    """The line direction (deg, in [0, 180)) with the fewest spray lines; ties: the larger share of the
+    field within the lines' swath, then the shorter route."""
     _, line_region = plan_regions(field, keep_out_buffer_m, edge_offset_m, keep_out)
     scored = []
     for a in _direction_candidates(field, keep_out):
@@ -391,8 +409,8 @@ def best_direction(field: Polygon, path_gap_m: float, *, keep_out_buffer_m: floa
     for a in tied[:12]:  # a cap keeps pathological ties (a disc) cheap
         plan = plan_coverage(field, path_gap_m, direction_deg=a, keep_out_buffer_m=keep_out_buffer_m,
                              edge_offset_m=edge_offset_m, last_line=last_line, keep_out=keep_out)
-        lengths.append((round(plan.length_m, 6), a))
-    return min(lengths)[1]
+        lengths.append((-round(plan.line_coverage(), 6), round(plan.length_m, 6), a))
+    return min(lengths)[2]
 
 
 def plan_coverage(
