@@ -173,7 +173,8 @@ def test_imported_scenario_flies_a_cell_route(tmp_path: Path, sources) -> None:
     ("name", "content", "extra", "words"),
     [
         ("bowtie.geojson", {"type": "Polygon", "coordinates": [[[7.6, 47.5], [7.6004, 47.5003], [7.6004, 47.5],
-                                                                [7.6, 47.5003], [7.6, 47.5]]]}, [], ["not a valid polygon", "Self-intersection"]),
+                                                                [7.6, 47.5003], [7.6, 47.5]]]}, [],
+         ["not a valid polygon", "Self-intersection"]),
         ("empty.geojson", {"type": "FeatureCollection", "features": []}, [], ["no field polygon"]),
         ("utm_as_wgs.geojson", {"type": "Polygon", "coordinates": [[[500000, 5260000], [500040, 5260000],
                                                                     [500040, 5260030], [500000, 5260000]]]}, [],
