@@ -101,11 +101,11 @@ def test_edge_offset_keeps_lines_inside() -> None:
 
 
 def test_auto_direction_takes_the_long_axis() -> None:
-    # a 60 × 12 m strip rotated by 30°: lines along it need 5 lines, across it 21
+    # a 60 × 12 m strip rotated by 30°: lines along it need 4 lines, across it 20
     strip = shapely.affinity.rotate(shapely.box(0, 0, 60, 12), 30.0, origin=(0, 0))
     a = best_direction(strip, 3.0)
     assert math.isclose(a % 180.0, 30.0, abs_tol=1e-6)
-    assert count_lines(strip, 3.0, a) == 5
+    assert count_lines(strip, 3.0, a) == 4
     assert count_lines(strip, 3.0, a) <= min(count_lines(strip, 3.0, d) for d in (0.0, 45.0, 90.0, 120.0))
 
 

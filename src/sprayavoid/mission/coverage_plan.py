@@ -20,11 +20,12 @@ The rules:
   *transit region* is the field minus the buffered holes: every waypoint and every leg of the
   route lies in it.
 - The *line region* is the transit region shrunk away from the outer boundary by
-  ``edge_offset_m`` (the headland or edge offset: 0 puts the outermost lines on the field edge,
-  as the paper does; ``path_gap_m / 2`` keeps the swath inside the field).
-- Lines run along ``direction_deg`` (CCW from world x) at offsets ``0, g, 2g, …`` from the line
-  region's low side, plus a last line on its far edge (``last_line = "far_edge"``); each line is
-  cut by the line region into intervals, and every interval is a spray line.
+  ``edge_offset_m`` (a headland band left unsprayed, e.g. a turning lane or a drift margin).
+- Lines run along ``direction_deg`` (CCW from world x) at offsets ``g/2, 3g/2, …`` from the line
+  region's low side, plus a last line ``g/2`` from its far side (``last_line = "far_edge"``), so
+  the swath reaches the region's edge without spilling over it (unlike the paper's convex routes,
+  whose first line lies on the edge: on a real field's oblique edge such a line would shrink to a
+  point). Each line is cut by the line region into intervals, and every interval is a spray line.
 - ``direction_deg = "auto"`` tries the directions of the field's edges (exterior and holes) and
   every 5° and keeps the one giving the fewest spray lines (each line costs two turns), ties
   broken by the larger share of the field within the lines' swath, then by the shorter route —
@@ -40,7 +41,7 @@ The rules:
 >>> field = Polygon([(0, 0), (30, 0), (30, 30), (0, 30)], [[(10, 10), (20, 10), (20, 20), (10, 20)]])
 >>> plan = plan_coverage(field, 3.0, keep_out_buffer_m=1.0)
 >>> len(plan.lines), len(plan.cells), all(field.buffer(1e-9).covers(l) for l in plan.line_strings())
-(15, 4, True)
+(14, 4, True)
 """
 
 from __future__ import annotations
@@ -167,10 +168,16 @@ def _segments(geom: BaseGeometry) -> list[tuple[float, float]]:
 
 
 def _line_offsets(width: float, gap: float, last_line: LastLine) -> list[float]:
-    n = int(math.floor(width / gap + _MULTIPLE_TOL)) + 1
-    pos = [k * gap for k in range(n)]
-    if last_line == "far_edge" and width - (n - 1) * gap > _MULTIPLE_TOL * max(1.0, width):
-        pos.append(width)
+    """Line offsets from the low side: half a gap in, then every gap; ``far_edge`` adds one half a
+    gap from the far side when the width is not a whole number of gaps (a strip narrower than a gap
+    gets one line in its middle)."""
+    if width <= gap:
+        return [0.5 * width]
+    span = width - gap  # from the first line to the farthest a line may be
+    n = int(math.floor(span / gap + _MULTIPLE_TOL)) + 1
+    pos = [0.5 * gap + k * gap for k in range(n)]
+    if last_line == "far_edge" and span - (n - 1) * gap > _MULTIPLE_TOL * max(1.0, width):
+        pos.append(width - 0.5 * gap)
     return pos
 
 
@@ -310,7 +317,6 @@ def _slice(line_region: BaseGeometry, c: float, s: float, gap: float, last_line:
     uv = _to_uv(line_region, c, s)
     u_lo, v_lo, u_hi, v_hi = uv.bounds
     vs = [v_lo + off for off in _line_offsets(v_hi - v_lo, gap, last_line)]
-    vs[-1] = min(vs[-1], v_hi)
     probes = shapely.linestrings([[(u_lo - 1.0, v), (u_hi + 1.0, v)] for v in vs])
     cuts = shapely.intersection(uv, probes)
     return uv, vs, [_segments(g) for g in cuts]
