@@ -238,3 +238,9 @@ def test_read_features_roles_from_kml(tmp_path: Path, sources) -> None:
     assert [f.geometry.geom_type for f in feats] == ["Polygon", "Point"]
     assert feats[1].role == "obstacle" and feats[1].properties["diameter_m"] == 0.3
     assert len(feats[0].geometry.interiors) == 2
+
+
+def test_docs_worked_example_is_the_shipped_scenario() -> None:
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "fields.md").read_text()
+    block = doc.split("byte for byte):\n\n```toml\n")[1].split("```")[0]
+    assert block == (shipped_scenarios_dir() / "fields" / "u_meadow.toml").read_text()

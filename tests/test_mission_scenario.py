@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from shapely.geometry import LineString
 
 from sprayavoid.errors import ConfigError
 from sprayavoid.mission.scenario import (
@@ -505,3 +506,52 @@ def test_docs_describe_every_scenario_field() -> None:
         if not any(f.format(name) in text for f in forms)
     ]
     assert not missing, f"docs/scenarios.md does not describe: {missing}"
+
+
+HOLED = BOUS.replace(
+    "x_range_m = [-20.0, 20.0]\ny_range_m = [-12.0, 0.0]",
+    "x_range_m = [0.0, 30.0]\ny_range_m = [0.0, 20.0]\nholes_m = [[[10, 8], [14, 8], [14, 12], [10, 12]]]",
+)
+
+
+def test_holes_give_a_cell_route_that_keeps_d_s(tmp_path: Path) -> None:
+    sc = load_scenario(write(tmp_path, HOLED))
+    plan = sc.coverage_plan()
+    assert plan is not None
+    (zone,) = sc.keep_out_polygons()
+    m = sc.mission()
+    route = LineString(m.waypoints[1:, :2])
+    assert route.distance(zone) >= sc.safe_distance_m - 1e-6
+    assert m.spray_legs is not None and not all(m.spray_legs)
+    assert sc.resolved_dict()["mission"]["keep_out_m"]
+
+
+@pytest.mark.parametrize(
+    ("hole", "words"),
+    [
+        ("[[[40, 8], [44, 8], [44, 12]]]", ["holes_m[0]", "outside the field"]),
+        ("[[[10, 8], [14, 12], [14, 8], [10, 12]]]", ["holes_m[0]", "simple polygon"]),
+        ("[[[-1, -1], [31, -1], [31, 21], [-1, 21]]]", ["cover the whole field"]),
+    ],
+)
+def test_bad_holes_rejected(tmp_path: Path, hole: str, words: list[str]) -> None:
+    text = HOLED.replace("holes_m = [[[10, 8], [14, 8], [14, 12], [10, 12]]]", f"holes_m = {hole}")
+    err = error_of(write(tmp_path, text))
+    assert err.field is not None and err.field.startswith("mission.boustrophedon")
+    for w in words:
+        assert w in str(err), str(err)
+
+
+def test_hole_splitting_the_field_rejected(tmp_path: Path) -> None:
+    wall = "holes_m = [[[10, -1], [12, -1], [12, 21], [10, 21]]]"
+    text = HOLED.replace("holes_m = [[[10, 8], [14, 8], [14, 12], [10, 12]]]", wall)
+    err = error_of(write(tmp_path, text))
+    assert err.field == "mission.boustrophedon" and "split the field" in str(err)
+
+
+def test_auto_direction_on_a_convex_field_keeps_the_single_boustrophedon(tmp_path: Path) -> None:
+    text = BOUS.replace('start_corner = "nw"', 'start_corner = "nw"\ndirection_deg = "auto"')
+    sc = load_scenario(write(tmp_path, text))
+    assert sc.coverage_plan() is None and sc.mission().spray_legs is None
+    ys = set(np.round(sc.mission().waypoints[1:, 1], 9))
+    assert len(ys) == 5  # the 40 × 12 m field, lines along x: 12 / 3 + 1 lines

@@ -1,4 +1,4 @@
-"""``sprayavoid fields ...``: generate randomized field scenarios (docs/campaign.md)."""
+"""``sprayavoid fields ...``: generate randomized field scenarios (docs/campaign.md), import real ones (docs/fields.md)."""
 
 from __future__ import annotations
 
@@ -73,7 +73,7 @@ def build_options(values: dict[str, Any]) -> FieldOptions:
 
 @click.group("fields")
 def fields_group() -> None:
-    """Generate randomized field scenarios."""
+    """Generate randomized field scenarios, or import a real field from a GIS file."""
 
 
 @fields_group.command("generate")
