@@ -46,6 +46,7 @@ The rules:
 
 from __future__ import annotations
 
+import functools
 import heapq
 import math
 from collections.abc import Sequence
@@ -183,15 +184,21 @@ def _line_offsets(width: float, gap: float, last_line: LastLine) -> list[float]:
 
 # --- shortest paths in the transit region ----------------------------------------------------
 class _Visibility:
-    """Shortest paths inside a polygon with holes: a visibility graph over its vertices."""
+    """Shortest paths inside a polygon with holes: a visibility graph over its reflex vertices."""
 
     def __init__(self, region: Polygon):
         self.region = region
         self._test_geom = region.buffer(INSIDE_TOL_M, quad_segs=1, join_style="mitre")
         shapely.prepare(self._test_geom)
+        # shortest paths bend only at reflex vertices (interior angle > 180°), so only those are nodes
         pts = []
-        for ring in [region.exterior, *region.interiors]:
-            pts.extend(np.asarray(ring.coords)[:-1])
+        oriented = shapely.geometry.polygon.orient(region, 1.0)  # region on the left of every ring
+        for ring in [oriented.exterior, *oriented.interiors]:
+            xy = np.asarray(ring.coords)[:-1]
+            prev, nxt = np.roll(xy, 1, axis=0), np.roll(xy, -1, axis=0)
+            a, b = xy - prev, nxt - xy
+            cross = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+            pts.extend(xy[cross < 0.0])
         self.nodes = np.asarray(pts, dtype=float).reshape(-1, 2)
         n = len(self.nodes)
         self.adj: list[list[tuple[int, float]]] = [[] for _ in range(n)]
@@ -254,6 +261,12 @@ class _Visibility:
             k = int(prev[k])
         chain.append(a)
         return np.array(chain[::-1])
+
+
+@functools.lru_cache(maxsize=8)
+def _visibility_of(region_wkb: bytes) -> _Visibility:
+    """The visibility graph of a region, cached (``"auto"`` plans several directions in one region)."""
+    return _Visibility(shapely.from_wkb(region_wkb))
 
 
 def _path_length(p: np.ndarray) -> float:
@@ -411,12 +424,25 @@ def best_direction(field: Polygon, path_gap_m: float, *, keep_out_buffer_m: floa
     tied = [a for n, a in scored if n == n_best]
     if len(tied) == 1:
         return tied[0]
+    transit = plan_regions(field, keep_out_buffer_m, edge_offset_m, keep_out)[0]
+    covered = []
+    for a in tied:
+        c, s = _unit(a)
+        _, vs, intervals = _slice(line_region, c, s, path_gap_m, last_line)
+        lines = [LineString([(u0 * c - v * s, u0 * s + v * c), (u1 * c - v * s, u1 * s + v * c)])
+                 for v, iv in zip(vs, intervals, strict=True) for u0, u1 in iv]
+        sw = shapely.union_all([ls.buffer(0.5 * path_gap_m, cap_style="square") for ls in lines])
+        covered.append((round(float(sw.intersection(transit).area / transit.area), 6), a))
+    best = max(cv for cv, _ in covered)
+    tied = [a for cv, a in covered if cv == best]
+    if len(tied) == 1:
+        return tied[0]
     lengths = []
     for a in tied[:12]:  # a cap keeps pathological ties (a disc) cheap
         plan = plan_coverage(field, path_gap_m, direction_deg=a, keep_out_buffer_m=keep_out_buffer_m,
                              edge_offset_m=edge_offset_m, last_line=last_line, keep_out=keep_out)
-        lengths.append((-round(plan.line_coverage(), 6), round(plan.length_m, 6), a))
-    return min(lengths)[2]
+        lengths.append((round(plan.length_m, 6), a))
+    return min(lengths)[1]
 
 
 def plan_coverage(
@@ -476,7 +502,7 @@ def plan_coverage(
     if not by_cell:
         raise ValueError("no spray line fits in the field")
 
-    vis = _Visibility(transit)
+    vis = _visibility_of(shapely.to_wkb(transit))
     line_test = line_region.buffer(INSIDE_TOL_M, quad_segs=1, join_style="mitre")
     shapely.prepare(line_test)
 
