@@ -244,3 +244,37 @@ def test_docs_worked_example_is_the_shipped_scenario() -> None:
     doc = (Path(__file__).resolve().parents[1] / "docs" / "fields.md").read_text()
     block = doc.split("byte for byte):\n\n```toml\n")[1].split("```")[0]
     assert block == (shipped_scenarios_dir() / "fields" / "u_meadow.toml").read_text()
+
+
+def _utm_ring(ring):
+    to_utm = Transformer.from_crs("EPSG:4326", "EPSG:32632", always_xy=True)
+    x, y = to_utm.transform([p[0] for p in ring], [p[1] for p in ring])
+    return [[float(a), float(b)] for a, b in zip(x, y, strict=True)]
+
+
+def test_geojson_crs_member_and_mixed_crs_files(tmp_path: Path) -> None:
+    outer, holes = lonlat(OUTER), [lonlat(h)[::-1] for h in HOLES]
+    wgs = import_field(write_geojson(tmp_path / "wgs.geojson", outer, holes))
+    # a projected file that names its CRS (the 2008 GeoJSON `crs` member) needs no --crs
+    named = tmp_path / "named.geojson"
+    obj = {"type": "FeatureCollection", "crs": {"type": "name", "properties": {"name": "urn:ogc:def:crs:EPSG::32632"}},
+           "features": [{"type": "Feature", "properties": {},
+                         "geometry": {"type": "Polygon", "coordinates": [_utm_ring(outer), *[_utm_ring(h) for h in holes]]}}]}
+    named.write_text(json.dumps(obj))
+    got = import_field(named)
+    assert np.max(np.abs(np.asarray(got.outer_m) - np.asarray(wgs.outer_m))) <= 0.1
+    res = CliRunner().invoke(cli, ["fields", "import", str(named), "--out", str(tmp_path / "o.toml"), "--crs", "EPSG:4326"])
+    assert res.exit_code == 2 and "disagrees with the file's own CRS" in res.output
+    # a WGS84 field with its keep-out zones in a projected file of their own
+    bare = import_field(write_geojson(tmp_path / "bare.geojson", outer, []))
+    assert bare.holes_m == []
+    zones = tmp_path / "zones.geojson"
+    zones.write_text(json.dumps({"type": "FeatureCollection",
+                                 "crs": {"type": "name", "properties": {"name": "EPSG:32632"}},
+                                 "features": [{"type": "Feature", "properties": {},
+                                               "geometry": {"type": "Polygon", "coordinates": [_utm_ring(h)]}}
+                                              for h in holes]}))
+    mixed = import_field(tmp_path / "bare.geojson", keep_out_files=[zones])
+    assert len(mixed.holes_m) == 2
+    for a, b in zip(mixed.holes_m, wgs.holes_m, strict=True):
+        assert np.max(np.abs(np.asarray(a) - np.asarray(b))) <= 0.1

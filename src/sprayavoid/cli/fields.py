@@ -156,7 +156,8 @@ def parse_direction(text: str) -> float | str:
 @fields_group.command("import")
 @click.argument("file", type=click.Path(dir_okay=False, path_type=Path))
 @click.option("--out", "out", type=click.Path(dir_okay=False, path_type=Path), required=True, help="scenario file to write")
-@click.option("--crs", default="EPSG:4326", show_default=True, help="CRS of the file's coordinates (e.g. EPSG:32632)")
+@click.option("--crs", default=None,
+              help="CRS of the file's coordinates, e.g. EPSG:32632 (default: the file's own, else EPSG:4326)")
 @click.option("--gap", "gap", type=float, default=3.0, show_default=True, help="line spacing and swath L_SP, m")
 @click.option("--altitude", "altitude", type=float, default=3.0, show_default=True, help="flight altitude, m")
 @click.option("--speed", "speed", type=float, default=3.5, show_default=True, help="mission speed v_D, m/s")
@@ -178,7 +179,7 @@ def parse_direction(text: str) -> float | str:
 @click.option("--name", default="", help="scenario name (default: the file name)")
 @click.option("--json", "as_json", is_flag=True, help="print a JSON object (file, origin, lines, cells)")
 @user_errors
-def import_(file: Path, out: Path, crs: str, gap: float, altitude: float, speed: float, direction: str, edge_offset: float,
+def import_(file: Path, out: Path, crs: str | None, gap: float, altitude: float, speed: float, direction: str, edge_offset: float,
             vehicle: str | None, liquid: float, start_corner: str, keep_out: tuple[Path, ...], obstacles: tuple[Path, ...],
             ob_diameter: float, ob_height: float, part: int | None, name: str, as_json: bool) -> None:
     """Import a field from a GeoJSON, KML or WKT FILE (lon/lat, or a projected CRS with --crs) into a
@@ -194,7 +195,7 @@ def import_(file: Path, out: Path, crs: str, gap: float, altitude: float, speed:
                             obstacle_diameter_m=ob_diameter, obstacle_height_m=ob_height, part=part)
     raw = scenario_table(imported, path_gap_m=gap, altitude_m=altitude, speed_mps=speed, direction=parse_direction(direction),
                          liquid_level=liquid, edge_offset_m=edge_offset, vehicle=vehicle, name=name, start_corner=start_corner)
-    text = to_toml(raw, [f"Imported by sprayavoid fields import from {file.name} ({crs}).",
+    text = to_toml(raw, [f"Imported by sprayavoid fields import from {file.name} ({imported.frame.source_crs}).",
                          "x east, y north in metres from the [geo] origin (WGS84, ground level)."])
     option_of = {"mission.boustrophedon.path_gap_m": "--gap", "mission.boustrophedon.altitude_m": "--altitude",
                  "mission.speed_mps": "--speed", "liquid_level": "--liquid",

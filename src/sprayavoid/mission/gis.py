@@ -2,7 +2,8 @@
 
 A field comes from a farm-management or GIS tool as a Polygon (or a one-part MultiPolygon)
 whose interior rings are keep-out zones, in WGS84 longitude/latitude or in a projected CRS
-(``crs``, e.g. ``EPSG:32632``). It is projected with pyproj to a local east-north-up frame:
+(``crs``, e.g. ``EPSG:32632``, or a GeoJSON file's own ``crs`` member; KML is always WGS84).
+It is projected with pyproj to a local east-north-up frame:
 
 - the source coordinates go to WGS84 longitude/latitude (EPSG:4326), then to geocentric
   Cartesian and to the topocentric (ENU) frame at the origin — the centre of the field's
@@ -180,6 +181,44 @@ def _wkt_features(text: str, path: Path) -> list[Feature]:
     return out
 
 
+def file_crs(path: str | Path) -> str | None:
+    """The CRS a file names itself: a GeoJSON ``crs`` member (the 2008 format), WGS84 for KML
+    (its coordinates always are), else None."""
+    p = Path(path)
+    fmt = FORMATS.get(p.suffix.lower())
+    if fmt == "kml":
+        return WGS84
+    if fmt != "geojson":
+        return None
+    try:
+        obj = json.loads(p.read_text(encoding="utf-8"))
+    except (OSError, json.JSONDecodeError):
+        return None  # read_features reports it
+    name = ((obj.get("crs") or {}).get("properties") or {}).get("name") if isinstance(obj, dict) else None
+    return str(name) if name else None
+
+
+def _same_crs(a: str, b: str) -> bool:
+    from pyproj import CRS
+    from pyproj.exceptions import CRSError
+
+    try:
+        return CRS.from_user_input(a) == CRS.from_user_input(b)
+    except CRSError:
+        return False
+
+
+def resolve_crs(path: str | Path, crs: str | None) -> str:
+    """The CRS of a file's coordinates: ``crs`` if given (it must agree with what the file says),
+    else the file's own, else WGS84."""
+    own = file_crs(path)
+    if crs is None:
+        return own or WGS84
+    if own is not None and not _same_crs(crs, own):
+        raise ConfigError(f"--crs {crs} disagrees with the file's own CRS {own}", file=path, field="--crs")
+    return crs
+
+
 def read_features(path: str | Path) -> list[Feature]:
     """The geometries of a GeoJSON (``.geojson``, ``.json``), KML (``.kml``) or WKT (``.wkt``,
     ``.txt``) file, in the file's own coordinates."""
@@ -351,7 +390,7 @@ def _pick_field(features: list[Feature], path: Path, part: int | None) -> tuple[
 def import_field(
     path: str | Path,
     *,
-    crs: str = WGS84,
+    crs: str | None = None,
     keep_out_files: Sequence[str | Path] = (),
     obstacle_files: Sequence[str | Path] = (),
     obstacle_diameter_m: float = 0.5,
@@ -359,26 +398,37 @@ def import_field(
     part: int | None = None,
     simplify_m: float = DEFAULT_SIMPLIFY_M,
 ) -> ImportedField:
-    """Read a field (and optional keep-out and obstacle files, in the same CRS) into local metres."""
+    """Read a field (and optional keep-out and obstacle files) into local metres.
+
+    ``crs`` is the CRS of the coordinates (default: what the file says — a GeoJSON ``crs``
+    member; KML is always WGS84 — else WGS84); the other files are in that CRS too unless they
+    name their own. The origin is the centre of the field's longitude/latitude bounding box.
+    """
     p = Path(path)
+    field_crs = resolve_crs(p, crs)
     field_f, keep, obst = _pick_field(read_features(p), p, part)
-    sources: list[tuple[Feature, Path]] = [(k, p) for k in keep] + [(o, p) for o in obst]
+    sources: list[tuple[Feature, Path, str]] = [(k, p, field_crs) for k in keep] + [(o, p, field_crs) for o in obst]
     for kf in keep_out_files:
         kp = Path(kf)
         for f in read_features(kp):
             if f.geometry.geom_type not in ("Polygon", "MultiPolygon"):
                 raise ConfigError(f"{f.label}: a keep-out zone must be a Polygon, got {f.geometry.geom_type}", file=kp)
-            sources.append((Feature(f.geometry, {**f.properties, "role": "keep_out"}, f.label), kp))
+            sources.append((Feature(f.geometry, {**f.properties, "role": "keep_out"}, f.label), kp,
+                            file_crs(kp) or field_crs))
     for of in obstacle_files:
         op = Path(of)
         for f in read_features(op):
-            sources.append((Feature(f.geometry, {**f.properties, "role": "obstacle"}, f.label), op))
+            sources.append((Feature(f.geometry, {**f.properties, "role": "obstacle"}, f.label), op,
+                            file_crs(op) or field_crs))
     _check_valid(field_f.geometry, f"the field ({field_f.label})", p)
-    lon0, lat0, lon1, lat1 = _lonlat_bounds([field_f] + [f for f, _ in sources], crs, p)
-    frame = LocalFrame(crs, 0.5 * (lon0 + lon1), 0.5 * (lat0 + lat1))
+    lon0, lat0, lon1, lat1 = _lonlat_bounds([field_f], field_crs, p)
+    for f, src, src_crs in sources:
+        _lonlat_bounds([f], src_crs, src)
+    frame = LocalFrame(field_crs, 0.5 * (lon0 + lon1), 0.5 * (lat0 + lat1))
 
-    def local(geom: BaseGeometry) -> BaseGeometry:
-        return shapely.transform(geom, frame.to_local)
+    def local(geom: BaseGeometry, src_crs: str = field_crs) -> BaseGeometry:
+        fr = frame if src_crs == field_crs else LocalFrame(src_crs, frame.origin_lon_deg, frame.origin_lat_deg)
+        return shapely.transform(geom, fr.to_local)
 
     poly = local(field_f.geometry)
     if simplify_m > 0.0:
@@ -399,8 +449,8 @@ def import_field(
     holes = [_ring(np.asarray(r.coords), ccw=False) for r in poly.interiors]
     obstacles: list[dict[str, Any]] = []
     outer_poly = Polygon(outer)
-    for f, src in sources:
-        g = local(f.geometry)
+    for f, src, src_crs in sources:
+        g = local(f.geometry, src_crs)
         if f.role == "keep_out":
             for part_g in (g.geoms if isinstance(g, MultiPolygon) else [g]):
                 _check_valid(part_g, f"keep-out zone {f.label}", src)
