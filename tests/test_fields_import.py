@@ -278,3 +278,14 @@ def test_geojson_crs_member_and_mixed_crs_files(tmp_path: Path) -> None:
     assert len(mixed.holes_m) == 2
     for a, b in zip(mixed.holes_m, wgs.holes_m, strict=True):
         assert np.max(np.abs(np.asarray(a) - np.asarray(b))) <= 0.1
+
+
+def test_docs_worked_example_import_output(tmp_path: Path) -> None:
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "fields.md").read_text()
+    command = "$ sprayavoid fields import scenarios/fields/gis/u_meadow.geojson --out u_meadow.toml --gap 4 --speed 4\n"
+    block = doc.split(command)[1]
+    shown = [ln for ln in block.split("```")[0].splitlines() if not ln.strip().startswith("written")]
+    src = shipped_scenarios_dir() / "fields" / "gis" / "u_meadow.geojson"
+    res = run_import([str(src), "--out", str(tmp_path / "u_meadow.toml"), "--gap", "4", "--speed", "4"])
+    printed = [ln for ln in res.output.splitlines() if not ln.strip().startswith("written")]
+    assert printed == shown
