@@ -12,8 +12,8 @@ import argparse
 import json
 import time
 
+from sprayavoid.app.run import run_scenario
 from sprayavoid.mission.scenario import load_scenario, shipped_scenario_path
-from sprayavoid.sim.run import run_scenario
 
 
 def main() -> None:

@@ -19,7 +19,8 @@ from sprayavoid.metrics.safety import clearance, pack_footprints, rotation_matri
 from sprayavoid.metrics.summary import compute_metrics
 from sprayavoid.metrics.trajectory import Trajectory
 from sprayavoid.mission.waypoints import Mission
-from sprayavoid.sim.contact import (
+from sprayavoid.sysid.profile import default_profile
+from sprayavoid.vehicle.body import (
     BODY_SAMPLE_M,
     PART_NAMES,
     body_clearance_kernel,
@@ -28,7 +29,6 @@ from sprayavoid.sim.contact import (
     body_model,
     build_body,
 )
-from sprayavoid.sysid.profile import default_profile
 from sprayavoid.vehicle.params import load_vehicle
 from sprayavoid.world.kernels import pack
 from sprayavoid.world.obstacles import Box, Cylinder

@@ -164,7 +164,7 @@ def test_markdown_shows_ours_beside_the_paper(repro):
 def test_saved_tables_hold_what_the_figures_need(repro):
     rec = json.loads((repro / "runs" / "segment1" / "level_010" / "record.json").read_text())
     assert rec["files"] == {"trajectory": "trajectory.parquet", "ticks": "ticks.parquet"}
-    from sprayavoid.sim.outputs import read_table
+    from sprayavoid.io.tables import read_table
 
     tr = read_table(repro / "runs" / "segment1" / "level_010" / "trajectory.parquet")
     assert set(runner.TRAJECTORY_COLUMNS) <= set(tr)
@@ -181,14 +181,14 @@ def test_saved_tables_hold_what_the_figures_need(repro):
 def test_figures_are_drawn_from_saved_results_only(repro, tmp_path, monkeypatch):
     import shutil
 
+    import sprayavoid.app.run
     import sprayavoid.sim.loop
-    import sprayavoid.sim.run
     from sprayavoid.report.paper_figures import segment_figures
 
     def no_sim(*a, **k):
         raise AssertionError("a figure function simulated")
 
-    monkeypatch.setattr(sprayavoid.sim.run, "run_scenario", no_sim)
+    monkeypatch.setattr(sprayavoid.app.run, "run_scenario", no_sim)
     monkeypatch.setattr(sprayavoid.sim.loop, "simulate", no_sim)
     monkeypatch.setattr(runner, "run_scenario", no_sim)
     copy = tmp_path / "copy"

@@ -9,10 +9,10 @@ import pytest
 import shapely
 from matplotlib.figure import Figure
 
+from sprayavoid.app.run import run_scenario, write_outcome
 from sprayavoid.metrics.coverage import coverage, ideal_region
 from sprayavoid.mission.scenario import load_scenario, shipped_scenario_path
 from sprayavoid.report.figures import draw_plan
-from sprayavoid.sim.run import run_scenario, write_outcome
 
 FIELDS = ["fields/l_paddock", "fields/u_meadow", "fields/wedge_orchard"]
 

@@ -8,8 +8,8 @@ import json
 
 import pytest
 
+from sprayavoid.app.run import run_scenario
 from sprayavoid.mission.scenario import load_scenario
-from sprayavoid.sim.run import run_scenario
 
 SEG1 = "scenarios/paper/segment1.toml"
 SEG3 = "scenarios/paper/segment3_gap3.toml"

@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from sprayavoid.sensors.config import LaserConfig
 from sprayavoid.sensors.laser import Lasers, laser_mounts
+from sprayavoid.vehicle.sensor_specs import LaserConfig
 from sprayavoid.world.obstacles import Box
 from sprayavoid.world.world import World
 

@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from sprayavoid.sensors.config import RadarConfig
 from sprayavoid.sensors.radar import Radar, fov_grid
+from sprayavoid.vehicle.sensor_specs import RadarConfig
 from sprayavoid.world.obstacles import Box, Cylinder
 from sprayavoid.world.specs import BoxSpec, CylinderSpec
 from sprayavoid.world.world import World

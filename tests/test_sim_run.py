@@ -8,9 +8,9 @@ import math
 import numpy as np
 import pytest
 
+from sprayavoid.app.run import run_scenario
 from sprayavoid.mission.scenario import load_scenario, shipped_scenario_path
 from sprayavoid.sim.loop import TICK_COLUMNS
-from sprayavoid.sim.run import run_scenario
 
 DEMO = shipped_scenario_path("demo")
 
@@ -133,7 +133,7 @@ def test_obstacle_free_paper_mission_full_coverage():
 
 
 def test_dense_log_decimation_loses_no_metric_accuracy(monkeypatch):
-    import sprayavoid.sim.run as run_mod
+    import sprayavoid.app.run as run_mod
 
     sc = load_scenario(DEMO)
     coarse = run_scenario(sc).summary

@@ -9,7 +9,7 @@
 True
 
 Everything here is a thin layer over the packages below (:mod:`sprayavoid.mission.scenario`,
-:mod:`sprayavoid.sim.run`, :mod:`sprayavoid.sysid`, :mod:`sprayavoid.experiments.sweep`);
+:mod:`sprayavoid.app.run`, :mod:`sprayavoid.sysid`, :mod:`sprayavoid.experiments.sweep`);
 errors in a user's input are :class:`~sprayavoid.errors.ConfigError` naming the file and field.
 ``docs/api.md`` has a worked example.
 """
@@ -33,8 +33,8 @@ if TYPE_CHECKING:
     import pyarrow as pa
     from matplotlib.figure import Figure
 
+    from .app.run import RunOutcome
     from .mission.scenario import Scenario
-    from .sim.run import RunOutcome
     from .sysid.profile import Profile
     from .vehicle.params import Vehicle
 
@@ -117,14 +117,14 @@ class Result:
 
     @cached_property
     def ticks(self) -> pa.Table:
-        from .sim.outputs import table_from_columns
+        from .io.tables import table_from_columns
 
         return table_from_columns(self.outcome.result.ticks)
 
     @cached_property
     def trajectory(self) -> pa.Table:
-        from .sim.outputs import table_from_columns
-        from .sim.run import dense_columns
+        from .app.run import dense_columns
+        from .io.tables import table_from_columns
 
         return table_from_columns(dense_columns(self.outcome.result))
 
@@ -146,7 +146,7 @@ class Result:
     def save(self, out_dir: str | Path, csv: bool = False, figures: bool = True) -> dict[str, Path]:
         """Write the run like ``sprayavoid run --out``: ``summary.json``, ``log.parquet``,
         ``trajectory.parquet`` (``csv``: also ``log.csv``) and the figures; returns the paths."""
-        from .sim.run import write_outcome
+        from .app.run import write_outcome
 
         return write_outcome(self.outcome, Path(out_dir), csv=csv, figures=figures)
 
@@ -155,8 +155,8 @@ def run(scenario: Scenario | str | Path, progress: Callable[[float, float, str],
     """Fly a scenario (a loaded one, or a file / shipped name to load) in closed loop and compute
     its metrics; nothing is written (:meth:`Result.save` writes). ``progress(t, t_max, state)`` is
     called once per 10 Hz tick."""
+    from .app.run import run_scenario
     from .mission.scenario import Scenario as ScenarioType
-    from .sim.run import run_scenario
 
     sc = scenario if isinstance(scenario, ScenarioType) else load_scenario(scenario)
     return Result(sc, run_scenario(sc, progress=progress))

@@ -23,10 +23,11 @@ from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Literal
 
+from .machine_state import Memory, Observation
+
 if TYPE_CHECKING:
     from ..messages import RadarTarget
     from .config import AvoidanceConfig
-    from .machine import Memory, Observation
 
 CommandKind = Literal["mission", "forward", "right", "left", "previous", "hover"]
 Guard = Callable[["Memory", "Observation", "AvoidanceConfig"], bool]
@@ -519,8 +520,6 @@ def switch_side(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> Memory:
 
 def end_avoidance(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> Memory:
     """Back on the reference path: reset timers, touched flags and the avoided obstacle."""
-    from .machine import Memory
-
     return Memory(
         state=mem.state, state_time_s=mem.state_time_s, last_t_s=mem.last_t_s, last_data_t_s=mem.last_data_t_s, hover=mem.hover
     )

@@ -186,7 +186,7 @@ def import_(file: Path, out: Path, crs: str | None, gap: float, altitude: float,
     scenario with a coverage route: local ENU metres around the field's centre, origin recorded in [geo]."""
     import tomllib
 
-    from ..files import write_bytes_atomic
+    from ..io.files import write_bytes_atomic
     from ..mission.fields import to_toml
     from ..mission.gis import import_field, scenario_table
     from ..mission.scenario import scenario_from_dict

@@ -8,8 +8,8 @@ from pathlib import Path
 
 import click
 
+from ..app.run import run_scenario, write_outcome
 from ..mission.scenario import load_scenario, shipped_scenario_path
-from ..sim.run import run_scenario, write_outcome
 from .common import print_table, user_errors
 
 

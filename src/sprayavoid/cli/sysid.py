@@ -11,7 +11,7 @@ import click
 
 from ..avoidance.velocity import PAPER_LEVELS, PAPER_V_A_MPS
 from ..errors import ConfigError
-from ..files import write_bytes_atomic
+from ..io.files import write_bytes_atomic
 from ..sysid.identify import (
     DEFAULT_D_DR_M,
     DEFAULT_LEVELS,

@@ -21,10 +21,7 @@ import math
 import numpy as np
 from numba import njit
 
-from ..vehicle.params import Vehicle
-from ..vehicle.rotors import mix
-from ..vehicle.tank import effective_tilt_limit_rad, mass_properties
-from .gains import (
+from ..vehicle.gains import (
     G_ALT_KP,
     G_ATT_KP,
     G_CLIMB_MAX,
@@ -39,6 +36,9 @@ from .gains import (
     G_VZ_KI,
     G_VZ_KP,
 )
+from ..vehicle.params import Vehicle
+from ..vehicle.rotors import mix
+from ..vehicle.tank import effective_tilt_limit_rad, mass_properties
 
 # controller model layout (what the vehicle knows about itself)
 C_MASS, C_JX, C_JY, C_JZ, C_G, C_TILT, C_UMAX, C_TAN_TILT, C_YAW_ACC = 0, 1, 2, 3, 4, 5, 6, 7, 8

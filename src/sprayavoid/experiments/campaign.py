@@ -36,9 +36,9 @@ from typing import Any
 
 import numpy as np
 
+from ..io.tables import write_json
 from ..mission.fields import FieldOptions, write_fields
 from ..mission.scenario import load_scenario, shipped_scenario_path
-from ..sim.outputs import write_json
 from .runner import RunSpec, run_all
 
 DEFAULT_OUT = Path("out/campaign")

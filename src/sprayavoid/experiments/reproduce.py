@@ -19,8 +19,8 @@ from types import ModuleType
 from typing import Any
 
 from .. import __version__
-from ..files import atomic_write
-from ..sim.outputs import write_json
+from ..io.files import atomic_write
+from ..io.tables import write_json
 from . import segment1, segment2, segment3, segment4
 from .runner import RunSpec, run_all
 

@@ -30,11 +30,11 @@ import numpy as np
 import shapely
 
 from .. import __version__
+from ..app.run import RunOutcome, dense_columns, run_scenario
+from ..io.tables import write_json, write_table
 from ..metrics.coverage import coverage
 from ..metrics.summary import SUMMARY_KEYS
 from ..mission.scenario import load_scenario, shipped_scenario_path
-from ..sim.outputs import write_json, write_table
-from ..sim.run import RunOutcome, dense_columns, run_scenario
 from .states import avoidance_timeline, state_sequence
 
 #: Rate of the saved (decimated) trajectory, Hz.

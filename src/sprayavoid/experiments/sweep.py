@@ -44,9 +44,9 @@ from pydantic import Field, field_validator, model_validator
 
 from ..config import StrictModel, load_model
 from ..errors import ConfigError
+from ..io.tables import write_json, write_table
 from ..metrics.summary import SUMMARY_KEYS
 from ..mission.scenario import load_scenario, shipped_scenario_path
-from ..sim.outputs import write_json, write_table
 from .runner import RunSpec, run_all
 
 MAX_RUNS = 100_000

@@ -12,7 +12,7 @@ r (1 − cos(π/n)), 0.03 mm for a 0.75 m cylinder as a 128-gon.
   the centre to the arm tips at l_DA, at ±α and 180° ± α from body x in the rotor plane,
   turned by the attitude — meets an obstacle prism. That includes every arm tip inside an
   obstacle (SPEC §9) and also a thin pole passing between the tips. Given the whole vehicle
-  body (``body=``, :func:`sprayavoid.sim.contact.body_model`: arms, rotor discs, tank, landing
+  body (``body=``, :func:`sprayavoid.vehicle.body.body_model`: arms, rotor discs, tank, landing
   gear, spray boom; issue 15), a touch of any part counts too, in 3-D: a part above an
   obstacle's top does not touch it. ``collisions`` counts contact episodes (maximal runs of
   consecutive samples in contact), ``collisions_by_part`` those of each part.
@@ -35,7 +35,7 @@ import numpy as np
 import shapely
 from shapely.geometry import Polygon
 
-from ..sim.contact import (
+from ..vehicle.body import (
     PART_ARM,
     PART_NAMES,
     BodyModel,
@@ -66,7 +66,7 @@ class SafetyResult:
     safe_distance_shortfall_m: ``max(0, d_s − min_clearance_m)``, m
     safe_distance_violation_s: total time with clearance < d_s, s
     collisions_by_part: contact episodes of each body part (every name of
-        :data:`~sprayavoid.sim.contact.PART_NAMES`, 0 for a part the body does not have)
+        :data:`~sprayavoid.vehicle.body.PART_NAMES`, 0 for a part the body does not have)
     first_collision_part: the part touching at the start of the first contact (the first in
         part order if several do), None if none
     first_collision_obstacle: index of the obstacle it touches (the lowest if several), −1 if none
@@ -296,7 +296,7 @@ def safety_metrics(
 ) -> SafetyResult:
     """Clearance, collisions and safe-distance shortfall of a sampled flight.
 
-    ``body`` (e.g. :func:`sprayavoid.sim.contact.body_model`) is the vehicle's whole body for
+    ``body`` (e.g. :func:`sprayavoid.vehicle.body.body_model`) is the vehicle's whole body for
     contact and body clearance; without it the body is the arms (l_DA, α) alone. The arms are
     always tested exactly as well, so a body never counts fewer collisions than its arms.
     """

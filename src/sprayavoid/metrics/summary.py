@@ -46,7 +46,7 @@ from collections.abc import Iterable, Sequence
 from typing import TYPE_CHECKING, Any
 
 from ..mission.waypoints import Mission
-from ..sim.contact import BodyModel, body_model
+from ..vehicle.body import BodyModel, body_model
 from .coverage import DEFAULT_TOLERANCE_M, coverage
 from .flight import flight_metrics
 from .safety import ObstacleGeometry, avoidance_events, safety_metrics
@@ -125,7 +125,7 @@ def compute_metrics(
     end_time_s: completion time of the last leg, s; later samples are ignored (default: all)
     coverage_tolerance_m: decimation tolerance of the coverage computation, m
     body: the vehicle's whole body for contact and body clearance
-        (:func:`sprayavoid.sim.contact.body_model`); ``None`` → the arms alone
+        (:func:`sprayavoid.vehicle.body.body_model`); ``None`` → the arms alone
     obstacle_names: name of each obstacle ("" for none), for the obstacle keys
     """
     if end_time_s is not None:

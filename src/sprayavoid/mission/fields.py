@@ -44,7 +44,7 @@ from pydantic import Field, field_validator, model_validator
 from shapely.geometry import Point
 
 from ..config import StrictModel, validate
-from ..files import write_bytes_atomic
+from ..io.files import write_bytes_atomic
 from ..world.specs import BoxSpec, CylinderSpec
 from .boustrophedon import boustrophedon_waypoints, rectangle
 from .scenario import obstacle_footprint, scenario_from_dict

@@ -35,8 +35,8 @@ import numpy as np  # noqa: E402
 import shapely  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 
-from ..files import atomic_write  # noqa: E402
-from ..sim.outputs import read_table  # noqa: E402
+from ..io.files import atomic_write  # noqa: E402
+from ..io.tables import read_table  # noqa: E402
 from .figures import draw_geometry, sensor_time_series  # noqa: E402
 
 SIDE_COLOURS = {"right": "#d7301f", "left": "#2b8cbe", "none": "0.5"}

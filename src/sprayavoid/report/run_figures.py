@@ -10,9 +10,9 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
+from ..io.tables import read_table
 from ..metrics.coverage import coverage
 from ..mission.scenario import Scenario
-from ..sim.outputs import read_table
 from .figures import draw_plan, save, sensor_time_series, top_view
 
 

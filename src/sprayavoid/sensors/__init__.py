@@ -1,7 +1,7 @@
 """Sensors: millimetre-wave radar S0 and single-point lasers S1–S4 (SPEC §4).
 
 The classes are imported lazily so that reading a vehicle file (which uses
-:mod:`sprayavoid.sensors.config`) does not load numba.
+:mod:`sprayavoid.vehicle.sensor_specs`) does not load numba.
 """
 
 from __future__ import annotations
@@ -9,9 +9,9 @@ from __future__ import annotations
 from ..lazy import lazy_exports
 
 _LAZY = {
-    "LaserConfig": ".config",
-    "RadarConfig": ".config",
-    "SensorsConfig": ".config",
+    "LaserConfig": "..vehicle.sensor_specs",
+    "RadarConfig": "..vehicle.sensor_specs",
+    "SensorsConfig": "..vehicle.sensor_specs",
     "SensorNoise": ".noise",
     "SensorFaults": ".faults",
     "Lasers": ".laser",

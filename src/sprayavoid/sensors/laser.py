@@ -25,8 +25,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..messages import LaserFrame
+from ..vehicle.sensor_specs import LaserConfig
 from ..world.world import World
-from .config import LaserConfig
 from .faults import SensorFaults
 from .kernels import laser_kernel
 from .noise import SensorNoise

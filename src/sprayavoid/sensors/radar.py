@@ -30,8 +30,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..messages import RadarFrame, RadarTarget
+from ..vehicle.sensor_specs import RadarConfig
 from ..world.world import World
-from .config import RadarConfig
 from .faults import SensorFaults
 from .kernels import radar_kernel
 from .noise import SensorNoise

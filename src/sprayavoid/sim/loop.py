@@ -68,10 +68,10 @@ from ..messages import LaserFrame, Perception, RadarFrame
 from ..mission.join import PLAN_MARGIN_M, free_leg_start, plan_join, point_free, segment_clear
 from ..sensors.laser import Lasers
 from ..sensors.radar import Radar
+from ..vehicle.body import body_contact, body_model
 from ..vehicle.params import Vehicle
 from ..vehicle.quat import euler_scalar, quat_to_matrix
 from ..world.world import World
-from .contact import body_contact, body_model
 from .core import RC_ATTITUDE, RC_DONE, RC_GROUND, RC_NAN
 from .flight import Flight
 

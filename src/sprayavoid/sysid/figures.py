@@ -16,7 +16,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from ..avoidance.velocity import PAPER_LEVELS, PAPER_V_A_MPS
-from ..files import write_bytes_atomic
+from ..io.files import write_bytes_atomic
 from .profile import Profile, double_exponential, read_profile
 
 

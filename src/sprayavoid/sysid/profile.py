@@ -38,7 +38,7 @@ from pydantic import ConfigDict, Field, PrivateAttr, field_validator, model_vali
 from ..avoidance.velocity import TabulatedVelocity
 from ..config import StrictModel, read_toml, validate
 from ..errors import ConfigError, StaleProfileError
-from ..files import write_bytes_atomic
+from ..io.files import write_bytes_atomic
 from ..vehicle.params import Vehicle
 from .drift import DriftSettings
 
@@ -54,7 +54,7 @@ def double_exponential(P: Any, a: float, b: float, c: float, d: float) -> Any:
 
 _LOOP_MODULES = (
     ("sim", "core.py"), ("sim", "flight.py"), ("control", "cascade.py"), ("control", "guidance.py"),
-    ("control", "gains.py"), ("vehicle", "dynamics.py"), ("vehicle", "rotors.py"), ("vehicle", "tank.py"),
+    ("vehicle", "gains.py"), ("vehicle", "dynamics.py"), ("vehicle", "rotors.py"), ("vehicle", "tank.py"),
     ("sysid", "drift.py"),
 )
 

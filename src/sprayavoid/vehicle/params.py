@@ -15,9 +15,9 @@ from pathlib import Path
 from pydantic import Field, model_validator
 
 from ..config import StrictModel, load_model
-from ..control.gains import ControlGains
 from ..errors import ConfigError
-from ..sensors.config import SensorsConfig
+from .gains import ControlGains
+from .sensor_specs import SensorsConfig
 
 
 class Frame(StrictModel):

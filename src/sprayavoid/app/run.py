@@ -14,16 +14,16 @@ import numpy as np
 from ..avoidance.config import AvoidanceConfig
 from ..control.guidance import PH_ALIGN, PH_TRACK
 from ..errors import ConfigError
+from ..io.tables import write_json, write_table
 from ..metrics.summary import scenario_metrics
 from ..metrics.trajectory import Trajectory
 from ..mission.scenario import Scenario
 from ..mission.waypoints import Mission
+from ..sim.loop import LoopSettings, RunResult, simulate
 from ..sysid.profile import Profile, default_profile, load_profile
 from ..vehicle.params import Vehicle
 from ..vehicle.quat import euler_from_quat
 from ..world.world import World
-from .loop import LoopSettings, RunResult, simulate
-from .outputs import write_json, write_table
 
 #: dense-log decimation: one row every this many 1 kHz steps (5 → 200 Hz; the metrics change by
 #: well under a millimetre / a hundredth of a percent, see tests/test_sim_run.py)
@@ -163,7 +163,7 @@ def flown_over_report(result: RunResult, world: World, scenario: Scenario, vehic
     lowest point over it (None when the vehicle never passed over it), m."""
     from shapely import contains_xy
 
-    from .loop import body_bottom_m
+    from ..sim.loop import body_bottom_m
 
     bottom = body_bottom_m(vehicle)
     reach = vehicle.frame.arm_length_m + (vehicle.body.rotor_radius_m or 0.0)

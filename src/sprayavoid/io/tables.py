@@ -15,7 +15,7 @@ import pyarrow as pa
 import pyarrow.csv as pacsv
 import pyarrow.parquet as pq
 
-from ..files import atomic_write
+from .files import atomic_write
 
 __all__ = ["atomic_write", "read_table", "table_from_columns", "write_json", "write_table"]
 
