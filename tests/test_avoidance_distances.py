@@ -15,12 +15,11 @@ from sprayavoid.avoidance.distances import (
     safe_distance,
     slowdown_distance,
     slowdown_distance_for,
-    tilt_limit,
     trigger_time,
 )
 from sprayavoid.errors import ConfigError
 from sprayavoid.vehicle.params import default_vehicle
-from sprayavoid.vehicle.tank import effective_tilt_limit_rad, tilt_limit_rad
+from sprayavoid.vehicle.tank import effective_tilt_limit_rad, tilt_limit, tilt_limit_rad
 
 V = default_vehicle()
 A45 = math.radians(45.0)

@@ -12,7 +12,6 @@ from typing import Any
 import numpy as np
 
 from ..avoidance.config import AvoidanceConfig
-from ..control.guidance import PH_ALIGN, PH_TRACK
 from ..errors import ConfigError
 from ..io.tables import write_json, write_table
 from ..metrics.summary import scenario_metrics
@@ -108,7 +107,7 @@ def loop_settings(scenario: Scenario) -> LoopSettings:
     )
 
 
-def trajectory_of(result: RunResult, mission: Mission | None = None) -> Trajectory:
+def trajectory_of(result: RunResult, mission: Mission) -> Trajectory:
     """The metrics' view of the dense log (spraying on during the legs and their alignments,
     on the legs the ``mission`` sprays)."""
     d = result.dense
@@ -116,10 +115,9 @@ def trajectory_of(result: RunResult, mission: Mission | None = None) -> Trajecto
         raise ValueError("the run produced no samples")
     phase = d[:, 14]
     leg = d[:, 15].astype(np.int64)
-    spraying = (phase == PH_ALIGN) | (phase == PH_TRACK)
-    if mission is not None and mission.spray_legs is not None:
-        spraying &= mission.spray_mask(leg)
-    return Trajectory(t=d[:, 0], pos=d[:, 1:4], euler=euler_from_quat(d[:, 7:11]), spraying=spraying, leg=leg)
+    return Trajectory(
+        t=d[:, 0], pos=d[:, 1:4], euler=euler_from_quat(d[:, 7:11]), spraying=mission.spraying(phase, leg), leg=leg
+    )
 
 
 def run_scenario(scenario: Scenario, progress=None) -> RunOutcome:

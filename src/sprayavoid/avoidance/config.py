@@ -13,13 +13,13 @@ from dataclasses import dataclass
 from typing import Literal
 
 from ..errors import ConfigError
+from ..vehicle.tank import tilt_limit
 from .distances import (
     check_drift,
     first_safe_distance,
     max_drift,
     safe_distance,
     slowdown_distance,
-    tilt_limit,
 )
 from .options import AvoidanceOptions
 from .velocity import PAPER_REFERENCE, AvoidanceVelocity

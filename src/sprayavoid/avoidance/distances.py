@@ -32,29 +32,6 @@ def safe_distance(arm_length_m: float, multiplier: float = 2.0) -> float:
     return multiplier * arm_length_m
 
 
-def tilt_limit(dry_mass_kg: float, total_mass_kg: float, max_total_thrust_n: float, gravity_mps2: float = 9.8) -> float:
-    """θ_max(P_LQ) = (M_D / M) · acos( sqrt(M g / u_Tmax) ) (Eq 18, with the square root), rad.
-
-    Eq 19 as printed drops the square root (SPEC §3 erratum). This is the float-only twin of
-    :func:`sprayavoid.vehicle.tank.tilt_limit_rad`, with no hard cap.
-
-    Parameters
-    ----------
-    dry_mass_kg: M_D, kg
-    total_mass_kg: M = M_D + M_LQmax P_LQ, kg
-    max_total_thrust_n: u_Tmax = 4 u_max, N
-    gravity_mps2: g, m/s²
-
-    Raises
-    ------
-    ValueError: if M g ≥ u_Tmax (the vehicle cannot hover).
-    """
-    ratio = total_mass_kg * gravity_mps2 / max_total_thrust_n
-    if not 0.0 <= ratio < 1.0:
-        raise ValueError(f"cannot hover: M g / u_Tmax = {ratio:.3f} must be < 1")
-    return (dry_mass_kg / total_mass_kg) * math.acos(math.sqrt(ratio))
-
-
 def slowdown_distance(speed_mps: float, tilt_limit_rad: float, gravity_mps2: float = 9.8) -> float:
     """Slowdown distance d_SD = v_D² / (2 g tan θ_max) (Eq 17), m.
 

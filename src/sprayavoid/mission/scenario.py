@@ -31,6 +31,7 @@ from ..config import StrictModel, read_toml, validate
 from ..errors import ConfigError
 from ..sensors.noise import SensorNoise
 from ..vehicle.params import Vehicle, default_vehicle_path, load_vehicle
+from ..world.obstacles import Obstacle
 from ..world.specs import BoxSpec, CylinderSpec, FieldSpec, ObstacleSpec, PolygonSpec
 from .boustrophedon import boustrophedon_waypoints, rectangle
 from .coverage_plan import CoveragePlan, best_direction, plan_coverage
@@ -44,8 +45,6 @@ Point3 = tuple[Finite, Finite, Finite]
 DEFAULT_SWATH_WIDTH_M = 3.0
 #: Lower bound of the default time limit, s.
 MIN_DEFAULT_TIME_LIMIT_S = 900.0
-#: Segments used for a cylinder footprint in the takeoff check and safety metrics.
-CYLINDER_SEGMENTS = 128
 
 
 # --- file model ---------------------------------------------------------------------------
@@ -265,17 +264,9 @@ class ScenarioFile(StrictModel):
 
 # --- footprints (independent of the world model; same geometry) --------------------------
 def obstacle_footprint(spec: CylinderSpec | BoxSpec | PolygonSpec) -> Polygon:
-    """Footprint polygon of an obstacle spec (cylinders as an inscribed 128-gon)."""
-    if isinstance(spec, CylinderSpec):
-        return Point(spec.center_m).buffer(0.5 * spec.diameter_m, quad_segs=CYLINDER_SEGMENTS // 4)
-    if isinstance(spec, BoxSpec):
-        cx, cy = spec.center_m
-        a = math.radians(spec.yaw_deg)
-        c, s = math.cos(a), math.sin(a)
-        hl, hw = 0.5 * spec.length_m, 0.5 * spec.width_m
-        corners = [(-hl, -hw), (hl, -hw), (hl, hw), (-hl, hw)]
-        return Polygon([(cx + c * px - s * py, cy + s * px + c * py) for px, py in corners])
-    return Polygon(spec.vertices_m).normalize()
+    """Footprint polygon of an obstacle spec: the world obstacle's own
+    (:attr:`sprayavoid.world.obstacles.Obstacle.footprint`; cylinders as an inscribed 128-gon)."""
+    return Obstacle.from_spec(spec).footprint
 
 
 def _describe(spec: CylinderSpec | BoxSpec | PolygonSpec) -> str:

@@ -181,6 +181,15 @@ class Mission:
         """Whether the sprayer is on along leg ``index`` (1 … N−2); the takeoff (0) never sprays."""
         return 1 <= index <= len(self._legs) and (self.spray_legs is None or self.spray_legs[index - 1])
 
+    def spraying(self, phase: np.ndarray, leg: np.ndarray) -> np.ndarray:
+        """The sprayer rule of a flight log: on in the alignment and track phases of a leg this
+        mission sprays (:meth:`sprays`), off in the takeoff, the climb and after the last leg.
+        ``phase`` and ``leg`` are the guidance's columns (:mod:`sprayavoid.control.guidance`)."""
+        from ..control.guidance import PH_ALIGN, PH_TRACK
+
+        phase = np.asarray(phase)
+        return ((phase == PH_ALIGN) | (phase == PH_TRACK)) & self.spray_mask(leg)
+
     def spray_mask(self, leg: np.ndarray) -> np.ndarray:
         """:meth:`sprays` for an array of leg indices (a trajectory's ``leg`` column)."""
         leg = np.asarray(leg, dtype=np.int64)

@@ -22,9 +22,7 @@ def top_view_figure(scenario: Scenario, trajectory: Mapping[str, np.ndarray]):
     (columns ``x``, ``y``, ``phase``). Returns the matplotlib figure."""
     mission = scenario.mission()
     xy = np.column_stack([trajectory["x"], trajectory["y"]])
-    spraying = (np.asarray(trajectory["phase"]) == 1) | (np.asarray(trajectory["phase"]) == 2)
-    if mission.spray_legs is not None:  # a cell route: the connections do not spray
-        spraying &= mission.spray_mask(np.asarray(trajectory["leg"]))
+    spraying = mission.spraying(trajectory["phase"], trajectory["leg"])
     cov = coverage(mission, xy, spraying)
     plan = scenario.coverage_plan()
     fig, ax = plt.subplots(figsize=(10, 5) if plan is None else (9, 8))

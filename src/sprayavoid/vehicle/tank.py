@@ -74,6 +74,29 @@ def mass_properties(vehicle: Vehicle, level: float) -> MassProperties:
     return MassProperties(P, m, m_l, cm_l, cm_s, (i_x, i_y, i_z))
 
 
+def tilt_limit(dry_mass_kg: float, total_mass_kg: float, max_total_thrust_n: float, gravity_mps2: float = 9.8) -> float:
+    """θ_max(P_LQ) = (M_D / M) · acos( sqrt(M g / u_Tmax) ) (Eq 18, with the square root), rad.
+
+    Eq 19 as printed drops the square root (SPEC §3 erratum). No hard cap here (see
+    :func:`effective_tilt_limit_rad`); :func:`tilt_limit_rad` is this for a vehicle file.
+
+    Parameters
+    ----------
+    dry_mass_kg: M_D, kg
+    total_mass_kg: M = M_D + M_LQmax P_LQ, kg
+    max_total_thrust_n: u_Tmax = 4 u_max, N
+    gravity_mps2: g, m/s²
+
+    Raises
+    ------
+    ValueError: if M g ≥ u_Tmax (the vehicle cannot hover), or the ratio is not a number.
+    """
+    ratio = total_mass_kg * gravity_mps2 / max_total_thrust_n
+    if not 0.0 <= ratio < 1.0:
+        raise ValueError(f"cannot hover: M g / u_Tmax = {ratio:.3f} must be < 1")
+    return (dry_mass_kg / total_mass_kg) * math.acos(math.sqrt(ratio))
+
+
 def tilt_limit_rad(vehicle: Vehicle, level: float) -> float:
     """θ_max(P_LQ) = (M_D / M) · acos( sqrt(M g / u_Tmax) ) (Eq 18 with the square root), rad.
 
@@ -86,14 +109,14 @@ def tilt_limit_rad(vehicle: Vehicle, level: float) -> float:
     """
     P = check_level(level)
     m = vehicle.frame.mass_kg + vehicle.tank.capacity_kg * P
-    ratio = m * vehicle.gravity_mps2 / vehicle.max_total_thrust_n
-    if ratio >= 1.0:
+    try:
+        return tilt_limit(vehicle.frame.mass_kg, m, vehicle.max_total_thrust_n, vehicle.gravity_mps2)
+    except ValueError:
         raise ConfigError(
             f"cannot hover at liquid level {P:g}: weight {m * vehicle.gravity_mps2:.1f} N >= "
             f"max total thrust {vehicle.max_total_thrust_n:.1f} N",
             field="rotors.max_thrust_n",
-        )
-    return (vehicle.frame.mass_kg / m) * math.acos(math.sqrt(ratio))
+        ) from None
 
 
 def effective_tilt_limit_rad(vehicle: Vehicle, level: float) -> float:
