@@ -17,13 +17,9 @@ import math
 import numpy as np
 from numba import njit
 
+# phases and the modes chosen by the outer loop (re-exported: guidance.PH_* is their usual name)
+from .phases import MODE_GUIDE, MODE_VELOCITY, PH_ALIGN, PH_DONE, PH_TAKEOFF, PH_TRACK, PHASE_NAMES  # noqa: E402, F401
 from .shield import SH_NONE, shield_velocity
-
-# phases
-PH_TAKEOFF, PH_ALIGN, PH_TRACK, PH_DONE = 0, 1, 2, 3
-PHASE_NAMES = ("takeoff", "align", "track", "done")
-# modes chosen by the outer loop
-MODE_GUIDE, MODE_VELOCITY = 0, 1
 
 # guidance parameters
 GP_SPEED = 0  # v_D, m/s

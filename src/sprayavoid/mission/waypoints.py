@@ -25,6 +25,18 @@ from typing import Any
 
 import numpy as np
 
+from ..control.phases import PH_ALIGN, PH_TRACK
+
+#: guidance phases in which the sprayer is on (a leg's alignment and its track)
+SPRAY_PHASES = (PH_ALIGN, PH_TRACK)
+
+
+def sprayer_on(phase: int, leg: int, spray_legs: tuple[bool, ...] | None) -> bool:
+    """The sprayer rule: on in the alignment and track phases of a leg that sprays (every leg, or
+    those flagged in ``spray_legs``, one flag per leg 1 … N−2); off in the takeoff, the climb and
+    after the last leg. :meth:`Mission.spraying` applies it to a whole log."""
+    return phase in SPRAY_PHASES and leg >= 1 and (spray_legs is None or spray_legs[leg - 1])
+
 #: Waypoint 1 must be within this horizontal distance of waypoint 0 (vertical takeoff), m.
 TAKEOFF_XY_TOLERANCE_M = 1e-6
 #: A leg after the takeoff must move at least this far horizontally (it has a heading), m.
@@ -182,13 +194,10 @@ class Mission:
         return 1 <= index <= len(self._legs) and (self.spray_legs is None or self.spray_legs[index - 1])
 
     def spraying(self, phase: np.ndarray, leg: np.ndarray) -> np.ndarray:
-        """The sprayer rule of a flight log: on in the alignment and track phases of a leg this
-        mission sprays (:meth:`sprays`), off in the takeoff, the climb and after the last leg.
-        ``phase`` and ``leg`` are the guidance's columns (:mod:`sprayavoid.control.guidance`)."""
-        from ..control.guidance import PH_ALIGN, PH_TRACK
-
+        """The sprayer rule over a flight log: :func:`sprayer_on` for arrays of the guidance's
+        ``phase`` and ``leg`` columns."""
         phase = np.asarray(phase)
-        return ((phase == PH_ALIGN) | (phase == PH_TRACK)) & self.spray_mask(leg)
+        return ((phase == SPRAY_PHASES[0]) | (phase == SPRAY_PHASES[1])) & self.spray_mask(leg)
 
     def spray_mask(self, leg: np.ndarray) -> np.ndarray:
         """:meth:`sprays` for an array of leg indices (a trajectory's ``leg`` column)."""

@@ -66,6 +66,7 @@ from ..control.guidance import (
 from ..control.shield import rows_within
 from ..messages import LaserFrame, Perception, RadarFrame
 from ..mission.join import PLAN_MARGIN_M, free_leg_start, plan_join, point_free, segment_clear
+from ..mission.waypoints import sprayer_on
 from ..sensors.laser import Lasers
 from ..sensors.radar import Radar
 from ..vehicle.body import body_contact, body_model
@@ -261,7 +262,7 @@ def simulate(
             cmd_l = -vxr * math.sin(psi) + vyr * math.cos(psi)
         c2 = time.perf_counter()
         # --- 5. log and fly
-        spraying = phase in (PH_ALIGN, PH_TRACK) and (settings.spray_legs is None or settings.spray_legs[leg - 1])
+        spraying = sprayer_on(phase, leg, settings.spray_legs)
         nt = radar_frame.nearest() if radar_frame is not None else None
         e = euler_scalar(nav[6], nav[7], nav[8], nav[9])
         gs = flight.gs
