@@ -174,6 +174,12 @@ class MissionSpec(StrictModel):
     swath_width_m: float | None = Field(
         None, gt=0.0, le=100.0, description="L_SP of an explicit-waypoint mission, m (default 3 m)"
     )
+    patch: Literal["off", "end"] = Field(
+        "end", description="re-spray the missed pieces after the last line (\"end\") or not (\"off\"); docs/patch.md"
+    )
+    patch_min_area_m2: float = Field(
+        0.5, ge=0.0, le=1e6, description="uncovered pieces smaller than this are not patched, m²"
+    )
 
     @field_validator("waypoints_m")
     @classmethod
@@ -244,6 +250,21 @@ class SimOptions(StrictModel):
         return self.application_rate_l_per_ha * swath_width_m * ground_speed_mps / 10_000.0
 
 
+class SprayerSpec(StrictModel):
+    """``[sprayer]``: when the pump runs (:mod:`sprayavoid.sim.sprayer`).
+
+    ``rule = "speed"`` is a real sprayer controller (ArduPilot's ``AC_Sprayer``): on a spray leg the
+    pump runs only while the ground speed is at least ``min_speed_mps``, switching on after
+    ``on_delay_s`` above it and off after ``off_delay_s`` below it. ``rule = "legs"`` is the
+    paper's assumption: the pump runs along the spray legs and their alignments, at any speed.
+    """
+
+    rule: Literal["speed", "legs"] = Field("speed", description="\"speed\" (a real sprayer) or \"legs\" (the paper)")
+    min_speed_mps: float = Field(1.0, ge=0.0, le=30.0, description="pump off below this ground speed, m/s (SPRAY_SPEED_MIN)")
+    on_delay_s: float = Field(0.1, ge=0.0, le=60.0, description="above the minimum speed this long before the pump starts, s")
+    off_delay_s: float = Field(1.0, ge=0.0, le=60.0, description="below the minimum speed this long before the pump stops, s")
+
+
 class ScenarioFile(StrictModel):
     """A scenario file (top level)."""
 
@@ -258,6 +279,7 @@ class ScenarioFile(StrictModel):
     geo: GeoSpec | None = None
     avoidance: AvoidanceOptions = AvoidanceOptions()
     sensor_noise: SensorNoise = SensorNoise()
+    sprayer: SprayerSpec = SprayerSpec()
     seed: int = Field(0, ge=0, le=2**63 - 1, description="seed of all randomness (sensor noise, faults)")
     time_limit_s: float | None = Field(None, gt=0.0, le=1e6, description="simulated-time limit, s")
     sim: SimOptions = SimOptions()
@@ -430,6 +452,10 @@ class Scenario:
         return self.spec.sim
 
     @property
+    def sprayer(self) -> SprayerSpec:
+        return self.spec.sprayer
+
+    @property
     def safe_distance_m(self) -> float:
         """d_s = x l_DA (Eq 16), m."""
         return self.spec.avoidance.safe_distance_multiplier * self.vehicle.frame.arm_length_m
@@ -474,6 +500,7 @@ class Scenario:
             "avoidance": spec["avoidance"],
             "sensor_noise": spec["sensor_noise"],
             "sim": spec["sim"],
+            "sprayer": spec["sprayer"],
         }
         if spec.get("geo") is not None:
             out["geo"] = spec["geo"]

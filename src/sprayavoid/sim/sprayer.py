@@ -1,0 +1,78 @@
+"""The sprayer's pump: on or off, sample by sample, like a real sprayer controller.
+
+Rule ``"speed"`` follows ArduPilot's ``AC_Sprayer::update`` (libraries/AC_Sprayer): while the
+mission asks for spray (a spray leg, its alignment, or a patch pass), the pump starts once the
+ground speed has stayed at or above ``min_speed_mps`` (``SPRAY_SPEED_MIN``, 100 cm/s by default)
+for longer than ``on_delay_s`` (``AC_SPRAYER_DEFAULT_TURN_ON_DELAY``, 100 ms), and stops once it
+has stayed below it for longer than ``off_delay_s`` (``AC_SPRAYER_DEFAULT_SHUT_OFF_DELAY``,
+1000 ms). Leaving a spray leg stops the pump at once (the mission's command). So a slow
+avoidance sidestep or a stop at a corner sprays nothing once the off delay has run out, and the
+first few decimetres after a standing start are dry.
+
+Rule ``"legs"`` is the paper's assumption (SPEC §9): the pump follows the command alone.
+
+>>> import numpy as np
+>>> s = Sprayer("speed", min_speed_mps=1.0, on_delay_s=0.1, off_delay_s=1.0)
+>>> t = np.arange(0.0, 3.0, 0.05)
+>>> speed = np.where(t < 1.0, 2.0, 0.2)        # 2 m/s, then 0.2 m/s from t = 1 s
+>>> on = s.update(t, speed, np.ones_like(t, dtype=bool))
+>>> round(float(t[on.argmax()]), 3), round(float(t[len(on) - 1 - on[::-1].argmax()]), 3)  # first, last on
+(0.15, 2.0)
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+class Sprayer:
+    """Stateful pump model; feed it the samples of a flight in time order, in any chunks."""
+
+    def __init__(self, rule: str = "speed", min_speed_mps: float = 1.0, on_delay_s: float = 0.1, off_delay_s: float = 1.0):
+        if rule not in ("speed", "legs"):
+            raise ValueError(f"sprayer rule must be 'speed' or 'legs', got {rule!r}")
+        self.rule = rule
+        self.min_speed_mps = float(min_speed_mps)
+        self.on_delay_s = float(on_delay_s)
+        self.off_delay_s = float(off_delay_s)
+        self.on = False
+        self._over_since: float | None = None  # first sample at or above the minimum speed (pump off)
+        self._under_since: float | None = None  # first sample below the minimum speed (pump on)
+
+    @classmethod
+    def from_spec(cls, spec) -> Sprayer:
+        """From a scenario's ``[sprayer]`` table (:class:`~sprayavoid.mission.scenario.SprayerSpec`)."""
+        return cls(spec.rule, spec.min_speed_mps, spec.on_delay_s, spec.off_delay_s)
+
+    def update(self, t: np.ndarray, ground_speed_mps: np.ndarray, command: np.ndarray) -> np.ndarray:
+        """Pump state (bool per sample) for samples at times ``t`` with ground speeds and the
+        mission's spray command."""
+        command = np.asarray(command, dtype=bool)
+        if self.rule == "legs":
+            self.on = bool(command[-1]) if len(command) else self.on
+            return command.copy()
+        t = np.asarray(t, dtype=float)
+        fast = np.asarray(ground_speed_mps, dtype=float) >= self.min_speed_mps
+        out = np.zeros(len(t), dtype=bool)
+        on, over, under = self.on, self._over_since, self._under_since
+        for i in range(len(t)):
+            if not command[i]:
+                on, over, under = False, None, None
+                continue
+            if fast[i]:
+                under = None
+                if not on:
+                    if over is None:
+                        over = t[i]
+                    elif t[i] - over > self.on_delay_s + 1e-9:
+                        on, over = True, None
+            else:
+                over = None
+                if on:
+                    if under is None:
+                        under = t[i]
+                    elif t[i] - under > self.off_delay_s + 1e-9:
+                        on, under = False, None
+            out[i] = on
+        self.on, self._over_since, self._under_since = on, over, under
+        return out
