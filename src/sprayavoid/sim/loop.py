@@ -74,6 +74,8 @@ from ..world.world import World
 from .contact import body_contact, body_model
 from .core import RC_ATTITUDE, RC_DONE, RC_GROUND, RC_NAN
 from .flight import Flight
+from .patch_phase import PatchPhase, PatchSettings, SprayTracker
+from .sprayer import Sprayer
 
 TICK_COLUMNS = (
     "t", "x", "y", "z", "vx", "vy", "vz", "roll_deg", "pitch_deg", "yaw_deg", "state",
@@ -81,7 +83,7 @@ TICK_COLUMNS = (
     "d1_m", "d2_m", "d3_m", "d4_m", "liquid_level", "spraying", "leg",
     "avoided_forward_m", "avoided_lateral_m", "avoided_far_m", "avoided_id",
     "shield", "shield_obstacle", "shield_req_vx", "shield_req_vy", "shield_out_vx", "shield_out_vy",
-    "memory_points", "memory_threats",
+    "memory_points", "memory_threats", "pump", "patch",
 )
 #: shield column values: none, slide (the component toward an obstacle removed), hover
 SHIELD_STATES = ("none", "slide", "hover")
@@ -114,6 +116,9 @@ class LoopSettings:
     drain_kg_per_m: float = 0.0  # tank drain while spraying, kg per metre flown (0: off)
     drain_kg_per_s: float = 0.0  # tank drain while spraying at a constant flow, kg/s (0: off)
     spray_legs: tuple[bool, ...] | None = None  # sprayer on per leg (Mission.spray_legs); None: every leg
+    sprayer: Sprayer | None = None  # the pump model (issue 11); None: the paper's rule (along the legs)
+    swath_width_m: float = 0.0  # L_SP, for the live sprayed region (0: not tracked)
+    patch: PatchSettings | None = None  # the patch phase (issue 11); None: off
 
 
 @dataclass
@@ -132,6 +137,7 @@ class RunResult:
     timing_s: dict[str, float] = field(default_factory=dict)
     shield: dict = field(default_factory=dict)
     flown_over: list[dict] = field(default_factory=list)
+    spray: dict = field(default_factory=dict)  # pump per dense row, patch rows, live map, patch report
 
 
 def simulate(
@@ -183,6 +189,10 @@ def simulate(
     dense_checked = 0
     t_sense = t_avoid = t_fly = 0.0
     last_pos = None
+    # --- issue 11: the pump along the dense log, the live sprayed region and the patch phase
+    n_legs = len(settings.waypoints) - 2
+    tracker = SprayTracker(settings.sprayer or Sprayer("legs"), settings.swath_width_m, settings.spray_legs, n_legs)
+    patch = PatchPhase(settings.patch) if settings.patch is not None else None
     for _ in range(n_ticks):
         t = flight.t
         nav = flight.nav()
@@ -223,7 +233,8 @@ def simulate(
                 # only the rows that can matter before the next tick (the shield skips the others)
                 discs, disc_keys = rows_within(discs, disc_keys, nav[0], nav[1], flight.shield_reach_m(tick_dt))
                 flight.shield_obstacles = discs
-            if avoidance.plan_joins and phase == PH_ALIGN and leg >= 1:
+            on_patch = patch is not None and patch.is_patch_leg(leg)  # patch connections are planned already
+            if avoidance.plan_joins and phase == PH_ALIGN and leg >= 1 and not on_patch:
                 join.update(flight, leg, nav, omem.shield_obstacles(nav[:3], SHIELD_REACH_M, d_s, blobs=True)[0])
         c1 = time.perf_counter()
         # --- 4. avoidance on spray legs
@@ -261,7 +272,7 @@ def simulate(
             cmd_l = -vxr * math.sin(psi) + vyr * math.cos(psi)
         c2 = time.perf_counter()
         # --- 5. log and fly
-        spraying = phase in (PH_ALIGN, PH_TRACK) and (settings.spray_legs is None or settings.spray_legs[leg - 1])
+        spraying = tracker.command(phase, leg)
         nt = radar_frame.nearest() if radar_frame is not None else None
         e = euler_scalar(nav[6], nav[7], nav[8], nav[9])
         gs = flight.gs
@@ -280,13 +291,15 @@ def simulate(
             memory.avoided_far_m if avoiding else math.nan, memory.avoided_id if avoiding else -1,
             SHIELD_STATES[sh_kind], sh_key, gs[GS_SH_REQ_X], gs[GS_SH_REQ_Y], gs[GS_SH_OUT_X], gs[GS_SH_OUT_Y],
             omem.n if omem is not None else 0, len(omem.threat_keys()) if omem is not None else 0,
+            tracker.sprayer.on, patch is not None and patch.is_patch_leg(leg),
         ))
         if sh_kind:
             shield_rows.append(
                 (t, SHIELD_STATES[sh_kind], sh_key, gs[GS_SH_REQ_X], gs[GS_SH_REQ_Y], gs[GS_SH_OUT_X], gs[GS_SH_OUT_Y])
             )
         # tank drain (optional): liquid used in proportion to the distance flown while spraying
-        if spraying and last_pos is not None and level > 0.0 and (settings.drain_kg_per_m > 0.0 or settings.drain_kg_per_s > 0.0):
+        pump_on = tracker.sprayer.on if settings.swath_width_m > 0.0 else spraying  # the pump, not the command
+        if pump_on and last_pos is not None and level > 0.0 and (settings.drain_kg_per_m > 0.0 or settings.drain_kg_per_s > 0.0):
             dist = float(np.hypot(nav[0] - last_pos[0], nav[1] - last_pos[1]))
             used = settings.drain_kg_per_m * dist + settings.drain_kg_per_s * tick_dt
             level = max(0.0, level - used / vehicle.tank.capacity_kg)
@@ -299,6 +312,8 @@ def simulate(
         t_fly += c3 - c2
         # --- 6. safety and stop conditions
         dense = flight.log_array()
+        if settings.swath_width_m > 0.0:
+            tracker.feed(dense)
         start, dense_checked = dense_checked, len(dense)
         hit = body_contact(dense[start:], body, obs, edges)
         if hit is not None:
@@ -310,6 +325,8 @@ def simulate(
         if rc in DIVERGED:
             status, reason = "diverged", DIVERGED[rc]
             break
+        if rc == RC_DONE and patch is not None and patch.start(flight, tracker):
+            continue  # the lines are done: the patch route was appended, fly on
         if rc == RC_DONE:
             status, reason = "completed", "all legs flown"
             if join.skipped:
@@ -343,7 +360,22 @@ def simulate(
             "legs_skipped": join.skipped,
         },
         flown_over=_flown_over(omem, world),
+        spray=_spray_record(tracker, patch, flight, mission_time),
     )
+
+
+def _spray_record(tracker: SprayTracker, patch: PatchPhase | None, flight: Flight, end_t: float) -> dict:
+    """The pump per dense row, the patch rows, the sprayed region and the patch report."""
+    dense = flight.log_array()
+    if tracker.fed < len(dense) and tracker.width_m > 0.0:
+        tracker.feed(dense)
+    out: dict = {"pump": tracker.pump_flags() if tracker.width_m > 0.0 else None}
+    if patch is not None:
+        first = patch.first_leg
+        out["patch_rows"] = (dense[:, 15] >= first) if first >= 0 else np.zeros(len(dense), dtype=bool)
+        out["missed_before"] = patch.missed_before if patch.started else None
+        out["patch"] = patch.report(end_t, dense)
+    return out
 
 
 def _obstacle_memory(vehicle: Vehicle, avoidance: AvoidanceConfig) -> ObstacleMemory | None:

@@ -23,6 +23,8 @@ from ..vehicle.params import Vehicle
 from ..vehicle.quat import euler_from_quat
 from ..world.world import World
 from .loop import LoopSettings, RunResult, simulate
+from .patch_phase import PatchSettings
+from .sprayer import Sprayer
 from .outputs import write_json, write_table
 
 #: dense-log decimation: one row every this many 1 kHz steps (5 → 200 Hz; the metrics change by
@@ -105,6 +107,27 @@ def loop_settings(scenario: Scenario) -> LoopSettings:
         drain_kg_per_m=drain_kg_per_m,
         drain_kg_per_s=drain_kg_per_s,
         spray_legs=m.spray_legs,
+        sprayer=Sprayer.from_spec(scenario.sprayer),
+        swath_width_m=m.path_gap_m,
+        patch=patch_settings(scenario),
+    )
+
+
+def patch_settings(scenario: Scenario) -> PatchSettings | None:
+    """The patch phase of a scenario (None when ``mission.patch = "off"``): the route keeps d_s
+    from the scenario's obstacle footprints (the surveyed obstacle map, docs/patch.md)."""
+    spec = scenario.spec.mission
+    if spec.patch == "off":
+        return None
+    from ..metrics.coverage import ideal_region
+
+    m = scenario.mission()
+    legs = m.legs
+    longest = max(legs, key=lambda leg: leg.length_m) if legs else None
+    return PatchSettings(
+        mode=spec.patch, min_area_m2=spec.patch_min_area_m2, ideal=ideal_region(m),
+        footprints=tuple(fp for fp, _ in scenario.obstacle_footprints()), safe_distance_m=scenario.safe_distance_m,
+        width_m=m.path_gap_m, line_direction_rad=longest.heading_rad if longest is not None else 0.0,
     )
 
 
@@ -116,9 +139,13 @@ def trajectory_of(result: RunResult, mission: Mission | None = None) -> Trajecto
         raise ValueError("the run produced no samples")
     phase = d[:, 14]
     leg = d[:, 15].astype(np.int64)
-    spraying = (phase == PH_ALIGN) | (phase == PH_TRACK)
-    if mission is not None and mission.spray_legs is not None:
-        spraying &= mission.spray_mask(leg)
+    pump = result.spray.get("pump") if result.spray else None
+    if pump is not None and len(pump) == len(d):
+        spraying = np.asarray(pump, dtype=bool)  # the sprayer model's pump (issue 11)
+    else:
+        spraying = (phase == PH_ALIGN) | (phase == PH_TRACK)
+        if mission is not None and mission.spray_legs is not None:
+            spraying &= mission.spray_mask(leg)
     return Trajectory(t=d[:, 0], pos=d[:, 1:4], euler=euler_from_quat(d[:, 7:11]), spraying=spraying, leg=leg)
 
 
@@ -136,6 +163,7 @@ def run_scenario(scenario: Scenario, progress=None) -> RunOutcome:
     metrics = scenario_metrics(traj, scenario, states=result.ticks["state"], end_time_s=end)
     # the mission time is the flight's own completion instant (exact, not the decimated log's)
     metrics["mission_time_s"] = result.mission_time_s if result.status == "completed" else None
+    metrics.update(spray_summary(traj, scenario, result, end))
     summary: dict[str, Any] = {
         "status": result.status,
         "reason": result.reason,
@@ -155,6 +183,18 @@ def run_scenario(scenario: Scenario, progress=None) -> RunOutcome:
         "scenario": scenario.resolved_dict(),
     }
     return RunOutcome(scenario, result, traj, summary)
+
+
+def spray_summary(traj: Trajectory, scenario: Scenario, result: RunResult, end: float | None) -> dict[str, Any]:
+    """Sprayable coverage, missed pieces, overlap and the patch figures (issue 11)."""
+    from ..metrics.coverage import ideal_region
+    from ..metrics.missed import spray_metrics
+
+    m = scenario.mission()
+    return spray_metrics(
+        traj.until(end) if end is not None else traj, ideal_region(m), [fp for fp, _ in scenario.obstacle_footprints()],
+        safe_distance_m=scenario.safe_distance_m, width_m=m.path_gap_m, patch=result.spray.get("patch"),
+    )
 
 
 def flown_over_report(result: RunResult, world: World, scenario: Scenario, vehicle: Vehicle) -> list[dict[str, Any]]:

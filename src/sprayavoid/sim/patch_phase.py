@@ -1,0 +1,191 @@
+"""The sprayer during flight and the patch phase of a run (issue 11, docs/patch.md).
+
+:class:`SprayTracker` follows the dense log as it is written: the mission's spray command per
+sample (a spray leg or its alignment, or a patch pass), the pump's state
+(:class:`~sprayavoid.sim.sprayer.Sprayer`) and the live sprayed region — each finished spraying
+run's swath (:func:`~sprayavoid.metrics.coverage.swath`, the same rule the coverage metric uses)
+is merged into the region as soon as the pump stops, so the uncovered pieces are known the
+moment the last line is done.
+
+:class:`PatchPhase` then (``mission.patch = "end"``) plans the patch route over those pieces
+(:func:`~sprayavoid.mission.patch.plan_patch`) and appends it to the flight's waypoints: the
+same closed loop flies it (avoidance machine, obstacle memory and shield on). Patch legs are the
+legs after the mission's own; the logs flag them (``patch``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import shapely
+from shapely.geometry import Polygon
+from shapely.geometry.base import BaseGeometry
+
+from ..control.guidance import GS_DONE_T, GS_TGT_ON, PH_ALIGN, PH_TRACK, leg_table
+from ..metrics.coverage import DEFAULT_TOLERANCE_M, swath
+from ..mission.patch import PatchPlan, plan_patch
+from .core import RC_OK
+from .sprayer import Sprayer
+
+# dense-log columns used here (sprayavoid.sim.core.LOG_COLUMNS)
+_T, _X, _Y, _VX, _VY, _PHASE, _LEG = 0, 1, 2, 4, 5, 14, 15
+
+
+@dataclass(frozen=True)
+class PatchSettings:
+    """What the patch phase needs: the mode, the piece size threshold, the ideal region, the
+    obstacle footprints the route keeps d_s from, d_s, the swath width and the line direction."""
+
+    mode: str  # "off" | "end"
+    min_area_m2: float
+    ideal: BaseGeometry
+    footprints: tuple
+    safe_distance_m: float
+    width_m: float
+    line_direction_rad: float = 0.0
+
+
+class SprayTracker:
+    """Spray command, pump state and live sprayed region along the dense log."""
+
+    def __init__(self, sprayer: Sprayer, width_m: float, spray_legs: tuple[bool, ...] | None, n_mission_legs: int):
+        self.sprayer = sprayer
+        self.width_m = width_m
+        self.flags: list[bool] | None = None if spray_legs is None else list(spray_legs)
+        self.n_mission_legs = n_mission_legs
+        self.patch_flags: list[bool] = []  # per patch leg (legs n_mission_legs + 1 …)
+        self.pump: list[np.ndarray] = []
+        self.command_rows: list[np.ndarray] = []
+        self.fed = 0
+        self.region: BaseGeometry = Polygon()
+        self._run: list[np.ndarray] = []  # the open spraying run's samples
+
+    def command(self, phase: int, leg: int) -> bool:
+        """The mission's spray command at a phase and leg."""
+        if phase not in (PH_ALIGN, PH_TRACK) or leg < 1:
+            return False
+        if leg > self.n_mission_legs:
+            k = leg - self.n_mission_legs - 1
+            return k < len(self.patch_flags) and self.patch_flags[k]
+        return self.flags is None or self.flags[leg - 1]
+
+    def commands(self, phase: np.ndarray, leg: np.ndarray) -> np.ndarray:
+        on = (phase == PH_ALIGN) | (phase == PH_TRACK)
+        leg = leg.astype(np.int64)
+        flags = np.array([True, *(self.flags or [True] * self.n_mission_legs), *self.patch_flags], dtype=bool)
+        flags[0] = False
+        ok = (leg >= 0) & (leg < len(flags))
+        out = np.zeros(len(leg), dtype=bool)
+        out[ok] = on[ok] & flags[leg[ok]]
+        return out
+
+    def feed(self, dense: np.ndarray) -> None:
+        """Process the dense-log rows written since the last call."""
+        rows = dense[self.fed :]
+        self.fed = len(dense)
+        if len(rows) == 0:
+            return
+        cmd = self.commands(rows[:, _PHASE], rows[:, _LEG])
+        on = self.sprayer.update(rows[:, _T], np.hypot(rows[:, _VX], rows[:, _VY]), cmd)
+        self.pump.append(on)
+        self.command_rows.append(cmd)
+        xy = rows[:, _X:_Y + 1]
+        # split into runs; a run that ends inside this chunk is closed and merged
+        edges = np.flatnonzero(np.diff(on.view(np.int8))) + 1
+        bounds = [0, *edges.tolist(), len(on)]
+        for a, b in zip(bounds[:-1], bounds[1:], strict=True):
+            if on[a]:
+                self._run.append(xy[a:b])
+                if b < len(on):
+                    self._close()
+            elif self._run:
+                self._close()
+
+    def _close(self) -> None:
+        if not self._run:
+            return
+        run = np.vstack(self._run)
+        self._run = []
+        self.region = shapely.union(self.region, swath([run], self.width_m, DEFAULT_TOLERANCE_M))
+
+    def sprayed(self) -> BaseGeometry:
+        """The region sprayed so far (an open run is closed first)."""
+        self._close()
+        return self.region
+
+    def pump_flags(self) -> np.ndarray:
+        return np.concatenate(self.pump) if self.pump else np.zeros(0, dtype=bool)
+
+
+@dataclass
+class PatchPhase:
+    """Plans and appends the patch route once the mission's last leg is done."""
+
+    settings: PatchSettings
+    started: bool = False
+    lines_done_t: float = math.nan
+    first_leg: int = -1  # index of the first patch leg in the flight's waypoints
+    plan: PatchPlan | None = None
+    missed_before: BaseGeometry = field(default_factory=Polygon)
+
+    def sprayable(self) -> BaseGeometry:
+        fps = [f for f in self.settings.footprints if not f.is_empty]
+        return shapely.difference(self.settings.ideal, shapely.union_all(fps)) if fps else self.settings.ideal
+
+    def start(self, flight, tracker: SprayTracker) -> bool:
+        """At mission completion: plan the patch and append it to ``flight``; True when there is
+        a patch to fly (the loop carries on), False otherwise."""
+        if self.started or self.settings.mode != "end":
+            return False
+        self.started = True
+        self.lines_done_t = flight.t
+        s = self.settings
+        self.missed_before = shapely.difference(self.sprayable(), tracker.sprayed())
+        nav = flight.nav()
+        plan = plan_patch(
+            self.missed_before, list(s.footprints), width_m=s.width_m, safe_distance_m=s.safe_distance_m,
+            start_xy=(float(nav[0]), float(nav[1])), min_area_m2=s.min_area_m2, line_direction_rad=s.line_direction_rad,
+        )
+        self.plan = plan
+        if not plan.route:
+            return False
+        wp = flight.waypoints
+        z = float(wp[-1, 2])
+        extra = np.array([(x, y, z) for x, y in plan.route], dtype=float)
+        n_old = len(wp)
+        flight.waypoints = np.ascontiguousarray(np.vstack((wp, extra)))
+        flight.legs = np.ascontiguousarray(leg_table(flight.waypoints))
+        tracker.patch_flags = list(plan.spray)
+        self.first_leg = n_old - 1  # the leg from the last mission waypoint to the route's first point
+        gs = flight.gs
+        gs[0] = PH_ALIGN
+        gs[1] = self.first_leg
+        gs[GS_DONE_T] = -1.0
+        gs[GS_TGT_ON] = 0.0
+        flight.status_code = RC_OK
+        return True
+
+    def is_patch_leg(self, leg: int) -> bool:
+        return self.first_leg >= 0 and leg >= self.first_leg
+
+    def report(self, end_t: float, dense: np.ndarray) -> dict:
+        """Patch figures for the summary (route length planned and flown, time)."""
+        plan = self.plan
+        flown = math.nan
+        if self.first_leg >= 0 and len(dense):
+            rows = dense[dense[:, _LEG] >= self.first_leg]
+            flown = float(np.hypot(*np.diff(rows[:, _X:_Y + 1], axis=0).T).sum()) if len(rows) > 1 else 0.0
+        return {
+            "mode": self.settings.mode,
+            "lines_time_s": self.lines_done_t if self.started else None,
+            "time_s": (end_t - self.lines_done_t) if self.first_leg >= 0 and math.isfinite(end_t) else (0.0 if self.started else None),
+            "planned_length_m": plan.length_m if plan else None,
+            "length_m": flown if math.isfinite(flown) else (0.0 if self.started else None),
+            "pieces": plan.pieces if plan else 0,
+            "passes": len(plan.passes) if plan else 0,
+            "skipped_passes": plan.skipped_passes if plan else 0,
+            "small_m2": plan.small_m2 if plan else None,
+            "unreachable_m2": plan.unreachable_m2 if plan else None,
+        }
