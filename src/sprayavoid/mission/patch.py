@@ -127,10 +127,7 @@ def _direction_passes(piece: Polygon, theta: float, width_m: float, forbidden: B
     w_cov = width_m - 2.0 * TRACK_TOL_M
     span = y1 - y0
     n = max(1, math.ceil((span - 1e-9) / w_eff))
-    if n == 1:
-        offsets = [0.5 * (y0 + y1)]
-    else:
-        offsets = list(np.linspace(y0 + 0.5 * w_eff, y1 - 0.5 * w_eff, n))
+    offsets = [0.5 * (y0 + y1)] if n == 1 else list(np.linspace(y0 + 0.5 * w_eff, y1 - 0.5 * w_eff, n))
     cos_t, sin_t = math.cos(theta), math.sin(theta)
     out = []
     for y in offsets:

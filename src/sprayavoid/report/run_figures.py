@@ -13,31 +13,63 @@ import numpy as np
 from ..metrics.coverage import coverage
 from ..mission.scenario import Scenario
 from ..sim.outputs import read_table
-from .figures import draw_plan, save, sensor_time_series, top_view
+from .figures import draw_geometry, draw_plan, save, sensor_time_series, top_view
 
 
 def top_view_figure(scenario: Scenario, trajectory: Mapping[str, np.ndarray]):
     """The top view of a run (like the paper's Figs. 10a/15): path, obstacles with their d_s
-    rings, waypoints, sprayed and uncovered areas; ``trajectory`` as in ``trajectory.parquet``
-    (columns ``x``, ``y``, ``phase``). Returns the matplotlib figure."""
+    rings, waypoints, sprayed and missed areas; ``trajectory`` as in ``trajectory.parquet``
+    (columns ``x``, ``y``, ``phase``, ``leg`` and, since issue 11, ``pump`` and ``patch``).
+
+    With a patch route the missed area is drawn twice: what the lines left and the patch then
+    sprayed (blue, "patched"), and what is still missed after it (red); the patch legs' path is
+    drawn apart (orange). Returns the matplotlib figure."""
+    from ..metrics.coverage import sprayed_region
+    from ..metrics.missed import sprayable_region
+
     mission = scenario.mission()
     xy = np.column_stack([trajectory["x"], trajectory["y"]])
-    spraying = (np.asarray(trajectory["phase"]) == 1) | (np.asarray(trajectory["phase"]) == 2)
-    if mission.spray_legs is not None:  # a cell route: the connections do not spray
-        spraying &= mission.spray_mask(np.asarray(trajectory["leg"]))
+    if "pump" in trajectory:
+        spraying = np.asarray(trajectory["pump"], dtype=bool)
+    else:
+        spraying = (np.asarray(trajectory["phase"]) == 1) | (np.asarray(trajectory["phase"]) == 2)
+        if mission.spray_legs is not None:  # a cell route: the connections do not spray
+            spraying &= mission.spray_mask(np.asarray(trajectory["leg"]))
+    on_patch = np.asarray(trajectory["patch"], dtype=bool) if "patch" in trajectory else np.zeros(len(xy), dtype=bool)
     cov = coverage(mission, xy, spraying)
+    fps = [fp for fp, _ in scenario.obstacle_footprints()]
+    sprayable = sprayable_region(cov.ideal, fps)
+    missed_after = sprayable.difference(cov.sprayed)
     plan = scenario.coverage_plan()
     fig, ax = plt.subplots(figsize=(10, 5) if plan is None else (9, 8))
+    lines_xy = xy[~on_patch] if on_patch.any() else xy
     top_view(
-        ax, xy, [fp for fp, _ in scenario.obstacle_footprints()], scenario.safe_distance_m,
+        ax, lines_xy, fps, scenario.safe_distance_m,
         waypoints=np.asarray(mission.waypoints) if plan is None else None, ideal=cov.ideal, sprayed=cov.sprayed,
-        uncovered=cov.uncovered,
+        uncovered=None,
     )
+    title = f"{scenario.name}: liquid {100 * scenario.liquid_level:.0f} %, ACP {cov.coverage_pct:.2f} %"
+    s_after = 100.0 * (1.0 - missed_after.area / sprayable.area) if sprayable.area > 0 else float("nan")
+    if on_patch.any():
+        sprayed_before = sprayed_region(xy[~on_patch], spraying[~on_patch], mission.path_gap_m)
+        missed_before = sprayable.difference(sprayed_before)
+        patched = missed_before.difference(missed_after)
+        s_before = 100.0 * (1.0 - missed_before.area / sprayable.area) if sprayable.area > 0 else float("nan")
+        draw_geometry(ax, patched, facecolor="#2c7bb6", edgecolor="#2c7bb6", alpha=0.8)
+        ax.plot(xy[on_patch, 0], xy[on_patch, 1], color="#f46d43", linewidth=1.0, label="patch path")
+        ax.fill([], [], color="#2c7bb6", alpha=0.8, label=f"missed by the lines, patched ({patched.area:.1f} m²)")
+        title += f", sprayable {s_before:.2f} % → {s_after:.2f} % with the patch"
+    else:
+        title += f", sprayable {s_after:.2f} %"
+    draw_geometry(ax, missed_after, facecolor="#d7191c", edgecolor="#d7191c", alpha=0.9)
+    ax.fill([], [], color="#b8e186", alpha=0.6, label="sprayed")
+    ax.fill([], [], color="#d7191c", alpha=0.9, label=f"missed ({missed_after.area:.1f} m²)")
+    ax.fill([], [], color="0.2", label="obstacles")
+    ax.plot([], [], color="#fdae61", linestyle=":", label="d_s rings")
     if plan is not None:
         draw_plan(ax, plan, scenario.keep_out_polygons())
-    ax.set_title(f"{scenario.name}: liquid {100 * scenario.liquid_level:.0f} %, coverage {cov.coverage_pct:.2f} % "
-                 f"(uncovered in red)")
-    ax.legend(fontsize=8, loc="best")
+    ax.set_title(title, fontsize=10)
+    ax.legend(fontsize=7, loc="best")
     fig.tight_layout()
     return fig
 

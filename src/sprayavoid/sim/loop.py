@@ -233,8 +233,7 @@ def simulate(
                 # only the rows that can matter before the next tick (the shield skips the others)
                 discs, disc_keys = rows_within(discs, disc_keys, nav[0], nav[1], flight.shield_reach_m(tick_dt))
                 flight.shield_obstacles = discs
-            on_patch = patch is not None and patch.is_patch_leg(leg)  # patch connections are planned already
-            if avoidance.plan_joins and phase == PH_ALIGN and leg >= 1 and not on_patch:
+            if avoidance.plan_joins and phase == PH_ALIGN and leg >= 1:
                 join.update(flight, leg, nav, omem.shield_obstacles(nav[:3], SHIELD_REACH_M, d_s, blobs=True)[0])
         c1 = time.perf_counter()
         # --- 4. avoidance on spray legs
@@ -334,6 +333,12 @@ def simulate(
             break
         held = int(flight.gs[GS_SH_KIND]) != 0 and math.hypot(nav[3], nav[4]) < HELD_SPEED_MPS
         held_s = held_s + tick_dt if held else 0.0
+        if (held_s >= avoidance.blocked_after_s or join.no_path_s >= avoidance.blocked_after_s) and (
+            patch is not None and patch.skip_leg(flight, leg)
+        ):
+            held_s = 0.0  # a patch leg the vehicle cannot fly is given up, not the mission (issue 11)
+            join.no_path_s = 0.0
+            continue
         if held_s >= avoidance.blocked_after_s or join.no_path_s >= avoidance.blocked_after_s:
             near = _nearest_name(world, nav[:3])
             why = "no obstacle-free join to the next leg" if join.no_path_s >= avoidance.blocked_after_s else (

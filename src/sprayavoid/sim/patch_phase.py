@@ -23,12 +23,15 @@ import shapely
 from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
-from ..control.guidance import GS_DONE_T, GS_TGT_ON, PH_ALIGN, PH_TRACK, leg_table
+from ..control.guidance import GP_POS_TOL, GP_YAW_TOL, GS_DONE_T, GS_TGT_ON, PH_ALIGN, PH_DONE, PH_TRACK, leg_table
 from ..metrics.coverage import DEFAULT_TOLERANCE_M, swath
 from ..mission.patch import PatchPlan, plan_patch
 from .core import RC_OK
 from .sprayer import Sprayer
 
+#: alignment tolerances of the patch legs (position m, heading deg)
+PATCH_POS_TOL_M = 0.25
+PATCH_YAW_TOL_DEG = 5.0
 # dense-log columns used here (sprayavoid.sim.core.LOG_COLUMNS)
 _T, _X, _Y, _VX, _VY, _PHASE, _LEG = 0, 1, 2, 4, 5, 14, 15
 
@@ -129,6 +132,7 @@ class PatchPhase:
     first_leg: int = -1  # index of the first patch leg in the flight's waypoints
     plan: PatchPlan | None = None
     missed_before: BaseGeometry = field(default_factory=Polygon)
+    skipped_legs: int = 0
 
     def sprayable(self) -> BaseGeometry:
         fps = [f for f in self.settings.footprints if not f.is_empty]
@@ -159,12 +163,38 @@ class PatchPhase:
         flight.legs = np.ascontiguousarray(leg_table(flight.waypoints))
         tracker.patch_flags = list(plan.spray)
         self.first_leg = n_old - 1  # the leg from the last mission waypoint to the route's first point
+        # patch legs are short: start them within 0.25 m and 5° (the lines keep 0.1 m and 2°)
+        flight.gp[GP_POS_TOL] = max(float(flight.gp[GP_POS_TOL]), PATCH_POS_TOL_M)
+        flight.gp[GP_YAW_TOL] = max(float(flight.gp[GP_YAW_TOL]), math.radians(PATCH_YAW_TOL_DEG))
         gs = flight.gs
         gs[0] = PH_ALIGN
         gs[1] = self.first_leg
         gs[GS_DONE_T] = -1.0
         gs[GS_TGT_ON] = 0.0
         flight.status_code = RC_OK
+        return True
+
+    def skip_leg(self, flight, leg: int) -> bool:
+        """Give up a patch leg the vehicle is held on (the shield or the join planner found no
+        way): on to the next pass, or the end. False for a mission leg."""
+        if not self.is_patch_leg(leg):
+            return False
+        self.skipped_legs += 1
+        gs = flight.gs
+        spray = self.plan.spray if self.plan is not None else []
+        i = leg - self.first_leg  # route leg i (i = 0: from the last mission waypoint)
+        j = i + 1
+        if i < len(spray) and not spray[i]:  # a connection: the pass it leads to is given up too
+            while j < len(spray) and not spray[j]:
+                j += 1
+            j += 1
+        if j >= len(spray):
+            gs[0] = PH_DONE
+            gs[GS_DONE_T] = flight.t
+            return True
+        gs[0] = PH_ALIGN  # the vehicle flies to the start of route leg j (joins planned as usual)
+        gs[1] = self.first_leg + j
+        gs[GS_TGT_ON] = 0.0
         return True
 
     def is_patch_leg(self, leg: int) -> bool:
@@ -186,6 +216,7 @@ class PatchPhase:
             "pieces": plan.pieces if plan else 0,
             "passes": len(plan.passes) if plan else 0,
             "skipped_passes": plan.skipped_passes if plan else 0,
+            "skipped_legs": self.skipped_legs,
             "small_m2": plan.small_m2 if plan else None,
             "unreachable_m2": plan.unreachable_m2 if plan else None,
         }

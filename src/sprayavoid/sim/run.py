@@ -23,9 +23,9 @@ from ..vehicle.params import Vehicle
 from ..vehicle.quat import euler_from_quat
 from ..world.world import World
 from .loop import LoopSettings, RunResult, simulate
+from .outputs import write_json, write_table
 from .patch_phase import PatchSettings
 from .sprayer import Sprayer
-from .outputs import write_json, write_table
 
 #: dense-log decimation: one row every this many 1 kHz steps (5 → 200 Hz; the metrics change by
 #: well under a millimetre / a hundredth of a percent, see tests/test_sim_run.py)
@@ -229,6 +229,11 @@ def dense_columns(result: RunResult) -> dict[str, np.ndarray]:
     cols = {name: result.dense[:, i] for i, name in enumerate(result.dense_columns)}
     e = np.degrees(euler_from_quat(result.dense[:, 7:11])) if len(result.dense) else np.zeros((0, 3))
     cols.update(roll_deg=e[:, 0], pitch_deg=e[:, 1], yaw_deg=e[:, 2])
+    spray = result.spray or {}
+    if spray.get("pump") is not None and len(spray["pump"]) == len(result.dense):
+        cols["pump"] = np.asarray(spray["pump"], dtype=bool)  # the sprayer's pump (issue 11)
+    if spray.get("patch_rows") is not None and len(spray["patch_rows"]) == len(result.dense):
+        cols["patch"] = np.asarray(spray["patch_rows"], dtype=bool)  # a patch leg
     return cols
 
 
