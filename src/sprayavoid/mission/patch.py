@@ -40,8 +40,9 @@ from shapely import affinity
 from shapely.geometry import LineString, Point, Polygon, box
 from shapely.geometry.base import BaseGeometry
 
-#: the passes keep this much more than d_s from a footprint, m (the flown path wanders a few cm)
-CLEAR_MARGIN_M = 0.15
+#: the passes keep this much more than d_s from a footprint, m: the flown path wanders a few cm, and
+#: a pass whose radar returns fall inside the avoidance corridor (|lateral| < d_s) starts an avoidance
+CLEAR_MARGIN_M = 0.25
 #: bands overlap by twice this, so tracking errors of the flown passes leave no sliver, m
 BAND_MARGIN_M = 0.15
 #: the swath counted when planning is this much narrower on each side (tracking error), m
@@ -50,6 +51,8 @@ TRACK_TOL_M = 0.05
 RUN_UP_M = 0.6
 #: shortest pass flown (the vehicle must reach the pump's minimum speed on it), m
 MIN_PASS_M = 2.5
+#: a pass with an end this close to the forbidden region is flown away from it, m
+NEAR_END_M = 0.5
 #: residual pieces smaller than this are not planned again, m²
 RESIDUAL_MIN_M2 = 0.02
 
@@ -131,7 +134,19 @@ def _direction_passes(piece: Polygon, theta: float, width_m: float, forbidden: B
     cos_t, sin_t = math.cos(theta), math.sin(theta)
     out = []
     for y in offsets:
-        band = shapely.intersection(rot, box(x0 - 1.0, y - 0.5 * w_eff, x1 + 1.0, y + 0.5 * w_eff))
+        cut = shapely.intersection(rot, box(x0 - 1.0, y - 0.5 * w_eff, x1 + 1.0, y + 0.5 * w_eff))
+        # each separate part of the band's slice gets its own pass (not the slice's whole extent);
+        # parts closer than a pass's length are merged (one pass is shorter than two)
+        parts = [g for g in _polygons(cut.buffer(0.5 * MIN_PASS_M).buffer(-0.5 * MIN_PASS_M)) if g.area > 1e-9]
+        out += _band_passes(parts, cut, y, w_cov, forb, c, cos_t, sin_t)
+    return out
+
+
+def _band_passes(parts, cut, y, w_cov, forb, c, cos_t, sin_t) -> list:
+    """The pass of each part of a band's slice (rotated frame in, world frame out)."""
+    out = []
+    for part in parts:
+        band = shapely.intersection(cut, part)
         if band.is_empty or band.area < 1e-9:
             continue
         bx0, sy0, bx1, sy1 = band.bounds
@@ -142,21 +157,25 @@ def _direction_passes(piece: Polygon, theta: float, width_m: float, forbidden: B
         if b - a < MIN_PASS_M:
             mid = 0.5 * (a + b)
             a, b = mid - 0.5 * MIN_PASS_M, mid + 0.5 * MIN_PASS_M
+        # offsets that span the whole slice first (nearest the band's centre first), then, if an
+        # obstacle's forbidden region takes those, any offset whose swath still reaches the slice
         lo, hi = sy1 - 0.5 * w_cov, sy0 + 0.5 * w_cov
-        cands = [y] if lo >= hi else sorted({y, *np.linspace(lo, hi, 9)}, key=lambda v: abs(v - y))
+        full = [y] if lo >= hi else sorted({y, *np.linspace(lo, hi, 9)}, key=lambda v: abs(v - y))
+        wide = sorted(np.linspace(sy0 - 0.5 * w_cov + 0.05, sy1 + 0.5 * w_cov - 0.05, 17), key=lambda v: abs(v - y))
+        cands = [*full, *wide]
         best = None
-        for yy in cands:
+        for k, yy in enumerate(cands):
             segs = _clipped(a, b, yy, forb)
             if not segs:
                 continue
             got = shapely.intersection(band, pass_swath(segs, w_cov)).area
             if best is None or got > best[0] + 1e-6:
                 best = (got, segs)
-            if got >= band.area - 1e-6:
+            if got >= band.area - 1e-6 or (k == len(full) - 1 and best is not None):
                 break
         if best is None:
             continue
-        for (pa, pb) in best[1]:
+        for pa, pb in best[1]:
             out.append(tuple((c.x + (px - c.x) * cos_t - (py - c.y) * sin_t, c.y + (px - c.x) * sin_t + (py - c.y) * cos_t)
                              for px, py in (pa, pb)))
     return out
@@ -229,9 +248,28 @@ def _piece_passes(piece: Polygon, directions, width_m: float, forbidden: BaseGeo
     return passes
 
 
-def _order(passes, start):
-    """Nearest neighbour from ``start`` (either end of each pass), then 2-opt (a reversed stretch
-    flies its passes the other way)."""
+def _orient(passes, forbidden: BaseGeometry):
+    """Passes with an end at an obstacle's forbidden region start there and fly away from it:
+    the radar then has nothing ahead (a pass flown toward an obstacle would end with it straight
+    ahead and start an avoidance). Returns the passes and which of them are so directed."""
+    out, directed = [], []
+    for a, b in passes:
+        if forbidden.is_empty:
+            out.append((a, b))
+            directed.append(False)
+            continue
+        da, db = forbidden.distance(Point(a)), forbidden.distance(Point(b))
+        near = min(da, db) < NEAR_END_M
+        out.append((b, a) if near and db < da else (a, b))
+        directed.append(near)
+    return out, directed
+
+
+def _order(passes, start, directed=None):
+    """Nearest neighbour from ``start`` (either end of each pass, or its start when it is
+    ``directed``), then 2-opt (a reversed stretch flies its passes the other way; not allowed
+    over a directed pass)."""
+    directed = directed or [False] * len(passes)
     todo = list(range(len(passes)))
     seq: list[tuple[int, bool]] = []  # (pass, flipped)
     pos = start
@@ -239,7 +277,7 @@ def _order(passes, start):
         best = None
         for i in todo:
             a, b = passes[i]
-            for flip, s in ((False, a), (True, b)):
+            for flip, s in ((False, a), (True, b)) if not directed[i] else ((False, a),):
                 d = math.dist(pos, s)
                 if best is None or d < best[0]:
                     best = (d, i, flip)
@@ -265,7 +303,7 @@ def _order(passes, start):
                 nxt = ends(j + 1)[0] if j + 1 < len(seq) else None
                 old = math.dist(prev_end, si) + (math.dist(ej, nxt) if nxt else 0.0)
                 new = math.dist(prev_end, ej) + (math.dist(si, nxt) if nxt else 0.0)
-                if new < old - 1e-9:
+                if new < old - 1e-9 and not any(directed[k] for k, _ in seq[i : j + 1]):
                     seq[i : j + 1] = [(k, not f) for k, f in reversed(seq[i : j + 1])]
                     improved = True
     out = []
@@ -375,7 +413,8 @@ def plan_patch(
     residual = shapely.difference(target, pass_swath(passes, w_cov)).area if big else 0.0
     unreach = shapely.intersection(target, unreachable).area if big and not unreachable.is_empty else 0.0
     start = (float(start_xy[0]), float(start_xy[1]))
-    ordered = _order(passes, start)
+    passes, directed = _orient(passes, forbidden)
+    ordered = _order(passes, start, directed)
     vis = _Visibility(footprints, clearance)
     route: list[tuple[float, float]] = []
     spray: list[bool] = []

@@ -213,6 +213,10 @@ def simulate(
             new_laser = True
         # --- 3. obstacle memory, shield rows and joins, in every phase
         machine_radar = radar_frame
+        if patch is not None:
+            patch.connect(flight, leg, int(flight.gs[0]))  # patch connections are alignments (issue 11)
+            leg = int(flight.gs[1])
+            lg = flight.legs[leg]
         phase = int(flight.gs[0])
         if omem is not None:
             heading = psi if psi is not None else math.atan2(R[1, 0], R[0, 0])

@@ -197,6 +197,28 @@ class PatchPhase:
         gs[GS_TGT_ON] = 0.0
         return True
 
+    def connect(self, flight, leg: int, phase: int) -> None:
+        """A patch connection leg is not flown as a leg: the guidance goes straight on to the
+        alignment of the next pass, which flies to its start facing where it flies, around the
+        remembered obstacles (the join planner), with the shield on and the avoidance machine
+        idle (it watches the passes); a stop and a turn fewer per pass."""
+        if phase != PH_ALIGN or not self.is_patch_leg(leg) or self.plan is None:
+            return
+        spray = self.plan.spray
+        i = leg - self.first_leg
+        j = i
+        while j < len(spray) and not spray[j]:
+            j += 1
+        if j == i:
+            return
+        gs = flight.gs
+        if j >= len(spray):
+            gs[0] = PH_DONE
+            gs[GS_DONE_T] = flight.t
+            return
+        gs[1] = self.first_leg + j
+        gs[GS_TGT_ON] = 0.0
+
     def is_patch_leg(self, leg: int) -> bool:
         return self.first_leg >= 0 and leg >= self.first_leg
 
@@ -207,10 +229,13 @@ class PatchPhase:
         if self.first_leg >= 0 and len(dense):
             rows = dense[dense[:, _LEG] >= self.first_leg]
             flown = float(np.hypot(*np.diff(rows[:, _X:_Y + 1], axis=0).T).sum()) if len(rows) > 1 else 0.0
+        patch_t = None if not self.started else 0.0
+        if self.first_leg >= 0:
+            patch_t = (end_t - self.lines_done_t) if math.isfinite(end_t) else None
         return {
             "mode": self.settings.mode,
             "lines_time_s": self.lines_done_t if self.started else None,
-            "time_s": (end_t - self.lines_done_t) if self.first_leg >= 0 and math.isfinite(end_t) else (0.0 if self.started else None),
+            "time_s": patch_t,
             "planned_length_m": plan.length_m if plan else None,
             "length_m": flown if math.isfinite(flown) else (0.0 if self.started else None),
             "pieces": plan.pieces if plan else 0,
