@@ -51,8 +51,9 @@ TRACK_TOL_M = 0.05
 RUN_UP_M = 0.6
 #: shortest pass flown (the vehicle must reach the pump's minimum speed on it), m
 MIN_PASS_M = 2.5
-#: a pass with an end this close to the forbidden region is flown away from it, m
-NEAR_END_M = 0.5
+#: a pass with an obstacle this far ahead of an end (in its avoidance corridor, within the radar's
+#: reach of a threat at mission speed) flies the other way, m
+AHEAD_M = 10.0
 #: residual pieces smaller than this are not planned again, m²
 RESIDUAL_MIN_M2 = 0.02
 
@@ -116,7 +117,8 @@ def pass_swath(passes, width_m: float) -> BaseGeometry:
     return shapely.union_all(shapely.buffer(lines, 0.5 * width_m, cap_style="square", join_style="mitre"))
 
 
-def _direction_passes(piece: Polygon, theta: float, width_m: float, forbidden: BaseGeometry) -> list:
+def _direction_passes(piece: Polygon, theta: float, width_m: float, forbidden: BaseGeometry,
+                      run_up: float = RUN_UP_M, min_pass: float = MIN_PASS_M) -> list:
     """Passes along direction ``theta`` covering ``piece`` band by band, clipped by ``forbidden``.
 
     Each band's pass may sit anywhere across the band that still spans the band's slice of the
@@ -137,12 +139,12 @@ def _direction_passes(piece: Polygon, theta: float, width_m: float, forbidden: B
         cut = shapely.intersection(rot, box(x0 - 1.0, y - 0.5 * w_eff, x1 + 1.0, y + 0.5 * w_eff))
         # each separate part of the band's slice gets its own pass (not the slice's whole extent);
         # parts closer than a pass's length are merged (one pass is shorter than two)
-        parts = [g for g in _polygons(cut.buffer(0.5 * MIN_PASS_M).buffer(-0.5 * MIN_PASS_M)) if g.area > 1e-9]
-        out += _band_passes(parts, cut, y, w_cov, forb, c, cos_t, sin_t)
+        parts = [g for g in _polygons(cut.buffer(0.5 * min_pass).buffer(-0.5 * min_pass)) if g.area > 1e-9]
+        out += _band_passes(parts, cut, y, w_cov, forb, c, cos_t, sin_t, run_up, min_pass)
     return out
 
 
-def _band_passes(parts, cut, y, w_cov, forb, c, cos_t, sin_t) -> list:
+def _band_passes(parts, cut, y, w_cov, forb, c, cos_t, sin_t, run_up, min_pass) -> list:
     """The pass of each part of a band's slice (rotated frame in, world frame out)."""
     out = []
     for part in parts:
@@ -152,11 +154,11 @@ def _band_passes(parts, cut, y, w_cov, forb, c, cos_t, sin_t) -> list:
         bx0, sy0, bx1, sy1 = band.bounds
         # the swath's square cap reaches width/2 past each end: the pass need only span the band
         # less the caps, plus the dry run-up at either end (either may be the start)
-        a = bx0 + 0.5 * w_cov - RUN_UP_M
-        b = bx1 - 0.5 * w_cov + RUN_UP_M
-        if b - a < MIN_PASS_M:
+        a = bx0 + 0.5 * w_cov - run_up
+        b = bx1 - 0.5 * w_cov + run_up
+        if b - a < min_pass:
             mid = 0.5 * (a + b)
-            a, b = mid - 0.5 * MIN_PASS_M, mid + 0.5 * MIN_PASS_M
+            a, b = mid - 0.5 * min_pass, mid + 0.5 * min_pass
         # offsets that span the whole slice first (nearest the band's centre first), then, if an
         # obstacle's forbidden region takes those, any offset whose swath still reaches the slice
         lo, hi = sy1 - 0.5 * w_cov, sy0 + 0.5 * w_cov
@@ -165,7 +167,7 @@ def _band_passes(parts, cut, y, w_cov, forb, c, cos_t, sin_t) -> list:
         cands = [*full, *wide]
         best = None
         for k, yy in enumerate(cands):
-            segs = _clipped(a, b, yy, forb)
+            segs = _clipped(a, b, yy, forb, min_pass)
             if not segs:
                 continue
             got = shapely.intersection(band, pass_swath(segs, w_cov)).area
@@ -181,7 +183,7 @@ def _band_passes(parts, cut, y, w_cov, forb, c, cos_t, sin_t) -> list:
     return out
 
 
-def _clipped(a: float, b: float, y: float, forbidden: BaseGeometry) -> list:
+def _clipped(a: float, b: float, y: float, forbidden: BaseGeometry, min_pass: float = MIN_PASS_M) -> list:
     """The line y from x = a to b (rotated frame) less ``forbidden``: pieces of at least
     MIN_PASS_M, short ones stretched into free space along the line where there is room."""
     line = LineString([(a, y), (b, y)])
@@ -189,8 +191,8 @@ def _clipped(a: float, b: float, y: float, forbidden: BaseGeometry) -> list:
         return [((a, y), (b, y))]
     out = []
     for p, q in _segments(shapely.difference(line, forbidden)):
-        if math.dist(p, q) < MIN_PASS_M:
-            ext = _stretch((p, q), forbidden, a - 20.0, b + 20.0, y)
+        if math.dist(p, q) < min_pass:
+            ext = _stretch((p, q), forbidden, a - 20.0, b + 20.0, y, min_pass)
             if ext is None:
                 continue
             p, q = ext
@@ -198,22 +200,23 @@ def _clipped(a: float, b: float, y: float, forbidden: BaseGeometry) -> list:
     return out
 
 
-def _stretch(seg, forbidden, lo, hi, y):
+def _stretch(seg, forbidden, lo, hi, y, min_pass=MIN_PASS_M):
     """Stretch a short segment to MIN_PASS_M within the free part of its line, or None."""
     (p, q) = seg
     free = shapely.difference(LineString([(lo, y), (hi, y)]), forbidden)
     mid = Point(0.5 * (p[0] + q[0]), 0.5 * (p[1] + q[1]))
     for a, b in _segments(free):
         ln = LineString([a, b])
-        if ln.distance(mid) < 1e-6 and ln.length >= MIN_PASS_M:
+        if ln.distance(mid) < 1e-6 and ln.length >= min_pass:
             s = ln.project(mid)
-            s0 = min(max(0.0, s - 0.5 * MIN_PASS_M), ln.length - MIN_PASS_M)
-            pa, pb = ln.interpolate(s0), ln.interpolate(s0 + MIN_PASS_M)
+            s0 = min(max(0.0, s - 0.5 * min_pass), ln.length - min_pass)
+            pa, pb = ln.interpolate(s0), ln.interpolate(s0 + min_pass)
             return (pa.x, pa.y), (pb.x, pb.y)
     return None
 
 
-def _piece_passes(piece: Polygon, directions, width_m: float, forbidden: BaseGeometry, unreachable: BaseGeometry, rounds: int):
+def _piece_passes(piece: Polygon, directions, width_m: float, forbidden: BaseGeometry, unreachable: BaseGeometry, rounds: int,
+                  run_up: float = RUN_UP_M, min_pass: float = MIN_PASS_M):
     """Passes for one piece: the best direction, then the residual again, ``rounds`` times."""
     passes: list = []
     target = shapely.difference(piece, unreachable) if not unreachable.is_empty else piece
@@ -235,7 +238,7 @@ def _piece_passes(piece: Polygon, directions, width_m: float, forbidden: BaseGeo
                 cands.append(math.atan2(e[1], e[0]))
             scored = []
             for th in cands:
-                ps = _direction_passes(part, th, width_m, forbidden)
+                ps = _direction_passes(part, th, width_m, forbidden, run_up, min_pass)
                 rest = shapely.difference(part, pass_swath(ps, w_cov)).area if ps else part.area
                 length = sum(math.dist(a, b) for a, b in ps)
                 scored.append((rest + 0.02 * length + 0.05 * len(ps), ps))
@@ -248,20 +251,35 @@ def _piece_passes(piece: Polygon, directions, width_m: float, forbidden: BaseGeo
     return passes
 
 
-def _orient(passes, forbidden: BaseGeometry):
-    """Passes with an end at an obstacle's forbidden region start there and fly away from it:
-    the radar then has nothing ahead (a pass flown toward an obstacle would end with it straight
-    ahead and start an avoidance). Returns the passes and which of them are so directed."""
+def _orient(passes, footprints, safe_distance_m: float):
+    """A pass that would end with an obstacle ahead (a footprint within :data:`AHEAD_M` past its
+    end and d_s + 0.5 m of its line: in the avoidance corridor) is flown the other way, away from
+    it: the radar then has nothing ahead and no avoidance starts. Returns the passes and which of
+    them are so directed (their direction is kept when the route is ordered)."""
     out, directed = [], []
+    half = safe_distance_m + 0.5
+    blockers = shapely.union_all(list(footprints)) if footprints else Polygon()
+
+    def ahead(p, q) -> bool:  # an obstacle ahead of q when flying p → q
+        if blockers.is_empty:
+            return False
+        ux, uy = (q[0] - p[0]), (q[1] - p[1])
+        n = math.hypot(ux, uy)
+        if n < 1e-9:
+            return False
+        ux, uy = ux / n, uy / n
+        far = (q[0] + AHEAD_M * ux, q[1] + AHEAD_M * uy)
+        corridor = LineString([q, far]).buffer(half, cap_style="flat")
+        return corridor.intersects(blockers)
+
     for a, b in passes:
-        if forbidden.is_empty:
+        at_b, at_a = ahead(a, b), ahead(b, a)
+        if at_b and not at_a:
+            out.append((b, a))
+            directed.append(True)
+        else:
             out.append((a, b))
-            directed.append(False)
-            continue
-        da, db = forbidden.distance(Point(a)), forbidden.distance(Point(b))
-        near = min(da, db) < NEAR_END_M
-        out.append((b, a) if near and db < da else (a, b))
-        directed.append(near)
+            directed.append(at_a and not at_b)
     return out, directed
 
 
@@ -393,10 +411,14 @@ def plan_patch(
     min_area_m2: float = 0.5,
     line_direction_rad: float = 0.0,
     rounds: int = 3,
+    run_up_m: float = RUN_UP_M,
+    min_pass_m: float = MIN_PASS_M,
 ) -> PatchPlan:
     """Plan passes over every piece of ``holes`` of at least ``min_area_m2`` and the route through
     them from ``start_xy``, keeping ``safe_distance_m`` (+ :data:`CLEAR_MARGIN_M`) from every
-    obstacle footprint polygon in ``footprints``."""
+    obstacle footprint polygon in ``footprints``. ``run_up_m`` is the pump's dry start from a
+    standstill (added at both ends of a pass: either may be its start), ``min_pass_m`` the
+    shortest pass (the vehicle must get above the pump's minimum speed on it)."""
     footprints = [f for f in footprints if not f.is_empty]
     clearance = safe_distance_m + CLEAR_MARGIN_M
     forbidden = shapely.union_all([f.buffer(clearance, quad_segs=16) for f in footprints]) if footprints else Polygon()
@@ -407,13 +429,13 @@ def plan_patch(
     directions = (line_direction_rad, line_direction_rad + 0.5 * math.pi)
     passes: list = []
     for p in big:
-        passes += _piece_passes(p, directions, width_m, forbidden, unreachable, rounds)
+        passes += _piece_passes(p, directions, width_m, forbidden, unreachable, rounds, run_up_m, min_pass_m)
     w_cov = width_m - 2.0 * TRACK_TOL_M
     target = shapely.union_all(big) if big else Polygon()
     residual = shapely.difference(target, pass_swath(passes, w_cov)).area if big else 0.0
     unreach = shapely.intersection(target, unreachable).area if big and not unreachable.is_empty else 0.0
     start = (float(start_xy[0]), float(start_xy[1]))
-    passes, directed = _orient(passes, forbidden)
+    passes, directed = _orient(passes, footprints, safe_distance_m)
     ordered = _order(passes, start, directed)
     vis = _Visibility(footprints, clearance)
     route: list[tuple[float, float]] = []

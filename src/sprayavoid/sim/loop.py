@@ -213,10 +213,6 @@ def simulate(
             new_laser = True
         # --- 3. obstacle memory, shield rows and joins, in every phase
         machine_radar = radar_frame
-        if patch is not None:
-            patch.connect(flight, leg, int(flight.gs[0]))  # patch connections are alignments (issue 11)
-            leg = int(flight.gs[1])
-            lg = flight.legs[leg]
         phase = int(flight.gs[0])
         if omem is not None:
             heading = psi if psi is not None else math.atan2(R[1, 0], R[0, 0])
@@ -250,7 +246,9 @@ def simulate(
             v_lat = -nav[3] * uy + nav[4] * ux
         else:
             ux, uy, psi, cross, v_along, v_lat = 1.0, 0.0, 0.0, 0.0, 0.0, 0.0
-        if avoidance.enabled and (phase == PH_TRACK or memory.state != "q0"):
+        # a patch connection is flown like a join between lines: the machine idles (issue 11)
+        connecting = patch is not None and patch.is_connection(leg)
+        if avoidance.enabled and ((phase == PH_TRACK and not connecting) or memory.state != "q0"):
             remembered = omem.extents(nav[:3], psi, arm_m, EXTENT_REACH_M) if omem is not None else ()
             perception = Perception(
                 t, machine_radar, laser_frame, v_along, level, settings.speed_mps, cross, v_lat, remembered, held_s

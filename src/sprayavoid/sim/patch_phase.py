@@ -23,7 +23,8 @@ import shapely
 from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
-from ..control.guidance import GP_POS_TOL, GP_YAW_TOL, GS_DONE_T, GS_TGT_ON, PH_ALIGN, PH_DONE, PH_TRACK, leg_table
+from ..control.cascade import C_G, C_TAN_TILT
+from ..control.guidance import GP_ACC_FRAC, GP_POS_TOL, GP_YAW_TOL, GS_DONE_T, GS_TGT_ON, PH_ALIGN, PH_DONE, PH_TRACK, leg_table
 from ..metrics.coverage import DEFAULT_TOLERANCE_M, swath
 from ..mission.patch import PatchPlan, plan_patch
 from .core import RC_OK
@@ -48,6 +49,18 @@ class PatchSettings:
     safe_distance_m: float
     width_m: float
     line_direction_rad: float = 0.0
+    pump_min_speed_mps: float = 0.0  # the sprayer's minimum speed (0: the paper's rule)
+    pump_on_delay_s: float = 0.0
+
+
+def run_up_m(flight, min_speed_mps: float, on_delay_s: float) -> float:
+    """Dry start of a pass from a standstill: the distance to reach the pump's minimum speed at the
+    guidance's along-track acceleration (``GP_ACC_FRAC`` g tan θ_max at this liquid level), plus
+    the on delay at that speed and 0.3 m; 0.6 m at least, m."""
+    acc = float(flight.gp[GP_ACC_FRAC] * flight.model[C_G] * flight.model[C_TAN_TILT])
+    if not acc > 0.0 or min_speed_mps <= 0.0:
+        return 0.6
+    return max(0.6, min_speed_mps**2 / (2.0 * acc) + min_speed_mps * on_delay_s + 0.3)
 
 
 class SprayTracker:
@@ -148,9 +161,11 @@ class PatchPhase:
         s = self.settings
         self.missed_before = shapely.difference(self.sprayable(), tracker.sprayed())
         nav = flight.nav()
+        run_up = run_up_m(flight, s.pump_min_speed_mps, s.pump_on_delay_s)
         plan = plan_patch(
             self.missed_before, list(s.footprints), width_m=s.width_m, safe_distance_m=s.safe_distance_m,
             start_xy=(float(nav[0]), float(nav[1])), min_area_m2=s.min_area_m2, line_direction_rad=s.line_direction_rad,
+            run_up_m=run_up, min_pass_m=2.0 * run_up + 0.5,
         )
         self.plan = plan
         if not plan.route:
@@ -197,27 +212,12 @@ class PatchPhase:
         gs[GS_TGT_ON] = 0.0
         return True
 
-    def connect(self, flight, leg: int, phase: int) -> None:
-        """A patch connection leg is not flown as a leg: the guidance goes straight on to the
-        alignment of the next pass, which flies to its start facing where it flies, around the
-        remembered obstacles (the join planner), with the shield on and the avoidance machine
-        idle (it watches the passes); a stop and a turn fewer per pass."""
-        if phase != PH_ALIGN or not self.is_patch_leg(leg) or self.plan is None:
-            return
-        spray = self.plan.spray
+    def is_connection(self, leg: int) -> bool:
+        """A patch leg that does not spray (a connection between passes)."""
+        if not self.is_patch_leg(leg) or self.plan is None:
+            return False
         i = leg - self.first_leg
-        j = i
-        while j < len(spray) and not spray[j]:
-            j += 1
-        if j == i:
-            return
-        gs = flight.gs
-        if j >= len(spray):
-            gs[0] = PH_DONE
-            gs[GS_DONE_T] = flight.t
-            return
-        gs[1] = self.first_leg + j
-        gs[GS_TGT_ON] = 0.0
+        return i < len(self.plan.spray) and not self.plan.spray[i]
 
     def is_patch_leg(self, leg: int) -> bool:
         return self.first_leg >= 0 and leg >= self.first_leg

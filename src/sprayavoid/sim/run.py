@@ -128,6 +128,8 @@ def patch_settings(scenario: Scenario) -> PatchSettings | None:
         mode=spec.patch, min_area_m2=spec.patch_min_area_m2, ideal=ideal_region(m),
         footprints=tuple(fp for fp, _ in scenario.obstacle_footprints()), safe_distance_m=scenario.safe_distance_m,
         width_m=m.path_gap_m, line_direction_rad=longest.heading_rad if longest is not None else 0.0,
+        pump_min_speed_mps=scenario.sprayer.min_speed_mps if scenario.sprayer.rule == "speed" else 0.0,
+        pump_on_delay_s=scenario.sprayer.on_delay_s if scenario.sprayer.rule == "speed" else 0.0,
     )
 
 
