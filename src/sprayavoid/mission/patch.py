@@ -335,13 +335,20 @@ class _Visibility:
     """Shortest obstacle-free paths: the visibility graph over the vertices of the forbidden
     region grown by a little more than the chord error of its coarse outline."""
 
-    def __init__(self, footprints, clearance_m: float):
+    def __init__(self, footprints, clearance_m: float, bounds: BaseGeometry | None = None):
         # a pass ends on the boundary of the passes' forbidden region: the connections keep
         # 5 cm less (still more than d_s), so they may start there
         block = clearance_m - 0.05
         self.blocked = shapely.union_all([f.buffer(block, quad_segs=16) for f in footprints]) if footprints else Polygon()
-        self._prep = shapely.prepared.prep(self.blocked) if not self.blocked.is_empty else None
         nodes = []
+        if bounds is not None and not bounds.is_empty:
+            # connections stay inside the field grown by half a swath (a concave field's notch)
+            x0, y0, x1, y1 = bounds.bounds
+            self.blocked = shapely.union(self.blocked, shapely.difference(box(x0 - 1e3, y0 - 1e3, x1 + 1e3, y1 + 1e3), bounds))
+            for g in _polygons(bounds.buffer(-0.3, join_style="mitre")):
+                for ring in (g.exterior, *g.interiors):
+                    nodes += [tuple(xy) for xy in list(ring.coords)[:-1]]
+        self._prep = shapely.prepared.prep(self.blocked) if not self.blocked.is_empty else None
         for f in footprints:
             # octagon-ish outline outside the blocked region: vertices at clearance / cos(π/8) + 5 cm
             grown = f.buffer((clearance_m + 0.05) / math.cos(math.pi / 8.0), quad_segs=2, join_style="mitre", mitre_limit=1.5)
@@ -413,15 +420,26 @@ def plan_patch(
     rounds: int = 3,
     run_up_m: float = RUN_UP_M,
     min_pass_m: float = MIN_PASS_M,
+    keep_out=(),
+    bounds: BaseGeometry | None = None,
 ) -> PatchPlan:
     """Plan passes over every piece of ``holes`` of at least ``min_area_m2`` and the route through
     them from ``start_xy``, keeping ``safe_distance_m`` (+ :data:`CLEAR_MARGIN_M`) from every
     obstacle footprint polygon in ``footprints``. ``run_up_m`` is the pump's dry start from a
     standstill (added at both ends of a pass: either may be its start), ``min_pass_m`` the
-    shortest pass (the vehicle must get above the pump's minimum speed on it)."""
+    shortest pass (the vehicle must get above the pump's minimum speed on it). ``keep_out`` zones
+    (ponds, buildings) are kept d_s from like footprints; with ``bounds`` (the field grown by half
+    a swath) no pass or connection leaves it."""
     footprints = [f for f in footprints if not f.is_empty]
+    zones = [z for z in keep_out if not z.is_empty]
     clearance = safe_distance_m + CLEAR_MARGIN_M
-    forbidden = shapely.union_all([f.buffer(clearance, quad_segs=16) for f in footprints]) if footprints else Polygon()
+    avoid = footprints + zones
+    forbidden = shapely.union_all([f.buffer(clearance, quad_segs=16) for f in avoid]) if avoid else Polygon()
+    outside = Polygon()
+    if bounds is not None and not bounds.is_empty:
+        x0, y0, x1, y1 = bounds.bounds
+        outside = shapely.difference(box(x0 - 1e3, y0 - 1e3, x1 + 1e3, y1 + 1e3), bounds.buffer(-0.05))
+        forbidden = shapely.union(forbidden, outside)
     unreachable = unreachable_region(footprints, safe_distance_m, width_m)
     pieces = [p for p in _polygons(holes)]
     big = [p for p in pieces if p.area >= min_area_m2]
@@ -435,9 +453,9 @@ def plan_patch(
     residual = shapely.difference(target, pass_swath(passes, w_cov)).area if big else 0.0
     unreach = shapely.intersection(target, unreachable).area if big and not unreachable.is_empty else 0.0
     start = (float(start_xy[0]), float(start_xy[1]))
-    passes, directed = _orient(passes, footprints, safe_distance_m)
+    passes, directed = _orient(passes, avoid, safe_distance_m)
     ordered = _order(passes, start, directed)
-    vis = _Visibility(footprints, clearance)
+    vis = _Visibility(avoid, clearance, bounds)
     route: list[tuple[float, float]] = []
     spray: list[bool] = []
     flown: list = []

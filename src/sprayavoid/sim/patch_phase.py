@@ -51,6 +51,8 @@ class PatchSettings:
     line_direction_rad: float = 0.0
     pump_min_speed_mps: float = 0.0  # the sprayer's minimum speed (0: the paper's rule)
     pump_on_delay_s: float = 0.0
+    keep_out: tuple = ()  # keep-out zones, kept d_s from like footprints
+    bounds: BaseGeometry | None = None  # the field grown by half a swath: the patch stays inside
 
 
 def run_up_m(flight, min_speed_mps: float, on_delay_s: float) -> float:
@@ -165,7 +167,7 @@ class PatchPhase:
         plan = plan_patch(
             self.missed_before, list(s.footprints), width_m=s.width_m, safe_distance_m=s.safe_distance_m,
             start_xy=(float(nav[0]), float(nav[1])), min_area_m2=s.min_area_m2, line_direction_rad=s.line_direction_rad,
-            run_up_m=run_up, min_pass_m=2.0 * run_up + 0.5,
+            run_up_m=run_up, min_pass_m=2.0 * run_up + 0.5, keep_out=s.keep_out, bounds=s.bounds,
         )
         self.plan = plan
         if not plan.route:

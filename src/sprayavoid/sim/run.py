@@ -130,6 +130,8 @@ def patch_settings(scenario: Scenario) -> PatchSettings | None:
         width_m=m.path_gap_m, line_direction_rad=longest.heading_rad if longest is not None else 0.0,
         pump_min_speed_mps=scenario.sprayer.min_speed_mps if scenario.sprayer.rule == "speed" else 0.0,
         pump_on_delay_s=scenario.sprayer.on_delay_s if scenario.sprayer.rule == "speed" else 0.0,
+        keep_out=tuple(scenario.keep_out_polygons()),
+        bounds=scenario.field_polygon().buffer(0.5 * m.path_gap_m, join_style="mitre"),
     )
 
 
