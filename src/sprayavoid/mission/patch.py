@@ -40,8 +40,10 @@ from shapely import affinity
 from shapely.geometry import LineString, Point, Polygon, box
 from shapely.geometry.base import BaseGeometry
 
-#: the passes keep this much more than d_s from a footprint, m: the flown path wanders a few cm, and
-#: a pass whose radar returns fall inside the avoidance corridor (|lateral| < d_s) starts an avoidance
+#: the passes keep this much more than d_s (per metre of d_s, at least this) from a footprint, m:
+#: the flown path wanders a few cm, the join planner keeps its own margin from the remembered
+#: obstacles, and a pass whose radar returns fall inside the avoidance corridor (|lateral| < d_s)
+#: starts an avoidance
 CLEAR_MARGIN_M = 0.25
 #: bands overlap by twice this, so tracking errors of the flown passes leave no sliver, m
 BAND_MARGIN_M = 0.15
@@ -216,7 +218,7 @@ def _stretch(seg, forbidden, lo, hi, y, min_pass=MIN_PASS_M):
 
 
 def _piece_passes(piece: Polygon, directions, width_m: float, forbidden: BaseGeometry, unreachable: BaseGeometry, rounds: int,
-                  run_up: float = RUN_UP_M, min_pass: float = MIN_PASS_M):
+                  run_up: float = RUN_UP_M, min_pass: float = MIN_PASS_M, avoid=(), safe_distance_m: float = 0.0):
     """Passes for one piece: the best direction, then the residual again, ``rounds`` times."""
     passes: list = []
     target = shapely.difference(piece, unreachable) if not unreachable.is_empty else piece
@@ -275,11 +277,10 @@ def _orient(passes, footprints, safe_distance_m: float):
     for a, b in passes:
         at_b, at_a = ahead(a, b), ahead(b, a)
         if at_b and not at_a:
-            out.append((b, a))
-            directed.append(True)
-        else:
-            out.append((a, b))
-            directed.append(at_a and not at_b)
+            a, b = b, a
+        d = at_a != at_b
+        out.append((a, b))
+        directed.append(d)
     return out, directed
 
 
@@ -397,10 +398,16 @@ class _Visibility:
         return out[::-1]
 
 
+def clear_margin_m(safe_distance_m: float) -> float:
+    """The passes' margin beyond d_s: :data:`CLEAR_MARGIN_M` per metre of d_s, at least
+    CLEAR_MARGIN_M (a vehicle with a larger d_s flies faster and brakes longer), m."""
+    return CLEAR_MARGIN_M * max(1.0, safe_distance_m)
+
+
 def unreachable_region(footprints, safe_distance_m: float, width_m: float) -> BaseGeometry:
     """Where no swath of a centre line kept ``safe_distance_m`` (plus the margin) from every
     footprint reaches: within ``d_s + margin − width/2`` of a footprint (the footprints included)."""
-    reach = safe_distance_m + CLEAR_MARGIN_M + TRACK_TOL_M - 0.5 * width_m
+    reach = safe_distance_m + clear_margin_m(safe_distance_m) + TRACK_TOL_M - 0.5 * width_m
     if not footprints:
         return Polygon()
     if reach <= 0.0:
@@ -424,7 +431,7 @@ def plan_patch(
     bounds: BaseGeometry | None = None,
 ) -> PatchPlan:
     """Plan passes over every piece of ``holes`` of at least ``min_area_m2`` and the route through
-    them from ``start_xy``, keeping ``safe_distance_m`` (+ :data:`CLEAR_MARGIN_M`) from every
+    them from ``start_xy``, keeping ``safe_distance_m`` (+ :func:`clear_margin_m`) from every
     obstacle footprint polygon in ``footprints``. ``run_up_m`` is the pump's dry start from a
     standstill (added at both ends of a pass: either may be its start), ``min_pass_m`` the
     shortest pass (the vehicle must get above the pump's minimum speed on it). ``keep_out`` zones
@@ -432,7 +439,7 @@ def plan_patch(
     a swath) no pass or connection leaves it."""
     footprints = [f for f in footprints if not f.is_empty]
     zones = [z for z in keep_out if not z.is_empty]
-    clearance = safe_distance_m + CLEAR_MARGIN_M
+    clearance = safe_distance_m + clear_margin_m(safe_distance_m)
     avoid = footprints + zones
     forbidden = shapely.union_all([f.buffer(clearance, quad_segs=16) for f in avoid]) if avoid else Polygon()
     outside = Polygon()
@@ -447,7 +454,9 @@ def plan_patch(
     directions = (line_direction_rad, line_direction_rad + 0.5 * math.pi)
     passes: list = []
     for p in big:
-        passes += _piece_passes(p, directions, width_m, forbidden, unreachable, rounds, run_up_m, min_pass_m)
+        passes += _piece_passes(
+            p, directions, width_m, forbidden, unreachable, rounds, run_up_m, min_pass_m, avoid, safe_distance_m
+        )
     w_cov = width_m - 2.0 * TRACK_TOL_M
     target = shapely.union_all(big) if big else Polygon()
     residual = shapely.difference(target, pass_swath(passes, w_cov)).area if big else 0.0

@@ -24,7 +24,18 @@ from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
 from ..control.cascade import C_G, C_TAN_TILT
-from ..control.guidance import GP_ACC_FRAC, GP_POS_TOL, GP_YAW_TOL, GS_DONE_T, GS_TGT_ON, PH_ALIGN, PH_DONE, PH_TRACK, leg_table
+from ..control.guidance import (
+    GP_ACC_FRAC,
+    GP_POS_TOL,
+    GP_SPEED,
+    GP_YAW_TOL,
+    GS_DONE_T,
+    GS_TGT_ON,
+    PH_ALIGN,
+    PH_DONE,
+    PH_TRACK,
+    leg_table,
+)
 from ..metrics.coverage import DEFAULT_TOLERANCE_M, swath
 from ..mission.patch import PatchPlan, plan_patch
 from .core import RC_OK
@@ -33,6 +44,8 @@ from .sprayer import Sprayer
 #: alignment tolerances of the patch legs (position m, heading deg)
 PATCH_POS_TOL_M = 0.25
 PATCH_YAW_TOL_DEG = 5.0
+#: the patch legs' speed limit, m/s (the passes rarely reach it; the connections end near obstacles)
+PATCH_SPEED_MPS = 2.5
 # dense-log columns used here (sprayavoid.sim.core.LOG_COLUMNS)
 _T, _X, _Y, _VX, _VY, _PHASE, _LEG = 0, 1, 2, 4, 5, 14, 15
 
@@ -183,6 +196,8 @@ class PatchPhase:
         # patch legs are short: start them within 0.25 m and 5° (the lines keep 0.1 m and 2°)
         flight.gp[GP_POS_TOL] = max(float(flight.gp[GP_POS_TOL]), PATCH_POS_TOL_M)
         flight.gp[GP_YAW_TOL] = max(float(flight.gp[GP_YAW_TOL]), math.radians(PATCH_YAW_TOL_DEG))
+        # and flown at no more than PATCH_SPEED_MPS: short legs near obstacles, a short stop at their ends
+        flight.gp[GP_SPEED] = min(float(flight.gp[GP_SPEED]), PATCH_SPEED_MPS)
         gs = flight.gs
         gs[0] = PH_ALIGN
         gs[1] = self.first_leg
