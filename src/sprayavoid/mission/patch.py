@@ -276,11 +276,16 @@ def _orient(passes, footprints, safe_distance_m: float):
 
     for a, b in passes:
         at_b, at_a = ahead(a, b), ahead(b, a)
+        if at_a and at_b and math.dist(a, b) >= 2.0 * MIN_PASS_M:
+            # an obstacle beyond either end: two halves, each from its obstacle's end to the middle
+            m = (0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1]))
+            out += [(a, m), (b, m)]
+            directed += [True, True]
+            continue
         if at_b and not at_a:
             a, b = b, a
-        d = at_a != at_b
         out.append((a, b))
-        directed.append(d)
+        directed.append(at_a != at_b)
     return out, directed
 
 
