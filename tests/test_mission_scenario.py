@@ -170,7 +170,7 @@ def test_defaults_and_derived_values(tmp_path: Path) -> None:
     assert sc.profile_path is None
     # field defaults to the waypoints' bounding box grown by half the swath
     assert sorted(sc.field.boundary_m) == sorted([(-21.5, -1.5), (21.5, -1.5), (21.5, 1.5), (-21.5, 1.5)])
-    assert sc.time_limit_s == 900.0
+    assert sc.time_limit_s == 1800.0  # 900 s, doubled for the default patch route (docs/patch.md)
 
 
 def test_name_defaults_to_file_stem(tmp_path: Path) -> None:

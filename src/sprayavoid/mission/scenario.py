@@ -626,7 +626,10 @@ def scenario_from_dict(
                 field=f"obstacles[{i}]",
             )
     fld = spec.field or route_field or _waypoint_field(mission)
-    time_limit = spec.time_limit_s if spec.time_limit_s is not None else _default_time_limit(mission)
+    time_limit = spec.time_limit_s
+    if time_limit is None:
+        # a patch route after the lines may take as long as the lines again (docs/patch.md)
+        time_limit = _default_time_limit(mission) * (2.0 if spec.mission.patch == "end" else 1.0)
     return Scenario(
         spec=spec,
         file=file_p,
