@@ -41,7 +41,7 @@ def top_view_figure(scenario: Scenario, trajectory: Mapping[str, np.ndarray]):
     sprayable = sprayable_region(cov.ideal, fps)
     missed_after = sprayable.difference(cov.sprayed)
     plan = scenario.coverage_plan()
-    fig, ax = plt.subplots(figsize=(10, 5) if plan is None else (9, 8))
+    fig, ax = plt.subplots(figsize=(12, 5) if plan is None else (11, 8))
     lines_xy = xy[~on_patch] if on_patch.any() else xy
     top_view(
         ax, lines_xy, fps, scenario.safe_distance_m,
@@ -69,7 +69,7 @@ def top_view_figure(scenario: Scenario, trajectory: Mapping[str, np.ndarray]):
     if plan is not None:
         draw_plan(ax, plan, scenario.keep_out_polygons())
     ax.set_title(title, fontsize=10)
-    ax.legend(fontsize=7, loc="best")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     fig.tight_layout()
     return fig
 
