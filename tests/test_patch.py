@@ -271,3 +271,18 @@ def test_paper_rule_without_patch_matches_the_phase_rule(small_runs):
     phase_rule = (d[:, 14] == 1) | (d[:, 14] == 2)
     assert np.array_equal(out.trajectory.spraying, phase_rule)
     assert math.isfinite(out.summary["coverage_pct"])
+
+
+def test_planner_starts_from_outside_the_field_and_stays_in_it():
+    """The lines may end past the field's edge (an overshoot): the route first comes back in,
+    then every pass and connection stays inside the field grown by half a swath."""
+    bounds = box(-1.0, -1.0, 31.0, 31.0)
+    holes = shapely.union_all([box(2, 2, 8, 3), box(20, 25, 28, 26.5)])
+    fps = [Point(15, 15).buffer(0.3)]
+    start = (32.5, 29.0)
+    plan = plan_patch(holes, fps, width_m=2.0, safe_distance_m=1.0, start_xy=start, bounds=bounds)
+    assert plan.skipped_passes == 0 and len(plan.passes) >= 2
+    assert bounds.contains(Point(plan.route[0]))
+    for leg in _route_legs(plan, start)[1:]:
+        assert bounds.buffer(1e-6).contains(leg)
+    _check_clear(plan, start, fps, 1.0)

@@ -35,6 +35,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import shapely
+import shapely.ops
 import shapely.prepared
 from shapely import affinity
 from shapely.geometry import LineString, Point, Polygon, box
@@ -371,7 +372,18 @@ class _Visibility:
         return not self._prep.intersects(line)
 
     def path(self, a, b) -> list[tuple[float, float]] | None:
-        """Via points from ``a`` to ``b`` (``b`` last), or None if there is no way."""
+        """Via points from ``a`` to ``b`` (``b`` last), or None if there is no way. A start in the
+        blocked region (the lines ended past the field's edge, or near an obstacle) first goes
+        straight to the nearest free point."""
+        if self._prep is not None and self._prep.intersects(Point(a)):
+            x0, y0, x1, y1 = self.blocked.bounds
+            free = shapely.difference(box(x0 - 1.0, y0 - 1.0, x1 + 1.0, y1 + 1.0), self.blocked.buffer(0.05))
+            free = shapely.intersection(free, self.blocked.envelope)
+            if free.is_empty:
+                return None
+            p = shapely.ops.nearest_points(free, Point(a))[0]
+            rest = self.path((p.x, p.y), b)
+            return None if rest is None else [(p.x, p.y), *rest]
         if self.clear(a, b):
             return [b]
         pts = [a, b, *self.nodes]
