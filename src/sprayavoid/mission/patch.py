@@ -57,6 +57,9 @@ MIN_PASS_M = 2.5
 #: a pass with an obstacle this far ahead of an end (in its avoidance corridor, within the radar's
 #: reach of a threat at mission speed) flies the other way, m
 AHEAD_M = 10.0
+#: free pockets smaller than this (between an obstacle's forbidden region and the field's edge)
+#: are not where a route out of the blocked region goes, m²
+FREE_POCKET_M2 = 4.0
 #: residual pieces smaller than this are not planned again, m²
 RESIDUAL_MIN_M2 = 0.02
 
@@ -378,10 +381,11 @@ class _Visibility:
         if self._prep is not None and self._prep.intersects(Point(a)):
             x0, y0, x1, y1 = self.blocked.bounds
             free = shapely.difference(box(x0 - 1.0, y0 - 1.0, x1 + 1.0, y1 + 1.0), self.blocked.buffer(0.05))
-            free = shapely.intersection(free, self.blocked.envelope)
-            if free.is_empty:
+            # not a pocket cut off between an obstacle and the field's edge
+            parts = [g for g in _polygons(free) if g.area > FREE_POCKET_M2]
+            if not parts:
                 return None
-            p = shapely.ops.nearest_points(free, Point(a))[0]
+            p = shapely.ops.nearest_points(shapely.union_all(parts), Point(a))[0]
             rest = self.path((p.x, p.y), b)
             return None if rest is None else [(p.x, p.y), *rest]
         if self.clear(a, b):
