@@ -21,6 +21,12 @@ Per outer tick (default 10 Hz, the sensors' rate):
    stop with a status: ``completed``, ``collision``, ``diverged``, ``blocked`` (the shield
    found no safe motion for ``blocked_after_s``, a clean stop with a reason) or ``timeout``.
 
+Beyond the paper (issue 11, :mod:`sprayavoid.sim.patch_phase`): after each tick the sprayer's
+pump is stepped along the new dense-log rows (pump off below its minimum speed, with delays) and
+the sprayed region grows; when the mission's last leg is done and ``mission.patch = "end"``, the
+patch route over the missed pieces is appended to the flight and flown on (a patch leg the vehicle
+is held on is given up, not the mission). The tick log's ``pump`` and ``patch`` columns record it.
+
 The loop is bounded by the scenario's time limit (no ``while True``). Controllers only see the
 navigation estimate and the sensor frames, never the world's truth.
 """
