@@ -6,20 +6,23 @@ Per piece (an uncovered polygon of at least ``min_area_m2``):
 
 1. candidate pass directions: the mission's line direction, its perpendicular and the long side
    of the piece's minimum rotated rectangle;
-2. for each direction the piece is cut into bands of the effective swath width
-   (``width_m − 2 margin``), each band's extent along the direction gives one pass, stretched for
-   the sprayer's dry run-up at the start and to a flyable length; the pass is clipped by the
-   forbidden region (the footprints buffered by ``d_s + margin``): the pieces of it that are left
-   are passes;
-3. the direction whose passes leave the least unsprayed area (then the shortest) wins; what it
-   leaves (a strip beside an obstacle the along-line passes could not reach) is planned again
-   the same way, at most ``rounds`` times. Points closer to a footprint than ``d_s − width_m/2``
-   can never be sprayed from a centre line kept d_s away: they are ``unreachable``.
+2. for each direction the piece is cut into bands of the swath width less 2 BAND_MARGIN_M; each
+   separate part of a band gets one pass spanning it less the swath's square caps, plus the
+   sprayer's dry run-up at both ends (either may become the start), at least ``min_pass_m`` long;
+   the pass is clipped by the forbidden region (footprints and keep-out zones buffered by d_s +
+   :func:`clear_margin_m`, and the outside of ``bounds``); when the band's centre line is taken,
+   offsets across the band are tried and the one covering most of it wins;
+3. the direction leaving the least unsprayed area (then the shortest) wins; what it leaves (a
+   strip beside an obstacle the along-line passes could not reach) is planned again the same way,
+   at most ``rounds`` times. Points closer to a footprint than d_s + margin − width/2 can never be
+   sprayed from a centre line kept that far away: they are ``unreachable``.
 
-The passes are ordered from the vehicle's position by nearest neighbour and improved by 2-opt
-(each pass may be flown either way); consecutive passes are joined by the shortest path in the
-visibility graph of the forbidden region's vertices (buffered a little more, so every chord stays
-clear), which never comes within ``d_s`` of a footprint.
+A pass that would end with an obstacle ahead (in the avoidance corridor) is flown the other way,
+or as two halves when there is one beyond both ends. The passes are ordered from the vehicle's
+position by nearest neighbour and improved by 2-opt (a pass may be flown either way unless its
+direction is fixed); consecutive passes are joined by the shortest path in the visibility graph
+of the forbidden region's vertices (grown a little more, so every chord stays clear), which never
+comes within d_s of a footprint.
 
 >>> from shapely.geometry import box
 >>> plan = plan_patch(box(0, 0, 6, 1.5), [], width_m=2.0, safe_distance_m=1.0, start_xy=(-5.0, 0.0))
@@ -31,7 +34,7 @@ from __future__ import annotations
 
 import heapq
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import shapely
@@ -80,6 +83,7 @@ class PatchPlan:
     residual_m2: area of the planned pieces the passes' swaths (at the effective width) leave,
         the unreachable part included, m²
     length_m: length of the route from the start, m
+    skipped_passes: passes left out because no connection reaches them
     """
 
     passes: list[tuple[tuple[float, float], tuple[float, float]]]
@@ -91,7 +95,6 @@ class PatchPlan:
     residual_m2: float = 0.0
     length_m: float = 0.0
     skipped_passes: int = 0
-    notes: list[str] = field(default_factory=list)
 
 
 def _polygons(geom: BaseGeometry) -> list[Polygon]:

@@ -113,6 +113,10 @@ def loop_settings(scenario: Scenario) -> LoopSettings:
     )
 
 
+#: the patch route keeps this far inside the field grown by half a swath (overshoot at pass ends), m
+PATCH_EDGE_ROOM_M = 0.3
+
+
 def patch_settings(scenario: Scenario) -> PatchSettings | None:
     """The patch phase of a scenario (None when ``mission.patch = "off"``): the route keeps d_s
     from the scenario's obstacle footprints (the surveyed obstacle map, docs/patch.md)."""
@@ -131,7 +135,8 @@ def patch_settings(scenario: Scenario) -> PatchSettings | None:
         pump_min_speed_mps=scenario.sprayer.min_speed_mps if scenario.sprayer.rule == "speed" else 0.0,
         pump_on_delay_s=scenario.sprayer.on_delay_s if scenario.sprayer.rule == "speed" else 0.0,
         keep_out=tuple(scenario.keep_out_polygons()),
-        bounds=scenario.field_polygon().buffer(0.5 * m.path_gap_m, join_style="mitre"),
+        # the patch stays inside the field grown by half a swath, less room for the flown path's overshoot
+        bounds=scenario.field_polygon().buffer(max(0.0, 0.5 * m.path_gap_m - PATCH_EDGE_ROOM_M), join_style="mitre"),
     )
 
 
