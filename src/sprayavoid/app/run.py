@@ -19,6 +19,8 @@ from ..metrics.trajectory import Trajectory
 from ..mission.scenario import Scenario
 from ..mission.waypoints import Mission
 from ..sim.loop import LoopSettings, RunResult, simulate
+from ..sim.patch_phase import PatchSettings
+from ..sim.sprayer import Sprayer
 from ..sysid.profile import Profile, default_profile, load_profile
 from ..vehicle.params import Vehicle
 from ..vehicle.quat import euler_from_quat
@@ -104,6 +106,36 @@ def loop_settings(scenario: Scenario) -> LoopSettings:
         drain_kg_per_m=drain_kg_per_m,
         drain_kg_per_s=drain_kg_per_s,
         spray_legs=m.spray_legs,
+        sprayer=Sprayer.from_spec(scenario.sprayer),
+        swath_width_m=m.path_gap_m,
+        patch=patch_settings(scenario),
+    )
+
+
+#: the patch route keeps this far inside the field grown by half a swath (overshoot at pass ends), m
+PATCH_EDGE_ROOM_M = 0.3
+
+
+def patch_settings(scenario: Scenario) -> PatchSettings | None:
+    """The patch phase of a scenario (None when ``mission.patch = "off"``): the route keeps d_s
+    from the scenario's obstacle footprints (the surveyed obstacle map, docs/patch.md)."""
+    spec = scenario.spec.mission
+    if spec.patch == "off":
+        return None
+    from ..metrics.coverage import ideal_region
+
+    m = scenario.mission()
+    legs = m.legs
+    longest = max(legs, key=lambda leg: leg.length_m) if legs else None
+    return PatchSettings(
+        mode=spec.patch, min_area_m2=spec.patch_min_area_m2, ideal=ideal_region(m),
+        footprints=tuple(fp for fp, _ in scenario.obstacle_footprints()), safe_distance_m=scenario.safe_distance_m,
+        width_m=m.path_gap_m, line_direction_rad=longest.heading_rad if longest is not None else 0.0,
+        pump_min_speed_mps=scenario.sprayer.min_speed_mps if scenario.sprayer.rule == "speed" else 0.0,
+        pump_on_delay_s=scenario.sprayer.on_delay_s if scenario.sprayer.rule == "speed" else 0.0,
+        keep_out=tuple(scenario.keep_out_polygons()),
+        # the patch stays inside the field grown by half a swath, less room for the flown path's overshoot
+        bounds=scenario.field_polygon().buffer(max(0.0, 0.5 * m.path_gap_m - PATCH_EDGE_ROOM_M), join_style="mitre"),
     )
 
 
@@ -115,9 +147,11 @@ def trajectory_of(result: RunResult, mission: Mission) -> Trajectory:
         raise ValueError("the run produced no samples")
     phase = d[:, 14]
     leg = d[:, 15].astype(np.int64)
-    return Trajectory(
-        t=d[:, 0], pos=d[:, 1:4], euler=euler_from_quat(d[:, 7:11]), spraying=mission.spraying(phase, leg), leg=leg
-    )
+    pump = result.spray.get("pump") if result.spray else None
+    # the sprayer model's pump (issue 11) when the run has one, else the mission's sprayer rule
+    has_pump = pump is not None and len(pump) == len(d)
+    spraying = np.asarray(pump, dtype=bool) if has_pump else mission.spraying(phase, leg)
+    return Trajectory(t=d[:, 0], pos=d[:, 1:4], euler=euler_from_quat(d[:, 7:11]), spraying=spraying, leg=leg)
 
 
 def run_scenario(scenario: Scenario, progress=None) -> RunOutcome:
@@ -134,6 +168,7 @@ def run_scenario(scenario: Scenario, progress=None) -> RunOutcome:
     metrics = scenario_metrics(traj, scenario, states=result.ticks["state"], end_time_s=end)
     # the mission time is the flight's own completion instant (exact, not the decimated log's)
     metrics["mission_time_s"] = result.mission_time_s if result.status == "completed" else None
+    metrics.update(spray_summary(traj, scenario, result, end))
     summary: dict[str, Any] = {
         "status": result.status,
         "reason": result.reason,
@@ -153,6 +188,18 @@ def run_scenario(scenario: Scenario, progress=None) -> RunOutcome:
         "scenario": scenario.resolved_dict(),
     }
     return RunOutcome(scenario, result, traj, summary)
+
+
+def spray_summary(traj: Trajectory, scenario: Scenario, result: RunResult, end: float | None) -> dict[str, Any]:
+    """Sprayable coverage, missed pieces, overlap and the patch figures (issue 11)."""
+    from ..metrics.coverage import ideal_region
+    from ..metrics.missed import spray_metrics
+
+    m = scenario.mission()
+    return spray_metrics(
+        traj.until(end) if end is not None else traj, ideal_region(m), [fp for fp, _ in scenario.obstacle_footprints()],
+        safe_distance_m=scenario.safe_distance_m, width_m=m.path_gap_m, patch=result.spray.get("patch"),
+    )
 
 
 def flown_over_report(result: RunResult, world: World, scenario: Scenario, vehicle: Vehicle) -> list[dict[str, Any]]:
@@ -187,6 +234,11 @@ def dense_columns(result: RunResult) -> dict[str, np.ndarray]:
     cols = {name: result.dense[:, i] for i, name in enumerate(result.dense_columns)}
     e = np.degrees(euler_from_quat(result.dense[:, 7:11])) if len(result.dense) else np.zeros((0, 3))
     cols.update(roll_deg=e[:, 0], pitch_deg=e[:, 1], yaw_deg=e[:, 2])
+    spray = result.spray or {}
+    if spray.get("pump") is not None and len(spray["pump"]) == len(result.dense):
+        cols["pump"] = np.asarray(spray["pump"], dtype=bool)  # the sprayer's pump (issue 11)
+    if spray.get("patch_rows") is not None and len(spray["patch_rows"]) == len(result.dense):
+        cols["patch"] = np.asarray(spray["patch_rows"], dtype=bool)  # a patch leg
     return cols
 
 
