@@ -68,9 +68,9 @@ GROUP_NAMES = ("sparse-10", "sparse-100", "clusters-10", "clusters-100", "segmen
 FULL_SIZES = {"sparse": 1000, "clusters": 200, "noise": 200, "wind": 100}
 QUICK_SIZES = {"sparse": 10, "clusters": 6, "noise": 8, "wind": 4}
 
-#: Field size of the field groups, m: 30 × 30 m (10 lines of 30 m at the 3 m gap) keeps the full
-#: campaign within 20 minutes on two cores while each field has as many obstacles (5–8) as the
-#: 40 × 40 m fields the issue measured on: denser, so no easier.
+#: Field size of the field groups, m: 30 × 30 m (10 lines of 30 m at the 3 m gap) halves the
+#: campaign's flight time (it still takes ≈ 48 min on two cores; the goal is 20) while each field
+#: has as many obstacles (5–8) as the 40 × 40 m fields the issue measured on: denser, so no easier.
 FIELD_SIZE_M = 30.0
 SPARSE = FieldOptions(
     size_x_m=FIELD_SIZE_M, size_y_m=FIELD_SIZE_M, obstacles=(5, 8), min_spacing_m=6.0, time_limit_s=FIELD_TIME_LIMIT_S
