@@ -78,7 +78,7 @@ from ..vehicle.body import body_contact, body_model
 from ..vehicle.params import Vehicle
 from ..vehicle.quat import euler_scalar, quat_to_matrix
 from ..world.world import World
-from .core import RC_ATTITUDE, RC_DONE, RC_GROUND, RC_NAN
+from .core import RC_ATTITUDE, RC_DONE, RC_GROUND, RC_NAN, RC_OK
 from .flight import Flight
 from .patch_phase import PatchPhase, PatchSettings, SprayTracker
 from .sprayer import Sprayer
@@ -102,6 +102,8 @@ EXTENT_REACH_M = 15.0
 VIA_TOLERANCE_M = 0.5
 #: the vehicle counts as held still by the shield below this horizontal speed, m/s
 HELD_SPEED_MPS = 0.2
+#: the spray tracker is fed at least every this many dense-log rows (and at every phase or leg change)
+FEED_ROWS = 100
 
 DIVERGED = {RC_NAN: "NaN in the state", RC_GROUND: "hit the ground", RC_ATTITUDE: "runaway attitude (tilt > 80°)"}
 
@@ -197,6 +199,7 @@ def simulate(
     last_pos = None
     # --- issue 11: the pump along the dense log, the live sprayed region and the patch phase
     n_legs = len(settings.waypoints) - 2
+    fed_at = (-1, -1)  # (phase, leg) at the tracker's last feed
     tracker = SprayTracker(settings.sprayer or Sprayer("legs"), settings.swath_width_m, settings.spray_legs, n_legs)
     patch = PatchPhase(settings.patch) if settings.patch is not None else None
     for _ in range(n_ticks):
@@ -319,8 +322,14 @@ def simulate(
         t_fly += c3 - c2
         # --- 6. safety and stop conditions
         dense = flight.log_array()
-        if settings.swath_width_m > 0.0:
+        now_at = (int(flight.gs[0]), int(flight.gs[1]))
+        if settings.swath_width_m > 0.0 and (
+            rc != RC_OK or now_at != fed_at or len(dense) - tracker.fed >= FEED_ROWS
+        ):
+            # the sprayer and the live sprayed region follow the log in batches (a pump that
+            # follows the legs changes only with them; a speed rule's state lags ≤ FEED_ROWS rows)
             tracker.feed(dense)
+            fed_at = now_at
         start, dense_checked = dense_checked, len(dense)
         hit = body_contact(dense[start:], body, obs, edges)
         if hit is not None:
