@@ -18,6 +18,7 @@ from ..metrics.summary import scenario_metrics
 from ..metrics.trajectory import Trajectory
 from ..mission.scenario import Scenario
 from ..mission.waypoints import Mission
+from ..sim.core import L_LEG, L_PHASE, L_POS, L_QUAT, L_T
 from ..sim.loop import LoopSettings, RunResult, simulate
 from ..sim.patch_phase import PatchSettings
 from ..sim.sprayer import Sprayer
@@ -145,13 +146,13 @@ def trajectory_of(result: RunResult, mission: Mission) -> Trajectory:
     d = result.dense
     if len(d) == 0:
         raise ValueError("the run produced no samples")
-    phase = d[:, 14]
-    leg = d[:, 15].astype(np.int64)
+    phase = d[:, L_PHASE]
+    leg = d[:, L_LEG].astype(np.int64)
     pump = result.spray.get("pump") if result.spray else None
     # the sprayer model's pump (issue 11) when the run has one, else the mission's sprayer rule
     has_pump = pump is not None and len(pump) == len(d)
     spraying = np.asarray(pump, dtype=bool) if has_pump else mission.spraying(phase, leg)
-    return Trajectory(t=d[:, 0], pos=d[:, 1:4], euler=euler_from_quat(d[:, 7:11]), spraying=spraying, leg=leg)
+    return Trajectory(t=d[:, L_T], pos=d[:, L_POS], euler=euler_from_quat(d[:, L_QUAT]), spraying=spraying, leg=leg)
 
 
 def run_scenario(scenario: Scenario, progress=None) -> RunOutcome:
@@ -232,7 +233,7 @@ def flown_over_report(result: RunResult, world: World, scenario: Scenario, vehic
 def dense_columns(result: RunResult) -> dict[str, np.ndarray]:
     """The dense log as named columns (plus Euler angles in degrees)."""
     cols = {name: result.dense[:, i] for i, name in enumerate(result.dense_columns)}
-    e = np.degrees(euler_from_quat(result.dense[:, 7:11])) if len(result.dense) else np.zeros((0, 3))
+    e = np.degrees(euler_from_quat(result.dense[:, L_QUAT])) if len(result.dense) else np.zeros((0, 3))
     cols.update(roll_deg=e[:, 0], pitch_deg=e[:, 1], yaw_deg=e[:, 2])
     spray = result.spray or {}
     if spray.get("pump") is not None and len(spray["pump"]) == len(result.dense):

@@ -18,7 +18,18 @@ import numpy as np
 from numba import njit
 
 # phases and the modes chosen by the outer loop (re-exported: guidance.PH_* is their usual name)
-from .phases import MODE_GUIDE, MODE_VELOCITY, PH_ALIGN, PH_DONE, PH_TAKEOFF, PH_TRACK, PHASE_NAMES  # noqa: E402, F401
+from .phases import (  # noqa: F401 (re-exported: guidance.PH_* is their usual name)
+    EV_DONE,
+    EV_NEW_LEG,
+    EV_NONE,
+    MODE_GUIDE,
+    MODE_VELOCITY,
+    PH_ALIGN,
+    PH_DONE,
+    PH_TAKEOFF,
+    PH_TRACK,
+    PHASE_NAMES,
+)
 from .shield import SH_NONE, shield_velocity
 
 # guidance parameters
@@ -264,7 +275,7 @@ def _raw_reference(t, nav, wp, legs, gp, gs, mode, cmd, g, tan_tilt, dt):
     phase = int(gs[GS_PHASE])
     k = int(gs[GS_LEG])
     n_wp = wp.shape[0]
-    event = 0
+    event = EV_NONE
     if phase == PH_TAKEOFF:
         z1 = wp[1, 2]
         vx, vy = _hold(px, py, wp[1, 0], wp[1, 1], gp)
@@ -272,10 +283,10 @@ def _raw_reference(t, nav, wp, legs, gp, gs, mode, cmd, g, tan_tilt, dt):
             if n_wp > 2:
                 gs[GS_PHASE] = PH_ALIGN
                 gs[GS_LEG] = 1
-                event = 1
+                event = EV_NEW_LEG
             else:
                 gs[GS_PHASE] = PH_DONE
-                event = 2
+                event = EV_DONE
         return vx, vy, z1, _yaw(nav), event
     if phase == PH_DONE:
         vx, vy = _hold(px, py, wp[n_wp - 1, 0], wp[n_wp - 1, 1], gp)
@@ -329,11 +340,11 @@ def _raw_reference(t, nav, wp, legs, gp, gs, mode, cmd, g, tan_tilt, dt):
         if k + 2 < n_wp:
             gs[GS_PHASE] = PH_ALIGN
             gs[GS_LEG] = k + 1
-            event = 1
+            event = EV_NEW_LEG
         else:
             gs[GS_PHASE] = PH_DONE
             gs[GS_DONE_T] = t
-            event = 2
+            event = EV_DONE
         vx, vy = _hold(px, py, wp[k + 1, 0], wp[k + 1, 1], gp)
         return vx, vy, wp[k + 1, 2], psi, event
     acc = gp[GP_ACC_FRAC] * g * tan_tilt

@@ -31,10 +31,12 @@ import shapely
 
 from .. import __version__
 from ..app.run import RunOutcome, dense_columns, run_scenario
+from ..control.phases import PH_TRACK
 from ..io.tables import write_json, write_table
 from ..metrics.coverage import coverage
 from ..metrics.summary import SUMMARY_KEYS
 from ..mission.scenario import load_scenario, shipped_scenario_path
+from ..sim.core import L_LEG, L_PHASE, L_T
 from .states import avoidance_timeline, state_sequence
 
 #: Rate of the saved (decimated) trajectory, Hz.
@@ -141,8 +143,8 @@ def _main_flight_start(outcome: RunOutcome) -> float | None:
     d = outcome.result.dense
     if len(d) == 0:
         return None
-    on_leg = np.nonzero((d[:, 15] >= 1) & (d[:, 14] == 2))[0]
-    return float(d[on_leg[0], 0]) if len(on_leg) else None
+    on_leg = np.nonzero((d[:, L_LEG] >= 1) & (d[:, L_PHASE] == PH_TRACK))[0]
+    return float(d[on_leg[0], L_T]) if len(on_leg) else None
 
 
 def execute(spec: RunSpec, out_dir: Path) -> dict[str, Any]:

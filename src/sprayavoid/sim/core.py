@@ -20,7 +20,8 @@ import math
 from numba import njit
 
 from ..control.cascade import C_G, C_TAN_TILT, control_step
-from ..control.guidance import PH_DONE, guidance_step
+from ..control.guidance import GS_LEG, GS_PHASE, guidance_step
+from ..control.phases import EV_DONE, EV_NEW_LEG, EV_NONE, PH_DONE
 from ..vehicle.dynamics import P_COMZ, rk4_step
 
 # return codes of fly()
@@ -31,6 +32,12 @@ LOG_COLUMNS = (
     "phase", "leg", "mode", "thrust",
 )
 N_LOG = len(LOG_COLUMNS)
+#: column indices of the dense log (``LOG_COLUMNS``): time, position, velocity, attitude
+#: quaternion, body rates, guidance phase and leg, command mode, total thrust
+L_T, L_X, L_Y, L_Z, L_VX, L_VY, L_VZ, L_QW = 0, 1, 2, 3, 4, 5, 6, 7
+L_WX, L_PHASE, L_LEG, L_MODE, L_THRUST = 11, 14, 15, 16, 17
+#: slices of the dense log: position (x, y, z), velocity, quaternion (w, x, y, z)
+L_POS, L_VEL, L_QUAT = slice(1, 4), slice(4, 7), slice(7, 11)
 N_NAV = 13
 
 #: mission guidance (references, speed profile, leg completion) runs every this many physics
@@ -93,7 +100,7 @@ def fly(x, plant, model, mixer, gains, ctrl_mem, wp, legs, gp, gs, mode, cmd, t0
     for i in range(n_steps):
         t = t0 + i * dt
         navigation(x, comz, nav)
-        event = 0
+        event = EV_NONE
         if i == 0 or (step0 + i) % GUIDANCE_EVERY == 0:  # guidance at 1 kHz / GUIDANCE_EVERY
             vx_ref, vy_ref, ax_ff, ay_ff, z_ref, yaw_ref, event = guidance_step(
                 t, nav, wp, legs, gp, gs, mode, cmd, g, tan_tilt, dt_g, sh_obs
@@ -121,10 +128,10 @@ def fly(x, plant, model, mixer, gains, ctrl_mem, wp, legs, gp, gs, mode, cmd, t0
             row[0] = t + dt
             for j in range(N_NAV):
                 row[1 + j] = nav[j]
-            row[14] = gs[0]
-            row[15] = gs[1]
-            row[16] = mode
-            row[17] = u[0] + u[1] + u[2] + u[3]
+            row[L_PHASE] = gs[GS_PHASE]
+            row[L_LEG] = gs[GS_LEG]
+            row[L_MODE] = mode
+            row[L_THRUST] = u[0] + u[1] + u[2] + u[3]
             log_row += 1
         qx, qy = x[7], x[8]
         if not (math.isfinite(x[0]) and math.isfinite(x[1]) and math.isfinite(x[2]) and math.isfinite(x[6])):
@@ -132,8 +139,8 @@ def fly(x, plant, model, mixer, gains, ctrl_mem, wp, legs, gp, gs, mode, cmd, t0
         cos_tilt = 1.0 - 2.0 * (qx * qx + qy * qy)
         if cos_tilt < math.cos(MAX_TILT_RAD):
             return RC_ATTITUDE, i + 1, log_row
-        if event == 2 or gs[0] == PH_DONE:
+        if event == EV_DONE or gs[GS_PHASE] == PH_DONE:
             return RC_DONE, i + 1, log_row
-        if event == 1:
+        if event == EV_NEW_LEG:
             return RC_EVENT, i + 1, log_row
     return RC_OK, n_steps, log_row

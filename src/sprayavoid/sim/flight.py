@@ -13,7 +13,17 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..control.cascade import C_G, C_TAN_TILT, N_CTRL_STATE, controller_model
-from ..control.guidance import GP_SH_ACC_FRAC, GP_SH_LAG, MODE_GUIDE, PH_TRACK, guidance_params, leg_table, new_guidance_state
+from ..control.guidance import (
+    GP_SH_ACC_FRAC,
+    GP_SH_LAG,
+    GS_LEG,
+    GS_PHASE,
+    MODE_GUIDE,
+    PH_TRACK,
+    guidance_params,
+    leg_table,
+    new_guidance_state,
+)
 from ..control.shield import reach_bound_m
 from ..vehicle.dynamics import hover_state, plant_params
 from ..vehicle.params import Vehicle
@@ -114,8 +124,8 @@ class Flight:
 
     def start_track(self, leg: int = 1) -> None:
         """Skip takeoff and alignment: put guidance in the track phase of ``leg`` (tests, sysid)."""
-        self.gs[0] = PH_TRACK
-        self.gs[1] = leg
+        self.gs[GS_PHASE] = PH_TRACK
+        self.gs[GS_LEG] = leg
 
     def advance(self, seconds: float, stop_on_event: bool = False) -> int:
         """Fly for ``seconds`` (rounded to whole physics steps); returns the last return code.

@@ -45,6 +45,8 @@ from ..avoidance.machine import initial_memory, step
 from ..avoidance.memory import MemoryConfig, ObstacleMemory
 from ..control.guidance import (
     GS_DONE_T,
+    GS_LEG,
+    GS_PHASE,
     GS_SH_EPISODES,
     GS_SH_KIND,
     GS_SH_OUT_X,
@@ -57,6 +59,8 @@ from ..control.guidance import (
     GS_TGT_ON,
     GS_TGT_X,
     GS_TGT_Y,
+    GS_VX_REF,
+    GS_VY_REF,
     LT_AX,
     LT_AY,
     LT_L,
@@ -78,7 +82,7 @@ from ..vehicle.body import body_contact, body_model
 from ..vehicle.params import Vehicle
 from ..vehicle.quat import euler_scalar, quat_to_matrix
 from ..world.world import World
-from .core import RC_ATTITUDE, RC_DONE, RC_GROUND, RC_NAN, RC_OK
+from .core import L_LEG, RC_ATTITUDE, RC_DONE, RC_GROUND, RC_NAN, RC_OK
 from .flight import Flight
 from .patch_phase import PatchPhase, PatchSettings, SprayTracker
 from .sprayer import Sprayer
@@ -208,7 +212,7 @@ def simulate(
         R = quat_to_matrix(nav[6:10])
         c0 = time.perf_counter()
         # --- 2. sensors at their own rates
-        leg = int(flight.gs[1])
+        leg = int(flight.gs[GS_LEG])
         lg = flight.legs[leg]  # the leg's geometry, computed once per flight
         psi = lg[LT_PSI] if leg >= 1 else None
         new_radar = new_laser = False
@@ -222,7 +226,7 @@ def simulate(
             new_laser = True
         # --- 3. obstacle memory, shield rows and joins, in every phase
         machine_radar = radar_frame
-        phase = int(flight.gs[0])
+        phase = int(flight.gs[GS_PHASE])
         if omem is not None:
             heading = psi if psi is not None else math.atan2(R[1, 0], R[0, 0])
             if new_radar:
@@ -277,7 +281,7 @@ def simulate(
         else:
             flight.mode = MODE_GUIDE
         if flight.mode == MODE_GUIDE:
-            vxr, vyr = flight.gs[5], flight.gs[6]
+            vxr, vyr = flight.gs[GS_VX_REF], flight.gs[GS_VY_REF]
             cmd_f = vxr * math.cos(psi) + vyr * math.sin(psi)
             cmd_l = -vxr * math.sin(psi) + vyr * math.cos(psi)
         c2 = time.perf_counter()
@@ -322,7 +326,7 @@ def simulate(
         t_fly += c3 - c2
         # --- 6. safety and stop conditions
         dense = flight.log_array()
-        now_at = (int(flight.gs[0]), int(flight.gs[1]))
+        now_at = (int(flight.gs[GS_PHASE]), int(flight.gs[GS_LEG]))
         if settings.swath_width_m > 0.0 and (
             rc != RC_OK or now_at != fed_at or len(dense) - tracker.fed >= FEED_ROWS
         ):
@@ -394,7 +398,7 @@ def _spray_record(tracker: SprayTracker, patch: PatchPhase | None, flight: Fligh
     out: dict = {"pump": tracker.pump_flags() if tracker.width_m > 0.0 else None}
     if patch is not None:
         first = patch.first_leg
-        out["patch_rows"] = (dense[:, 15] >= first) if first >= 0 else np.zeros(len(dense), dtype=bool)
+        out["patch_rows"] = (dense[:, L_LEG] >= first) if first >= 0 else np.zeros(len(dense), dtype=bool)
         out["missed_before"] = patch.missed_before if patch.started else None
         out["patch"] = patch.report(end_t, dense)
     return out
@@ -488,7 +492,7 @@ class _Join:
             self._replan(flight, pos, discs)
             if not self.via:
                 self.no_path_s += dt
-        if int(flight.gs[1]) != leg:
+        if int(flight.gs[GS_LEG]) != leg:
             return  # the leg was skipped: the next one is planned at the next tick
         while len(self.via) > 1 and math.hypot(self.via[0][0] - pos[0], self.via[0][1] - pos[1]) < VIA_TOLERANCE_M:
             self.via.pop(0)
@@ -516,9 +520,9 @@ class _Join:
             self.via = []
             self.skipped += 1
             if leg + 2 < len(flight.waypoints):  # not the last leg: go on with the next one
-                flight.gs[1] = leg + 1
+                flight.gs[GS_LEG] = leg + 1
             else:  # the last leg: the mission ends here
-                flight.gs[0] = PH_DONE
+                flight.gs[GS_PHASE] = PH_DONE
                 flight.gs[GS_DONE_T] = flight.t
             self.goal = None
             return

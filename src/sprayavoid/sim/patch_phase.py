@@ -30,6 +30,8 @@ from ..control.guidance import (
     GP_SPEED,
     GP_YAW_TOL,
     GS_DONE_T,
+    GS_LEG,
+    GS_PHASE,
     GS_TGT_ON,
     PH_ALIGN,
     PH_DONE,
@@ -38,7 +40,7 @@ from ..control.guidance import (
 from ..mission.patch import PatchPlan, plan_patch
 from ..mission.swath import DEFAULT_TOLERANCE_M, swath
 from ..mission.waypoints import SPRAY_PHASES, sprayer_on
-from .core import RC_OK
+from .core import L_LEG, L_PHASE, L_T, L_VX, L_VY, L_X, L_Y, RC_OK
 from .sprayer import Sprayer
 
 #: alignment tolerances of the patch legs (position m, heading deg)
@@ -47,7 +49,6 @@ PATCH_YAW_TOL_DEG = 5.0
 #: the patch legs' speed limit, m/s (the passes rarely reach it; the connections end near obstacles)
 PATCH_SPEED_MPS = 2.5
 # dense-log columns used here (sprayavoid.sim.core.LOG_COLUMNS)
-_T, _X, _Y, _VX, _VY, _PHASE, _LEG = 0, 1, 2, 4, 5, 14, 15
 
 
 @dataclass(frozen=True)
@@ -116,11 +117,11 @@ class SprayTracker:
         self.fed = len(dense)
         if len(rows) == 0:
             return
-        cmd = self.commands(rows[:, _PHASE], rows[:, _LEG])
-        on = self.sprayer.update(rows[:, _T], np.hypot(rows[:, _VX], rows[:, _VY]), cmd)
+        cmd = self.commands(rows[:, L_PHASE], rows[:, L_LEG])
+        on = self.sprayer.update(rows[:, L_T], np.hypot(rows[:, L_VX], rows[:, L_VY]), cmd)
         self.pump.append(on)
         self.command_rows.append(cmd)
-        xy = rows[:, _X:_Y + 1]
+        xy = rows[:, L_X:L_Y + 1]
         # split into runs; a run that ends inside this chunk is closed and merged
         edges = np.flatnonzero(np.diff(on.view(np.int8))) + 1
         bounds = [0, *edges.tolist(), len(on)]
@@ -197,8 +198,8 @@ class PatchPhase:
         # and flown at no more than PATCH_SPEED_MPS: short legs near obstacles, a short stop at their ends
         flight.gp[GP_SPEED] = min(float(flight.gp[GP_SPEED]), PATCH_SPEED_MPS)
         gs = flight.gs
-        gs[0] = PH_ALIGN
-        gs[1] = self.first_leg
+        gs[GS_PHASE] = PH_ALIGN
+        gs[GS_LEG] = self.first_leg
         gs[GS_DONE_T] = -1.0
         gs[GS_TGT_ON] = 0.0
         flight.status_code = RC_OK
@@ -219,11 +220,11 @@ class PatchPhase:
                 j += 1
             j += 1
         if j >= len(spray):
-            gs[0] = PH_DONE
+            gs[GS_PHASE] = PH_DONE
             gs[GS_DONE_T] = flight.t
             return True
-        gs[0] = PH_ALIGN  # the vehicle flies to the start of route leg j (joins planned as usual)
-        gs[1] = self.first_leg + j
+        gs[GS_PHASE] = PH_ALIGN  # the vehicle flies to the start of route leg j (joins planned as usual)
+        gs[GS_LEG] = self.first_leg + j
         gs[GS_TGT_ON] = 0.0
         return True
 
@@ -242,8 +243,8 @@ class PatchPhase:
         plan = self.plan
         flown = math.nan
         if self.first_leg >= 0 and len(dense):
-            rows = dense[dense[:, _LEG] >= self.first_leg]
-            flown = float(np.hypot(*np.diff(rows[:, _X:_Y + 1], axis=0).T).sum()) if len(rows) > 1 else 0.0
+            rows = dense[dense[:, L_LEG] >= self.first_leg]
+            flown = float(np.hypot(*np.diff(rows[:, L_X:L_Y + 1], axis=0).T).sum()) if len(rows) > 1 else 0.0
         patch_t = None if not self.started else 0.0
         if self.first_leg >= 0:
             patch_t = (end_t - self.lines_done_t) if math.isfinite(end_t) else None
