@@ -1,6 +1,6 @@
 """The pure avoidance step: ``step(memory, perception, config) -> (memory, decision)`` (SPEC §6.3).
 
-One step, in this order:
+One step, in this order (:func:`_observe`, :func:`_advance`, :func:`_fire`, then the command):
 
 1. **Observe** — turn the perception into "no data"-safe values: lasers (NaN, negative or
    invalid → no data), the nearest threat in the corridor (SPEC §6.2), the avoided obstacle in
@@ -31,7 +31,7 @@ from __future__ import annotations
 import math
 from dataclasses import replace
 
-from ..messages import Decision, Perception, RadarTarget, VelocityCommand
+from ..messages import Decision, LaserFrame, Perception, RadarTarget, VelocityCommand
 from .config import AvoidanceConfig
 from .corridor import in_corridor, is_usable
 from .machine_state import Memory, Observation, initial_memory  # noqa: F401 (initial_memory: the machine's API)
@@ -84,11 +84,25 @@ def step(memory: Memory, perception: Perception, config: AvoidanceConfig) -> tup
         return mem, Decision("q0", None)
 
     state = mem.state
+    obs, data_t, raw_hits, usable = _observe(mem, perception, config, state, dt)
+    mem = _advance(mem, obs, perception, config, state, dt, new_last_t, data_t, raw_hits, usable)
+    mem, state, kind, fired = _fire(mem, obs, config, state)
+    # command: from the last fired row (or the state's own)
+    hover = kind == "hover"
+    if hover != mem.hover:
+        mem = replace(mem, hover=hover)
+    cmd = _command(kind, mem)
+    return mem, Decision(state, cmd, fired[-1] if fired else None, tuple(fired))
+
+
+def _observe(
+    mem: Memory, perception: Perception, cfg: AvoidanceConfig, state: str, dt: float
+) -> tuple[Observation, float | None, tuple[bool, bool, bool, bool], list[RadarTarget]]:
+    """Step 1, observe: the perception as "no data"-safe values (:class:`Observation`), the time
+    of the newest sensor data, the raw laser hits and the usable radar targets."""
+    t = perception.t_s
     obs = Observation()
     obs.dt_s = dt
-    cfg = config
-
-    # --- 1. observe ------------------------------------------------------------------------
     radar = perception.radar
     lasers = perception.lasers
     data_t = mem.last_data_t_s
@@ -96,37 +110,7 @@ def step(memory: Memory, perception: Perception, config: AvoidanceConfig) -> tup
     obs.radar_ok = radar_ok
     if radar_ok and _isfinite(radar.t_s) and (data_t is None or radar.t_s > data_t):
         data_t = radar.t_s
-    mx = lasers.max_range_m
-    d1, d2, d3, d4 = lasers.d1_m, lasers.d2_m, lasers.d3_m, lasers.d4_m
-    if lasers.valid and 0.0 < mx < _INF and 0.0 <= d1 < _INF and 0.0 <= d2 < _INF and 0.0 <= d3 < _INF and 0.0 <= d4 < _INF:
-        # fast path: four good readings (NaN and inf fail the comparisons above)
-        h1, h2, h3, h4 = d1 < mx, d2 < mx, d3 < mx, d4 < mx
-        obs.hit = (h1, h2, h3, h4)
-        obs.at_max = (not h1, not h2, not h3, not h4)
-        obs.d = (d1 if h1 else _INF, d2 if h2 else _INF, d3 if h3 else _INF, d4 if h4 else _INF)
-        if _isfinite(lasers.t_s) and (data_t is None or lasers.t_s > data_t):
-            data_t = lasers.t_s
-    elif lasers.valid and 0.0 < mx < _INF:
-        hits = []
-        at_max = []
-        d = []
-        any_data = False
-        for r in (d1, d2, d3, d4):
-            if _isfinite(r) and r >= 0.0:
-                any_data = True
-                h = r < mx
-                hits.append(h)
-                at_max.append(not h)
-                d.append(r if h else _INF)
-            else:
-                hits.append(False)
-                at_max.append(False)
-                d.append(_INF)
-        obs.hit = tuple(hits)
-        obs.at_max = tuple(at_max)
-        obs.d = tuple(d)
-        if any_data and _isfinite(lasers.t_s) and (data_t is None or lasers.t_s > data_t):
-            data_t = lasers.t_s
+    data_t = _observe_lasers(obs, lasers, data_t)
     raw_hits = obs.hit
     obs.raw_hit = raw_hits
     if cfg.safety_layer and (raw_hits[0] or raw_hits[1] or raw_hits[2] or raw_hits[3]):
@@ -176,7 +160,54 @@ def step(memory: Memory, perception: Perception, config: AvoidanceConfig) -> tup
     else:
         obs.nearest_wide = nearest
 
-    # --- 2. advance the memory -------------------------------------------------------------
+    return obs, data_t, raw_hits, usable
+
+
+def _observe_lasers(obs: Observation, lasers: LaserFrame, data_t: float | None) -> float | None:
+    """The four laser readings into ``obs`` (``hit``, ``at_max``, ``d``; NaN, negative or an
+    invalid frame → no data); returns the newest data time, advanced by this frame if it had any."""
+    mx = lasers.max_range_m
+    d1, d2, d3, d4 = lasers.d1_m, lasers.d2_m, lasers.d3_m, lasers.d4_m
+    if lasers.valid and 0.0 < mx < _INF and 0.0 <= d1 < _INF and 0.0 <= d2 < _INF and 0.0 <= d3 < _INF and 0.0 <= d4 < _INF:
+        # fast path: four good readings (NaN and inf fail the comparisons above)
+        h1, h2, h3, h4 = d1 < mx, d2 < mx, d3 < mx, d4 < mx
+        obs.hit = (h1, h2, h3, h4)
+        obs.at_max = (not h1, not h2, not h3, not h4)
+        obs.d = (d1 if h1 else _INF, d2 if h2 else _INF, d3 if h3 else _INF, d4 if h4 else _INF)
+        if _isfinite(lasers.t_s) and (data_t is None or lasers.t_s > data_t):
+            data_t = lasers.t_s
+    elif lasers.valid and 0.0 < mx < _INF:
+        hits = []
+        at_max = []
+        d = []
+        any_data = False
+        for r in (d1, d2, d3, d4):
+            if _isfinite(r) and r >= 0.0:
+                any_data = True
+                h = r < mx
+                hits.append(h)
+                at_max.append(not h)
+                d.append(r if h else _INF)
+            else:
+                hits.append(False)
+                at_max.append(False)
+                d.append(_INF)
+        obs.hit = tuple(hits)
+        obs.at_max = tuple(at_max)
+        obs.d = tuple(d)
+        if any_data and _isfinite(lasers.t_s) and (data_t is None or lasers.t_s > data_t):
+            data_t = lasers.t_s
+    return data_t
+
+
+def _advance(
+    mem: Memory, obs: Observation, perception: Perception, cfg: AvoidanceConfig, state: str, dt: float,
+    new_last_t: float | None, data_t: float | None, raw_hits: tuple[bool, bool, bool, bool],
+    usable: list[RadarTarget],
+) -> Memory:
+    """Step 2, advance the memory by dt under the previous decision's command: time in state, the
+    signed lateral timer, the touched flags and the avoided obstacle's latest reading."""
+    radar_ok = obs.radar_ok
     v_a = mem.v_a_mps
     if state in AVOIDING_STATES and not (v_a > 0.0 and v_a < _INF):
         v_a = cfg.v_a_min_mps  # inconsistent memory: never command a NaN or zero v_A
@@ -232,7 +263,13 @@ def step(memory: Memory, perception: Perception, config: AvoidanceConfig) -> tup
         av_lat, av_fwd, mem.known_ids, mem.safety_stop, hovering, new_last_t, data_t, raw_hits, av_far,
     )  # fmt: skip
 
-    # --- 3. transitions --------------------------------------------------------------------
+    return mem
+
+
+def _fire(mem: Memory, obs: Observation, cfg: AvoidanceConfig, state: str) -> tuple[Memory, str, str, list[str]]:
+    """Step 3, fire: the first row of the current state whose guard holds fires (action, then
+    target); q2 is instantaneous, so a step may chain q1 → q2 → q3/q4. Returns the memory, the
+    state, the command kind of the last row fired (or of the state) and the rows fired."""
     fired: list[str] = []
     kind = STATE_BY_NAME[state].command_kind
     for _ in range(4):  # q1 → q2 → q3/q4 is the longest chain within one step
@@ -254,12 +291,7 @@ def step(memory: Memory, perception: Perception, config: AvoidanceConfig) -> tup
         if not STATE_BY_NAME[state].transient or row.layer != "paper":
             break  # a safety stop into q2 hovers at least this tick; q2 decides on a later one
 
-    # --- 4. command ------------------------------------------------------------------------
-    hover = kind == "hover"
-    if hover != mem.hover:
-        mem = replace(mem, hover=hover)
-    cmd = _command(kind, mem)
-    return mem, Decision(state, cmd, fired[-1] if fired else None, tuple(fired))
+    return mem, state, kind, fired
 
 
 def _far(tg: RadarTarget) -> float:
