@@ -64,6 +64,16 @@ class AvoidanceConfig:
         rule's vertical margin, m
     plan_joins: plan leg joins around remembered obstacles (beyond the paper)
     blocked_after_s: the run ends ``blocked`` after the shield has held the vehicle this long, s
+    corridor_hysteresis_m: [safety] in q1 a threat stays one within this much beyond the corridor's
+        edge while slowing down (its smallest lateral offset moves with the ray grid), m
+    fov_edge_margin_rad: [edge trigger] a threat this close to the field of view's edge is about
+        to leave it, rad
+    extent_tolerance_m: [memory] a sidestep's predicted offset from the remembered extent may fall
+        short of d_s by this much, m
+    shield_hold_s: [safety] the shield holding the vehicle this long in a state makes the machine
+        re-plan, s
+    pass_ahead_m: [safety] a pass may end only while the avoided obstacle's nearest return is at
+        most this far ahead of the radar, m
     gravity_mps2, dry_mass_kg, liquid_capacity_kg, max_total_thrust_n, tilt_cap_rad: inputs of
         θ_max(P_LQ) (Eq 18) and d_SD (Eq 17) for the current level and mission speed
     velocity: v_A(P_LQ), evaluated once per avoidance at q1 entry
@@ -107,6 +117,11 @@ class AvoidanceConfig:
     vertical_margin_m: float = 0.25
     plan_joins: bool = False
     blocked_after_s: float = 10.0
+    corridor_hysteresis_m: float = 0.1
+    fov_edge_margin_rad: float = math.radians(2.0)
+    extent_tolerance_m: float = 0.05
+    shield_hold_s: float = 1.0
+    pass_ahead_m: float = 0.5
 
     def __post_init__(self) -> None:
         if self.confirm_m > self.confirm_n:

@@ -49,8 +49,6 @@ _NO_HITS = (False, False, False, False)
 _HOVER = VelocityCommand(0.0, 0.0)
 # lateral direction of each state's command (+1 left, −1 right); q5 uses the side
 _LATERAL_SIGN = {"q3": -1.0, "q4": 1.0, "q9": 1.0, "q10": -1.0}
-#: [safety] hysteresis of the threat corridor while slowing down (q1), m
-CORRIDOR_HYSTERESIS_M = 0.1
 
 
 def step(memory: Memory, perception: Perception, config: AvoidanceConfig) -> tuple[Memory, Decision]:
@@ -153,7 +151,7 @@ def _observe(
     if cfg.safety_layer and nearest is None and state == "q1":
         # hysteresis: a threat at the corridor's edge stays one while slowing down (its smallest
         # lateral offset moves with the ray grid), so q1 does not flicker back to q0
-        wide = half_width + CORRIDOR_HYSTERESIS_M
+        wide = half_width + cfg.corridor_hysteresis_m
         for tg in usable:
             if in_corridor(tg, wide) and (obs.nearest_wide is None or tg.range_m < obs.nearest_wide.range_m):
                 obs.nearest_wide = tg

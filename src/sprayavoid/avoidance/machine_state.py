@@ -83,7 +83,7 @@ class Observation:
     d: S1..S4 readings with "no return or no data" as +inf, m
     nearest: nearest threat in the corridor, or None
     nearest_wide: in q1 with the safety layer, the nearest target in the corridor widened by
-        ``CORRIDOR_HYSTERESIS_M`` (the threat is not lost at the corridor's edge); else ``nearest``
+        ``AvoidanceConfig.corridor_hysteresis_m`` (the threat is not lost at the corridor's edge); else ``nearest``
     assoc: the avoided obstacle in this scan, or None
     avoided_lost: the radar's scan is valid and does not contain the avoided obstacle
     new_threat: nearest new threat with d0 < d_S1 while in q3–q10 (safety layer), or None

@@ -147,7 +147,6 @@ def _braked(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
     return obs.v_along_mps <= BRAKED_FRACTION * mem.v_a_mps
 
 
-FOV_EDGE_MARGIN_RAD = math.radians(2.0)  # a threat this close to the FoV edge is about to leave it
 
 
 def _at_edge(tg: RadarTarget, cfg: AvoidanceConfig) -> bool:
@@ -158,7 +157,7 @@ def _at_edge(tg: RadarTarget, cfg: AvoidanceConfig) -> bool:
     so it would be passed closer than d_s without an avoidance. Such a threat is beside the
     vehicle, not ahead, so the sidestep starts without waiting for the braking gate.
     """
-    return cfg.edge_trigger and abs(tg.azimuth_rad) >= cfg.half_fov_rad - FOV_EDGE_MARGIN_RAD
+    return cfg.edge_trigger and abs(tg.azimuth_rad) >= cfg.half_fov_rad - cfg.fov_edge_margin_rad
 
 
 def threat_within_s1(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
@@ -266,7 +265,6 @@ def _stop_keeps_d_s(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool
     return predicted >= cfg.safe_distance_m
 
 
-EXTENT_TOLERANCE_M = 0.05  # [memory] the predicted offset may fall short of d_s by this much
 
 
 def _extent_clears(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
@@ -285,7 +283,7 @@ def _extent_clears(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
     v_lat = obs.v_lat_mps
     ratio = 1.0 if v_lat != v_lat else min(max(_away_speed(mem, obs) / mem.v_a_mps, 0.0), 1.0)
     delta = mem.t_tr_s * mem.v_a_mps + cfg.drift_m * ratio * ratio
-    need = cfg.safe_distance_m - EXTENT_TOLERANCE_M
+    need = cfg.safe_distance_m - cfg.extent_tolerance_m
     if mem.right:
         return ext.lateral_min_m + delta >= need
     return ext.lateral_max_m - delta <= -need
@@ -321,16 +319,15 @@ def s3_clear(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
     return mem.touched[2] and obs.at_max[2] and _steady(mem, obs, cfg) and _extent_clears(mem, obs, cfg)
 
 
-SHIELD_HOLD_S = 1.0  # [safety] the shield holding the vehicle this long in a state makes the machine re-plan
 
 
 def shield_holds(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
-    """[safety] the collision shield has held the vehicle still for SHIELD_HOLD_S in this state"""
-    return cfg.safety_layer and obs.shield_held_s >= SHIELD_HOLD_S and mem.state_time_s >= SHIELD_HOLD_S
+    """[safety] the collision shield has held the vehicle still for shield_hold_s (1 s) in this state"""
+    return cfg.safety_layer and obs.shield_held_s >= cfg.shield_hold_s and mem.state_time_s >= cfg.shield_hold_s
 
 
 def shield_holds_with_threat(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
-    """[safety] the collision shield has held the vehicle still for SHIELD_HOLD_S while a threat is ahead (decide now)"""
+    """[safety] the collision shield has held the vehicle still for shield_hold_s (1 s) while a threat is ahead (decide now)"""
     return obs.nearest is not None and shield_holds(mem, obs, cfg)
 
 
@@ -344,7 +341,6 @@ def t_tr_elapsed_went_left(mem: Memory, obs: Observation, cfg: AvoidanceConfig) 
     return mem.state_time_s >= mem.t_tr_s and not mem.right
 
 
-PASS_AHEAD_M = 0.5  # [safety] the avoided obstacle's nearest return may be at most this far ahead of the radar
 
 
 def _not_ahead(mem: Memory, cfg: AvoidanceConfig) -> bool:
@@ -353,7 +349,7 @@ def _not_ahead(mem: Memory, cfg: AvoidanceConfig) -> bool:
     Beyond the paper: a single spurious side-laser return (a false echo, spray drift) would
     otherwise end the pass while the obstacle is still ahead, and the return would cut into it.
     """
-    return not cfg.safety_layer or max(mem.avoided_forward_m, mem.avoided_far_m) <= PASS_AHEAD_M
+    return not cfg.safety_layer or max(mem.avoided_forward_m, mem.avoided_far_m) <= cfg.pass_ahead_m
 
 
 def s2_passed(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
