@@ -102,3 +102,16 @@ def test_demo_command(tmp_path):
     r = invoke("demo", "--out", str(tmp_path))
     assert r.exit_code == 0, r.output
     assert json.loads((tmp_path / "summary.json").read_text())["avoidance_sides"] == ["right"]
+
+
+def test_run_by_shipped_name_into_a_used_folder_leaves_no_stale_files(tmp_path):
+    # what an earlier `run --csv` with figures left behind, and a file of the user's
+    for name in ("log.csv", "top_view.png", "timeseries.png", "summary.json", "notes.txt"):
+        (tmp_path / name).write_text("old")
+    r = invoke("run", "demo", "--out", str(tmp_path), "--no-figures", "--quiet")
+    assert r.exit_code == 0, r.output
+    assert json.loads((tmp_path / "summary.json").read_text())["status"] == "completed"
+    assert not (tmp_path / "log.csv").exists()
+    assert not (tmp_path / "top_view.png").exists() and not (tmp_path / "timeseries.png").exists()
+    assert (tmp_path / "notes.txt").read_text() == "old"  # not ours: kept
+    assert (tmp_path / "log.parquet").exists() and (tmp_path / "trajectory.parquet").exists()

@@ -7,6 +7,7 @@ dotted field and the allowed values or range.
 
 from __future__ import annotations
 
+import math
 import tomllib
 from pathlib import Path
 from typing import Any, Literal, TypeVar
@@ -19,23 +20,53 @@ M = TypeVar("M", bound=BaseModel)
 
 
 class StrictModel(BaseModel):
-    """Base for every file model: unknown keys are errors, models are immutable."""
+    """Base for every file model: unknown keys are errors, models are immutable, numbers are
+    finite (NaN and infinity are errors). Boolean fields are declared ``StrictBool``: ``"off"``,
+    ``0`` or ``"yes"`` are errors, not silently converted."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True, allow_inf_nan=False)
+
+
+#: byte-order marks of encodings that are not UTF-8 (TOML files must be UTF-8)
+_FOREIGN_BOMS = {
+    b"\xff\xfe\x00\x00": "UTF-32", b"\x00\x00\xfe\xff": "UTF-32",
+    b"\xff\xfe": "UTF-16", b"\xfe\xff": "UTF-16",
+}
 
 
 def read_toml(path: str | Path) -> dict[str, Any]:
-    """Read a TOML file, turning I/O and syntax problems into :class:`ConfigError`."""
+    """Read a TOML file, turning I/O, encoding and syntax problems into :class:`ConfigError`.
+
+    A UTF-8 byte-order mark (written by some Windows editors) is accepted and skipped.
+    """
     p = Path(path)
+    if p.is_dir():
+        raise ConfigError("is a folder, expected a TOML file", file=p)
     if not p.is_file():
-        raise ConfigError("file not found", file=p)
+        raise ConfigError("file not found" if not p.exists() else "not a regular file, expected a TOML file", file=p)
     try:
-        with p.open("rb") as fh:
-            return tomllib.load(fh)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"not valid TOML: {exc}", file=p) from None
+        raw = p.read_bytes()
     except OSError as exc:
         raise ConfigError(f"cannot read file: {exc.strerror}", file=p) from None
+    for bom, name in _FOREIGN_BOMS.items():
+        if raw.startswith(bom):
+            raise ConfigError(f"is {name} encoded; TOML files must be UTF-8 (save it again as UTF-8)", file=p)
+    if b"\x00" in raw:
+        raise ConfigError(
+            "not a text file (NUL bytes: binary, or UTF-16 without a byte-order mark); TOML files must be UTF-8", file=p
+        )
+    if raw.startswith(b"\xef\xbb\xbf"):
+        raw = raw[3:]
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(
+            f"not a UTF-8 text file (undecodable byte at offset {exc.start}); expected a TOML file", file=p
+        ) from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"not valid TOML: {exc}", file=p) from None
 
 
 def _allowed_keys(model: type[BaseModel], loc: tuple[Any, ...]) -> list[str] | None:
@@ -131,6 +162,12 @@ def format_validation_error(
                 msg += f" (allowed keys here: {', '.join(allowed)})"
         elif etype == "missing":
             msg = "missing required field"
+        elif etype == "bool_type":
+            msg = f"should be true or false (got {err.get('input')!r})"
+        elif etype == "finite_number":
+            inp = err.get("input")
+            nan = isinstance(inp, float) and math.isnan(inp)
+            msg = f"not a number (got {inp!r}); give a finite value" if nan else f"should be a finite number (got {inp!r})"
         elif msg.startswith("Value error, "):
             msg = msg[len("Value error, ") :]
         else:

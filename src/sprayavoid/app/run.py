@@ -242,9 +242,21 @@ def dense_columns(result: RunResult) -> dict[str, np.ndarray]:
     return cols
 
 
+#: every file :func:`write_outcome` may write (the ones this run does not write are removed, so a
+#: second run into the same folder leaves no stale log or figure of the first)
+RUN_FILES = ("summary.json", "log.parquet", "log.csv", "trajectory.parquet", "top_view.png", "timeseries.png")
+
+
 def write_outcome(outcome: RunOutcome, out_dir: Path, csv: bool = False, figures: bool = True) -> dict[str, Path]:
-    """Write ``summary.json``, ``log.parquet`` (+ ``log.csv``), ``trajectory.parquet`` and figures."""
+    """Write ``summary.json``, ``log.parquet`` (+ ``log.csv``), ``trajectory.parquet`` and figures.
+
+    The files of :data:`RUN_FILES` already in ``out_dir`` that this run does not write (an earlier
+    run's ``log.csv`` or figures) are removed; ``summary.json`` is removed first, so that a folder
+    interrupted while being rewritten never pairs an old summary with new logs.
+    """
+    out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
+    (out_dir / "summary.json").unlink(missing_ok=True)
     paths = {
         "summary": out_dir / "summary.json",
         "log": out_dir / "log.parquet",
@@ -259,4 +271,8 @@ def write_outcome(outcome: RunOutcome, out_dir: Path, csv: bool = False, figures
         from ..report.run_figures import run_figures
 
         paths.update(run_figures(out_dir, outcome.scenario))
+    written = {Path(p).name for p in paths.values()}
+    for name in RUN_FILES:
+        if name not in written:
+            (out_dir / name).unlink(missing_ok=True)
     return paths

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import Field
+from pydantic import Field, StrictBool
 
 from ..config import StrictModel
 
@@ -12,7 +12,7 @@ from ..config import StrictModel
 class AvoidanceOptions(StrictModel):
     """User-set parameters of the avoidance method."""
 
-    enabled: bool = Field(True, description="run the avoidance machine (False: fly the mission blind)")
+    enabled: StrictBool = Field(True, description="run the avoidance machine (False: fly the mission blind)")
     safe_distance_multiplier: float = Field(
         2.0, gt=0.0, le=20.0, description="x in d_s = x l_DA (Eq 16); 2 → 1 m for the paper vehicle"
     )
@@ -21,7 +21,7 @@ class AvoidanceOptions(StrictModel):
         "timer", description="return to the line by the lateral timer (paper) or by cross-track error"
     )
     recovery_tolerance_m: float = Field(0.05, gt=0.0, le=2.0, description="cross-track tolerance of the position recovery, m")
-    steady_sidestep: bool = Field(
+    steady_sidestep: StrictBool = Field(
         True,
         description="leave q3/q4 only once the lateral speed has reached 90 % of v_A, so the stop drifts the identified d_DR "
         "(beyond the paper; False: strict paper)",
@@ -32,18 +32,20 @@ class AvoidanceOptions(StrictModel):
         "settling), s "
         "(beyond the paper; 0: strict paper d_SD + d_S1)",
     )
-    braking_gate: bool = Field(
+    braking_gate: StrictBool = Field(
         True, description="leave q1 only once the forward speed is down to 1.15 v_A (beyond the paper; False: strict paper)"
     )
-    edge_trigger: bool = Field(
+    edge_trigger: StrictBool = Field(
         True, description="leave q1 also when the threat reaches the edge of the radar's FoV (beyond the paper)"
     )
-    safety_layer: bool = Field(True, description="stop and re-decide on a new close threat or sensor loss (beyond the paper)")
+    safety_layer: StrictBool = Field(
+        True, description="stop and re-decide on a new close threat or sensor loss (beyond the paper)"
+    )
     sensor_loss_timeout_s: float = Field(0.5, gt=0.0, le=10.0, description="stop after this long without sensor data, s")
     corridor_half_width_m: float | None = Field(
         None, gt=0.0, le=50.0, description="threat corridor half width; default d_s, m"
     )
-    shield: bool = Field(
+    shield: StrictBool = Field(
         True,
         description="collision shield: in every phase of flight, limit the commanded velocity so the predicted stop keeps d_s "
         "from every remembered obstacle (beyond the paper; False: strict paper)",
@@ -56,7 +58,7 @@ class AvoidanceOptions(StrictModel):
     shield_accel_fraction: float = Field(
         1.0, gt=0.0, le=1.0, description="the shield's braking acceleration as a fraction of g tan θ_max(P_LQ)"
     )
-    obstacle_memory: bool = Field(
+    obstacle_memory: StrictBool = Field(
         True,
         description="remember confirmed radar and laser returns in the world frame, confirm radar targets M of N, "
         "apply the 3-D threat rule (beyond the paper; False: strict paper, the machine sees the raw radar)",
@@ -73,7 +75,7 @@ class AvoidanceOptions(StrictModel):
         description="an obstacle is a threat when its top may reach above the body's lowest point minus this; "
         "default 0.25 d_s, m",
     )
-    plan_joins: bool = Field(
+    plan_joins: StrictBool = Field(
         True,
         description="plan the join to the next leg around remembered obstacles, and move a leg start out of an obstacle's d_s "
         "(beyond the paper)",

@@ -9,7 +9,7 @@ from .avoidance import avoidance_group
 from .campaign import campaign
 from .fields import fields_group
 from .reproduce import reproduce_command
-from .run import demo, run
+from .run import demo, run, scenarios
 from .sweep import sweep
 from .sysid import sysid_command
 from .vehicle import vehicle_group
@@ -26,6 +26,7 @@ cli.add_command(sysid_command)
 cli.add_command(avoidance_group)
 cli.add_command(run)
 cli.add_command(demo)
+cli.add_command(scenarios)
 cli.add_command(sweep)
 cli.add_command(reproduce_command)
 cli.add_command(fields_group)

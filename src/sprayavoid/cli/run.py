@@ -9,8 +9,11 @@ from pathlib import Path
 import click
 
 from ..app.run import run_scenario, write_outcome
-from ..mission.scenario import load_scenario, shipped_scenario_path
-from .common import print_table, user_errors
+from ..config import read_toml
+from ..errors import ConfigError
+from ..io.files import check_writable_dir
+from ..mission.scenario import list_shipped_scenarios, load_scenario, shipped_scenario_path, shipped_scenarios_dir
+from .common import print_json, print_table, user_errors
 
 
 class Progress:
@@ -42,9 +45,25 @@ def _fmt(v, unit: str = "", digits: int = 2) -> str:
     return f"{v}{unit}"
 
 
+def resolve_scenario(arg: str | Path) -> Path:
+    """A scenario file, or the name of a shipped scenario (``demo``, ``paper/segment1``) when no
+    such file exists; neither is one clear error pointing at ``sprayavoid scenarios``."""
+    p = Path(arg)
+    if p.exists():
+        return p
+    names = list_shipped_scenarios()
+    name = str(arg)[:-5] if str(arg).endswith(".toml") else str(arg)
+    if name in names:
+        return shipped_scenario_path(name)
+    raise ConfigError(
+        "file not found, and no shipped scenario has this name (list them with `sprayavoid scenarios`)", file=p
+    )
+
+
 def fly_and_report(scenario_path: Path, out: Path, liquid: float | None, sets: tuple[str, ...], csv: bool,
                    figures: bool, quiet: bool) -> dict:
     scenario = load_scenario(scenario_path, overrides=list(sets), liquid=liquid)
+    check_writable_dir(out)  # before the flight: an unwritable --out would fail only at the end
     if not quiet:
         click.echo(f"scenario {scenario.name} ({scenario_path}), liquid {scenario.liquid_level:.2f}, "
                    f"{len(scenario.mission().legs)} legs, {len(scenario.obstacles)} obstacles", err=True)
@@ -79,7 +98,7 @@ def fly_and_report(scenario_path: Path, out: Path, liquid: float | None, sets: t
 
 
 @click.command("run")
-@click.argument("scenario", type=click.Path(dir_okay=False, path_type=Path))
+@click.argument("scenario")
 @click.option("--out", "out", type=click.Path(file_okay=False, path_type=Path), required=True, help="output folder")
 @click.option("--liquid", type=float, default=None, help="override the liquid level P_LQ in [0, 1]")
 @click.option("--set", "sets", multiple=True, metavar="KEY=VALUE", help="override a scenario field (TOML value), repeatable")
@@ -87,9 +106,10 @@ def fly_and_report(scenario_path: Path, out: Path, liquid: float | None, sets: t
 @click.option("--no-figures", is_flag=True, help="skip the figures")
 @click.option("--quiet", is_flag=True, help="no progress and no result table")
 @user_errors
-def run(scenario: Path, out: Path, liquid: float | None, sets: tuple[str, ...], csv: bool, no_figures: bool, quiet: bool) -> None:
-    """Fly SCENARIO in closed loop and write summary.json, log.parquet, trajectory.parquet and figures to --out."""
-    s = fly_and_report(scenario, out, liquid, sets, csv, not no_figures, quiet)
+def run(scenario: str, out: Path, liquid: float | None, sets: tuple[str, ...], csv: bool, no_figures: bool, quiet: bool) -> None:
+    """Fly SCENARIO (a .toml file, or a shipped name such as `demo`: see `sprayavoid scenarios`) in closed
+    loop and write summary.json, log.parquet, trajectory.parquet and figures to --out."""
+    s = fly_and_report(resolve_scenario(scenario), out, liquid, sets, csv, not no_figures, quiet)
     if s["status"] != "completed":
         sys.exit(1)
 
@@ -102,3 +122,25 @@ def demo(out: Path) -> None:
     s = fly_and_report(shipped_scenario_path("demo"), out, None, (), False, True, False)
     if s["status"] != "completed":
         sys.exit(1)
+
+
+@click.command("scenarios")
+@click.option("--json", "as_json", is_flag=True, help="print a JSON list of {name, description, file}")
+@user_errors
+def scenarios(as_json: bool) -> None:
+    """List the shipped scenarios (names for `run`, `sweep` and the experiments), one line each."""
+    root = shipped_scenarios_dir()
+    rows = []
+    for name in list_shipped_scenarios():
+        path = root / f"{name}.toml"
+        try:
+            description = str(read_toml(path).get("description", ""))
+        except ConfigError:
+            description = ""
+        rows.append({"name": name, "description": description, "file": str(path)})
+    if as_json:
+        print_json(rows)
+        return
+    width = max((len(r["name"]) for r in rows), default=0)
+    for r in rows:
+        click.echo(f"{r['name']:<{width}}  {r['description']}".rstrip())

@@ -14,7 +14,7 @@ from .common import print_table, user_errors
 @click.command("sweep")
 @click.argument("sweep_file", type=click.Path(dir_okay=False, path_type=Path))
 @click.option("--out", "out", type=click.Path(file_okay=False, path_type=Path), required=True, help="output folder")
-@click.option("--workers", type=int, default=None, help="processes (default: all cores)")
+@click.option("--workers", type=click.IntRange(min=1), default=None, help="processes (default: all cores)")
 @click.option("--fresh", is_flag=True, help="redo every run (default: reuse finished runs with the same inputs)")
 @click.option("--quiet", is_flag=True)
 @user_errors

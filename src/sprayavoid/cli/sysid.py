@@ -11,7 +11,7 @@ import click
 
 from ..avoidance.velocity import PAPER_LEVELS, PAPER_V_A_MPS
 from ..errors import ConfigError
-from ..io.files import write_bytes_atomic
+from ..io.files import check_writable_file, write_bytes_atomic
 from ..sysid.identify import (
     DEFAULT_D_DR_M,
     DEFAULT_LEVELS,
@@ -176,6 +176,8 @@ def sysid_command(
     check_drift_choice(vehicle, d_dr, multiplier, field="--d-dr")
     check_speed_range(v_min, v_max, ("--v-min", "--v-max"))
     paths = output_paths(Path(out))
+    for p in paths.values():  # before any flight: an unwritable --out would fail only at the end
+        check_writable_file(p)
     args = ["sprayavoid", "sysid", *([vehicle_file] if vehicle_file else []), "--out", out]
     args += ["--speeds", ",".join(f"{s:g}" for s in sp), "--levels", ",".join(f"{p:g}" for p in lv)]
     args += ["--d-dr", f"{d_dr:g}", "--safe-multiplier", f"{multiplier:g}", "--v-min", f"{v_min:g}", "--v-max", f"{v_max:g}"]

@@ -19,7 +19,7 @@ from types import ModuleType
 from typing import Any
 
 from .. import __version__
-from ..io.files import atomic_write
+from ..io.files import atomic_write, check_writable_dir
 from ..io.tables import write_json
 from . import segment1, segment2, segment3, segment4
 from .runner import RunSpec, run_all
@@ -75,6 +75,7 @@ def reproduce(
     out_dir = Path(out_dir)
     segments = sorted(set(segments))
     specs = segment_specs(segments)
+    check_writable_dir(out_dir)  # before any run (an unwritable --out would fail only at the end)
     t0 = time.perf_counter()
     records = run_all(specs, out_dir, workers=workers, resume=resume, progress=progress)
     t_runs = time.perf_counter() - t0

@@ -40,10 +40,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from pydantic import Field, field_validator, model_validator
+from pydantic import Field, StrictBool, field_validator, model_validator
 
 from ..config import StrictModel, load_model
 from ..errors import ConfigError
+from ..io.files import check_writable_dir
 from ..io.tables import write_json, write_table
 from ..metrics.summary import SUMMARY_KEYS
 from ..mission.scenario import load_scenario, shipped_scenario_path
@@ -63,7 +64,7 @@ class SweepFile(StrictModel):
     name: str = Field("", max_length=200)
     repeats: int = Field(1, ge=1, le=10_000, description="runs per grid point (seeds seed … seed + repeats − 1)")
     seed: int = Field(0, ge=0, le=2**62)
-    save_ticks: bool = False
+    save_ticks: StrictBool = False
     grid: dict[str, list[Any]] = Field(default_factory=dict, description="dotted scenario key → values")
 
     @field_validator("grid")
@@ -223,6 +224,7 @@ def run_sweep(
     """Run (or resume) a sweep; write ``results.parquet``/``.csv`` and ``sweep.json``; return the summary."""
     out = Path(out_dir)
     sweep, specs, values = plan(sweep_file)
+    check_writable_dir(out)  # before any run (an unwritable --out would fail only at the end)
     t0 = time.perf_counter()
     records = run_all(specs, out, workers=workers, resume=not fresh, progress=progress)
     wall = time.perf_counter() - t0

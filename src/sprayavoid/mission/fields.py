@@ -40,7 +40,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
-from pydantic import Field, field_validator, model_validator
+from pydantic import Field, StrictBool, field_validator, model_validator
 from shapely.geometry import Point
 
 from ..config import StrictModel, validate
@@ -90,7 +90,7 @@ class FieldOptions(StrictModel):
     kinds: tuple[Kind, ...] = Field(KINDS, description="obstacle kinds drawn from (uniformly)")
     obstacles: tuple[int, int] = Field((5, 8), description="obstacle count per field [min, max]")
     min_spacing_m: float = Field(6.0, ge=0.0, le=1000.0, description="gap between footprints (between clusters), m")
-    clusters: bool = Field(False, description="dense clusters of 2–4 obstacles 2–4 m apart")
+    clusters: StrictBool = Field(False, description="dense clusters of 2–4 obstacles 2–4 m apart")
     heights_m: Range = Field((1.0, 8.0), description="obstacle heights [min, max], m")
     margin_m: float = Field(3.0, ge=0.0, le=100.0, description="band outside the field obstacles may stand in, m")
     route_fraction: float = Field(0.3, ge=0.0, le=1.0, description="share of placements near turn points and connecting legs")

@@ -23,7 +23,7 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import shapely
-from pydantic import Field, field_validator, model_validator
+from pydantic import Field, StrictBool, field_validator, model_validator
 from shapely.geometry import Point, Polygon
 
 from ..avoidance.options import AvoidanceOptions
@@ -221,8 +221,8 @@ class SimOptions(StrictModel):
 
     physics_rate_hz: int = Field(1000, ge=100, le=20000, description="physics and low-level control rate, Hz")
     wind_mps: Point3 = Field((0.0, 0.0, 0.0), description="steady wind velocity in the world frame, m/s")
-    drag: bool = Field(False, description="apply the vehicle file's [drag] coefficients")
-    tank_drain: bool = Field(False, description="drain the tank while spraying (mass, CoM and inertia change)")
+    drag: StrictBool = Field(False, description="apply the vehicle file's [drag] coefficients")
+    tank_drain: StrictBool = Field(False, description="drain the tank while spraying (mass, CoM and inertia change)")
     application_rate_l_per_ha: float = Field(
         20.0, gt=0.0, le=10000.0, description="spray dose; flow = rate × swath × ground speed (like a real sprayer), L/ha"
     )
@@ -373,6 +373,13 @@ def apply_overrides(
 
 
 # --- the resolved scenario ----------------------------------------------------------------
+def _missing(path: Path) -> str:
+    """Why ``path`` is not a file we can read: "not found", "is a folder" or "is not a regular file"."""
+    if path.is_dir():
+        return "is a folder, not a file"
+    return "is not a regular file" if path.exists() else "not found"
+
+
 def _resolve_path(value: str, base_dir: Path) -> Path:
     p = Path(value).expanduser()
     return p if p.is_absolute() else (base_dir / p)
@@ -591,13 +598,13 @@ def scenario_from_dict(
     else:
         vehicle_path = _resolve_path(spec.vehicle, base)
         if not vehicle_path.is_file():
-            raise ConfigError(f"vehicle file not found: {vehicle_path}", file=file_p, field="vehicle")
+            raise ConfigError(f"vehicle file {_missing(vehicle_path)}: {vehicle_path}", file=file_p, field="vehicle")
     vehicle = load_vehicle(vehicle_path)
     profile_path = None
     if spec.profile is not None:
         profile_path = _resolve_path(spec.profile, base)
         if not profile_path.is_file():
-            raise ConfigError(f"avoidance profile file not found: {profile_path}", file=file_p, field="profile")
+            raise ConfigError(f"avoidance profile file {_missing(profile_path)}: {profile_path}", file=file_p, field="profile")
 
     safe_distance = spec.avoidance.safe_distance_multiplier * vehicle.frame.arm_length_m
     mission, route_field, plan = _build_mission(spec.mission, file_p, safe_distance)

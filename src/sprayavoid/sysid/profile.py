@@ -33,7 +33,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
-from pydantic import ConfigDict, Field, PrivateAttr, field_validator, model_validator
+from pydantic import ConfigDict, Field, PrivateAttr, StrictBool, field_validator, model_validator
 
 from ..avoidance.velocity import TabulatedVelocity
 from ..config import StrictModel, read_toml, validate
@@ -136,9 +136,9 @@ class VaRow(StrictModel):
     level: float = Field(ge=0.0, le=1.0)
     v_a_mps: float = Field(gt=0.0, le=20.0, allow_inf_nan=False, description="avoidance velocity after clipping, m/s")
     v_raw_mps: float = Field(gt=0.0, le=20.0, allow_inf_nan=False, description="Rule 2 before clipping, m/s")
-    clipped: bool = False
+    clipped: StrictBool = False
     clip_reason: Literal["", "v_min", "v_max", "grid"] = ""
-    monotone: bool = True
+    monotone: StrictBool = True
 
 
 class FitParams(StrictModel):
@@ -149,7 +149,7 @@ class FitParams(StrictModel):
     c: float
     d: float
     rmse: float = Field(description="RMSE of the fit over the identified levels, m/s")
-    fallback: bool = Field(description="the fit is poor: v_A is interpolated (PCHIP) from the per-level table")
+    fallback: StrictBool = Field(description="the fit is poor: v_A is interpolated (PCHIP) from the per-level table")
     reason: str = Field("", max_length=500, description="why the fit is poor (empty when it is used)")
     rmse_limit: float = Field(0.02, gt=0.0, description="RMSE above this is poor, m/s")
 

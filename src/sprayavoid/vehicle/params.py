@@ -197,6 +197,8 @@ def default_vehicle_path() -> Path:
 def load_vehicle(path: str | Path | None = None) -> Vehicle:
     """Load and validate a vehicle file; ``None`` gives the shipped paper vehicle."""
     p = default_vehicle_path() if path is None else Path(path)
+    if p.is_dir():
+        raise ConfigError("is a folder, expected a vehicle .toml file", file=p)
     if not p.is_file():
         raise ConfigError("vehicle file not found", file=p)
     return load_model(Vehicle, p)
