@@ -122,20 +122,20 @@ def test_folder_as_scenario_or_vehicle_says_folder(tmp_path, no_flight):
 def test_booleans_are_strict_in_files(tmp_path, no_flight, table, key, value):
     p = write_scenario(tmp_path, f"\n[{table}]\n{key} = {value}\n")
     r = invoke("run", p, "--out", tmp_path / "o")
-    assert_one_line_error(r, str(p), f"field '{table}.{key}'", "should be true or false", value.strip('"'))
+    assert_one_line_error(r, str(p), f"field '{table}.{key}'", "true or false", value.strip('"'))
 
 
 @pytest.mark.parametrize("value", ['"off"', "0"])
 def test_booleans_are_strict_in_set(tmp_path, no_flight, value):
     r = invoke("run", "demo", "--out", tmp_path / "o", "--set", f"avoidance.enabled={value}")
-    assert_one_line_error(r, "field 'avoidance.enabled'", "should be true or false")
+    assert_one_line_error(r, "field 'avoidance.enabled'", "true or false")
 
 
 def test_sweep_save_ticks_is_strict(tmp_path, no_flight):
     p = tmp_path / "sw.toml"
     p.write_text('scenario = "demo"\nsave_ticks = "yes"\n[grid]\nliquid_level = [0.1]\n')
     assert_one_line_error(invoke("sweep", p, "--out", tmp_path / "o"), str(p), "field 'save_ticks'",
-                          "should be true or false")
+                          "true or false")
 
 
 @pytest.mark.parametrize("key", ["mission.speed_mps", "liquid_level", "sim.wind_mps"])

@@ -163,7 +163,7 @@ def format_validation_error(
         elif etype == "missing":
             msg = "missing required field"
         elif etype == "bool_type":
-            msg = f"should be true or false (got {err.get('input')!r})"
+            msg = f"should be a boolean, true or false (got {err.get('input')!r})"
         elif etype == "finite_number":
             inp = err.get("input")
             nan = isinstance(inp, float) and math.isnan(inp)

@@ -144,6 +144,9 @@ class VaRow(StrictModel):
 class FitParams(StrictModel):
     """Eq 28 fit v_A(P) = a e^{bP} + c e^{dP}; NaN parameters when no fit was found."""
 
+    # NaN is this model's "no fit" value (checked by _usable), unlike the other file models
+    model_config = ConfigDict(**{**StrictModel.model_config, "allow_inf_nan": True})
+
     a: float
     b: float
     c: float
