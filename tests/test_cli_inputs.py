@@ -13,6 +13,7 @@ import json
 import pytest
 from click.testing import CliRunner
 
+import sprayavoid as sa
 from sprayavoid.cli.main import cli
 from sprayavoid.cli.run import resolve_scenario
 from sprayavoid.errors import ConfigError
@@ -115,6 +116,8 @@ def test_folder_as_scenario_or_vehicle_says_folder(tmp_path, no_flight):
     assert_one_line_error(invoke("run", p, "--out", tmp_path / "o"), str(p), "field 'vehicle'", "is a folder")
     with pytest.raises(ConfigError, match="is a folder"):
         load_vehicle(tmp_path / "vdir")
+    with pytest.raises(ConfigError, match="is a folder"):
+        sa.load_scenario(tmp_path / "vdir")
 
 
 @pytest.mark.parametrize("table, key", [("avoidance", "enabled"), ("sim", "drag")])

@@ -87,7 +87,7 @@ def load_scenario(
     from .mission.scenario import shipped_scenario_path
 
     p = Path(path_or_name)
-    if not p.is_file():
+    if not p.exists():  # a folder or other non-file is an error about it, not "no shipped scenario"
         p = shipped_scenario_path(str(path_or_name))
     if overrides is None:
         items: list[str] = []
