@@ -193,3 +193,12 @@ def test_sweep_rejects_workers_below_one(tmp_path, no_flight, workers):
     p.write_text('scenario = "demo"\n[grid]\nliquid_level = [0.1]\n')
     r = invoke("sweep", p, "--out", tmp_path / "o", "--workers", workers)
     assert r.exit_code == 2 and "--workers" in r.output and "Traceback" not in r.output
+
+
+# --- where a value came from ----------------------------------------------------------------------
+def test_a_sweep_grid_error_says_it_came_from_the_grid_not_from_set(tmp_path, no_flight):
+    p = tmp_path / "sw.toml"
+    p.write_text('scenario = "demo"\n[grid]\n"mission.speed_mps" = [3.0, nan]\n')
+    r = invoke("sweep", p, "--out", tmp_path / "o")
+    assert_one_line_error(r, str(p), "field 'grid.mission.speed_mps'", "not a number", "value from the sweep's grid")
+    assert "--set" not in r.output

@@ -199,7 +199,7 @@ def plan(sweep_file: str | Path) -> tuple[SweepFile, list[RunSpec], list[dict[st
             point = dict(zip(keys, combo, strict=True))
             base = [f"{k}={_toml_literal(v)}" for k, v in point.items()]
             try:  # the grid point must be a valid scenario (checked once, before any run)
-                sc = load_scenario(scen, overrides=base)
+                sc = load_scenario(scen, overrides=base, override_source="the sweep's grid")
             except ConfigError as exc:
                 raise _point_error(exc, path, point, sweep.scenarios is not None) from None
             for r in range(sweep.repeats):

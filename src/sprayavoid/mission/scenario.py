@@ -570,11 +570,13 @@ def scenario_from_dict(
     file: str | Path | None = None,
     overrides: list[str] | tuple[str, ...] = (),
     liquid: float | None = None,
+    override_source: str = "--set",
 ) -> Scenario:
     """Validate and resolve a raw scenario table (as read from TOML).
 
     ``overrides`` (``dotted.key=value``) and ``liquid`` (the ``--liquid`` option, replacing
-    ``liquid_level``) are applied before validation. Paths resolve against ``base_dir``.
+    ``liquid_level``) are applied before validation. Paths resolve against ``base_dir``. An error
+    in an overridden value ends with "(value from OVERRIDE_SOURCE)" (``--set``, a sweep's grid).
     """
     file_p = None if file is None else Path(file)
     base = Path(base_dir)
@@ -586,7 +588,7 @@ def scenario_from_dict(
     except ConfigError as exc:
         set_keys = {o.split("=", 1)[0].strip() for o in overrides} | ({"liquid_level"} if liquid is not None else set())
         if exc.field and any(exc.field == k or exc.field.startswith(k + ".") or exc.field.startswith(k + "[") for k in set_keys):
-            source = "--liquid" if exc.field == "liquid_level" and liquid is not None else "--set"
+            source = "--liquid" if exc.field == "liquid_level" and liquid is not None else override_source
             raise ConfigError(f"{exc.message} (value from {source})", file=exc.file, field=exc.field) from None
         raise
     if not spec.name:
@@ -642,13 +644,18 @@ def scenario_from_dict(
     )
 
 
-def load_scenario(path: str | Path, overrides: list[str] | tuple[str, ...] = (), liquid: float | None = None) -> Scenario:
-    """Read, override, validate and resolve a scenario file; errors are :class:`ConfigError`."""
+def load_scenario(
+    path: str | Path, overrides: list[str] | tuple[str, ...] = (), liquid: float | None = None,
+    override_source: str = "--set",
+) -> Scenario:
+    """Read, override, validate and resolve a scenario file; errors are :class:`ConfigError`
+    (an overridden value's error says it came from ``override_source``)."""
     p = Path(path)
     if p.is_dir():
         raise ConfigError("is a folder, expected a scenario .toml file", file=p)
     raw = read_toml(p)
-    return scenario_from_dict(raw, base_dir=p.resolve().parent, file=p, overrides=overrides, liquid=liquid)
+    return scenario_from_dict(raw, base_dir=p.resolve().parent, file=p, overrides=overrides, liquid=liquid,
+                              override_source=override_source)
 
 
 # --- shipped scenarios --------------------------------------------------------------------
