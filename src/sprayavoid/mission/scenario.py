@@ -23,7 +23,7 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import shapely
-from pydantic import Field, field_validator, model_validator
+from pydantic import Field, StrictBool, field_validator, model_validator
 from shapely.geometry import Point, Polygon
 
 from ..avoidance.options import AvoidanceOptions
@@ -221,8 +221,8 @@ class SimOptions(StrictModel):
 
     physics_rate_hz: int = Field(1000, ge=100, le=20000, description="physics and low-level control rate, Hz")
     wind_mps: Point3 = Field((0.0, 0.0, 0.0), description="steady wind velocity in the world frame, m/s")
-    drag: bool = Field(False, description="apply the vehicle file's [drag] coefficients")
-    tank_drain: bool = Field(False, description="drain the tank while spraying (mass, CoM and inertia change)")
+    drag: StrictBool = Field(False, description="apply the vehicle file's [drag] coefficients")
+    tank_drain: StrictBool = Field(False, description="drain the tank while spraying (mass, CoM and inertia change)")
     application_rate_l_per_ha: float = Field(
         20.0, gt=0.0, le=10000.0, description="spray dose; flow = rate × swath × ground speed (like a real sprayer), L/ha"
     )
@@ -373,6 +373,13 @@ def apply_overrides(
 
 
 # --- the resolved scenario ----------------------------------------------------------------
+def _missing(path: Path) -> str:
+    """Why ``path`` is not a file we can read: "not found", "is a folder" or "is not a regular file"."""
+    if path.is_dir():
+        return "is a folder, not a file"
+    return "is not a regular file" if path.exists() else "not found"
+
+
 def _resolve_path(value: str, base_dir: Path) -> Path:
     p = Path(value).expanduser()
     return p if p.is_absolute() else (base_dir / p)
@@ -563,11 +570,13 @@ def scenario_from_dict(
     file: str | Path | None = None,
     overrides: list[str] | tuple[str, ...] = (),
     liquid: float | None = None,
+    override_source: str = "--set",
 ) -> Scenario:
     """Validate and resolve a raw scenario table (as read from TOML).
 
     ``overrides`` (``dotted.key=value``) and ``liquid`` (the ``--liquid`` option, replacing
-    ``liquid_level``) are applied before validation. Paths resolve against ``base_dir``.
+    ``liquid_level``) are applied before validation. Paths resolve against ``base_dir``. An error
+    in an overridden value ends with "(value from OVERRIDE_SOURCE)" (``--set``, a sweep's grid).
     """
     file_p = None if file is None else Path(file)
     base = Path(base_dir)
@@ -579,7 +588,7 @@ def scenario_from_dict(
     except ConfigError as exc:
         set_keys = {o.split("=", 1)[0].strip() for o in overrides} | ({"liquid_level"} if liquid is not None else set())
         if exc.field and any(exc.field == k or exc.field.startswith(k + ".") or exc.field.startswith(k + "[") for k in set_keys):
-            source = "--liquid" if exc.field == "liquid_level" and liquid is not None else "--set"
+            source = "--liquid" if exc.field == "liquid_level" and liquid is not None else override_source
             raise ConfigError(f"{exc.message} (value from {source})", file=exc.file, field=exc.field) from None
         raise
     if not spec.name:
@@ -591,13 +600,13 @@ def scenario_from_dict(
     else:
         vehicle_path = _resolve_path(spec.vehicle, base)
         if not vehicle_path.is_file():
-            raise ConfigError(f"vehicle file not found: {vehicle_path}", file=file_p, field="vehicle")
+            raise ConfigError(f"vehicle file {_missing(vehicle_path)}: {vehicle_path}", file=file_p, field="vehicle")
     vehicle = load_vehicle(vehicle_path)
     profile_path = None
     if spec.profile is not None:
         profile_path = _resolve_path(spec.profile, base)
         if not profile_path.is_file():
-            raise ConfigError(f"avoidance profile file not found: {profile_path}", file=file_p, field="profile")
+            raise ConfigError(f"avoidance profile file {_missing(profile_path)}: {profile_path}", file=file_p, field="profile")
 
     safe_distance = spec.avoidance.safe_distance_multiplier * vehicle.frame.arm_length_m
     mission, route_field, plan = _build_mission(spec.mission, file_p, safe_distance)
@@ -635,13 +644,18 @@ def scenario_from_dict(
     )
 
 
-def load_scenario(path: str | Path, overrides: list[str] | tuple[str, ...] = (), liquid: float | None = None) -> Scenario:
-    """Read, override, validate and resolve a scenario file; errors are :class:`ConfigError`."""
+def load_scenario(
+    path: str | Path, overrides: list[str] | tuple[str, ...] = (), liquid: float | None = None,
+    override_source: str = "--set",
+) -> Scenario:
+    """Read, override, validate and resolve a scenario file; errors are :class:`ConfigError`
+    (an overridden value's error says it came from ``override_source``)."""
     p = Path(path)
     if p.is_dir():
         raise ConfigError("is a folder, expected a scenario .toml file", file=p)
     raw = read_toml(p)
-    return scenario_from_dict(raw, base_dir=p.resolve().parent, file=p, overrides=overrides, liquid=liquid)
+    return scenario_from_dict(raw, base_dir=p.resolve().parent, file=p, overrides=overrides, liquid=liquid,
+                              override_source=override_source)
 
 
 # --- shipped scenarios --------------------------------------------------------------------
