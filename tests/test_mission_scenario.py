@@ -279,6 +279,13 @@ def test_path_gap_not_positive(tmp_path: Path, gap: str) -> None:
     assert_names(error_of(p), p, "mission.boustrophedon.path_gap_m", "greater than 0")
 
 
+def test_a_path_gap_too_small_for_the_field_is_a_config_error(tmp_path: Path) -> None:
+    """Lines 1 mm apart make connecting legs of no length: one message naming the field, not a
+    traceback from the route's construction (found with ``--set mission.boustrophedon.path_gap_m=0.001``)."""
+    p = write(tmp_path, BOUS.replace("path_gap_m = 3.0", "path_gap_m = 0.001"))
+    assert_names(error_of(p), p, "mission.boustrophedon.path_gap_m", "too small")
+
+
 def test_unknown_obstacle_type(tmp_path: Path) -> None:
     p = write(tmp_path, BASIC.replace('type = "cylinder"', 'type = "cone"'))
     assert_names(error_of(p), p, "obstacles[0]", "'cone'", "'cylinder'", "'box'", "'polygon'")

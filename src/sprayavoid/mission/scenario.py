@@ -546,7 +546,14 @@ def _build_mission(
             )
         except ValueError as exc:
             raise ConfigError(str(exc), file=file, field="mission.boustrophedon") from None
-        return Mission(wp, spec.speed_mps, b.path_gap_m, spec.takeoff_hold_s), FieldSpec(boundary_m=ring), None
+        try:
+            mission = Mission(wp, spec.speed_mps, b.path_gap_m, spec.takeoff_hold_s)
+        except ValueError as exc:  # lines so close that a connecting leg has no length
+            raise ConfigError(
+                f"{exc}: path_gap_m = {b.path_gap_m:g} m is too small for a route over this field", file=file,
+                field="mission.boustrophedon.path_gap_m",
+            ) from None
+        return mission, FieldSpec(boundary_m=ring), None
     assert spec.waypoints_m is not None
     swath = spec.swath_width_m if spec.swath_width_m is not None else DEFAULT_SWATH_WIDTH_M
     try:
