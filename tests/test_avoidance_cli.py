@@ -50,6 +50,15 @@ def test_params_take_v_a_from_the_shipped_profile():
     assert "sysid profile" in d["v_a_source"]
 
 
+def test_params_reference_and_profile_together_are_refused():
+    """``--reference`` used to win silently over ``--profile`` (issue 13)."""
+    from sprayavoid.sysid.profile import default_profile_path
+
+    r = run("params", "--reference", "--profile", str(default_profile_path()), "--json")
+    assert r.exit_code == 2 and "Traceback" not in r.output
+    assert "--reference or --profile" in r.output and len(r.output.strip().splitlines()) == 1
+
+
 def test_params_other_vehicle_without_profile_is_a_clear_error(tmp_path):
     text = default_vehicle_path().read_text().replace("capacity_kg = 32.0", "capacity_kg = 30.0")
     (tmp_path / "v.toml").write_text(text)

@@ -23,6 +23,9 @@ def resolve_velocity(vehicle: Vehicle, profile_file: str | None = None, referenc
     reference values with ``reference`` (SPEC §7)."""
     from ..sysid.profile import default_profile, load_profile
 
+    if reference and profile_file is not None:
+        raise ConfigError("give --reference or --profile, not both (the paper's values replace any profile)",
+                          field="--profile")
     if reference:
         return PAPER_REFERENCE
     if profile_file is not None:
