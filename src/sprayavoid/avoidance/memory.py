@@ -39,6 +39,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..control.shield import rows_within
 from ..messages import LaserFrame, RadarFrame, RadarTarget, RememberedObstacle
 from .memory_kernels import (
     RETURN,
@@ -355,8 +356,7 @@ class ObstacleMemory:
         ``BLOB_REFRESH_SCANS`` radar scans (the join planner needs no faster update); filtered by
         ``reach_m`` around (px, py). Returns rows (B, 3) x, y, radius and their track keys (B,)."""
         rows, ids = self._track_discs(keys)[:2]
-        near = np.hypot(rows[:, 0] - px, rows[:, 1] - py) - rows[:, 2] <= reach_m
-        return rows[near], ids[near]
+        return rows_within(rows, ids, px, py, reach_m)
 
     def _round(self, keys: set[int], px: float, py: float, reach_m: float) -> tuple[np.ndarray, np.ndarray]:
         """The circle of each remembered obstacle whose radar returns lie on one (a pole or tree
@@ -364,8 +364,7 @@ class ObstacleMemory:
         obstacle, its unseen side included, for the shield. Same refresh and filter as
         :meth:`_blobs`."""
         rows, ids = self._track_discs(keys)[2:]
-        near = np.hypot(rows[:, 0] - px, rows[:, 1] - py) - rows[:, 2] <= reach_m
-        return rows[near], ids[near]
+        return rows_within(rows, ids, px, py, reach_m)
 
     def _track_discs(self, keys: set[int]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Planning blobs and round circles of the threat tracks with a radar id (cached)."""
