@@ -34,8 +34,21 @@ SPRAY_PHASES = (PH_ALIGN, PH_TRACK)
 def sprayer_on(phase: int, leg: int, spray_legs: tuple[bool, ...] | None) -> bool:
     """The sprayer rule: on in the alignment and track phases of a leg that sprays (every leg, or
     those flagged in ``spray_legs``, one flag per leg 1 … N−2); off in the takeoff, the climb and
-    after the last leg. :meth:`Mission.spraying` applies it to a whole log."""
+    after the last leg. :func:`sprayer_on_log` applies it to a whole log."""
     return phase in SPRAY_PHASES and leg >= 1 and (spray_legs is None or spray_legs[leg - 1])
+
+
+def leg_flag_mask(leg: np.ndarray, flags) -> np.ndarray:
+    """Each log row's leg flag: ``flags`` (one per leg 1 … N) looked up by the ``leg`` column;
+    the takeoff (0) and anything past the last leg are False."""
+    table = np.concatenate(([False], np.asarray(flags, dtype=bool), [False]))
+    return table[np.clip(np.asarray(leg, dtype=np.int64), 0, len(table) - 1)]
+
+
+def sprayer_on_log(phase: np.ndarray, leg: np.ndarray, flags) -> np.ndarray:
+    """:func:`sprayer_on` over a log's ``phase`` and ``leg`` columns, with one flag per leg."""
+    phase = np.asarray(phase)
+    return ((phase == SPRAY_PHASES[0]) | (phase == SPRAY_PHASES[1])) & leg_flag_mask(leg, flags)
 
 #: Waypoint 1 must be within this horizontal distance of waypoint 0 (vertical takeoff), m.
 TAKEOFF_XY_TOLERANCE_M = 1e-6
@@ -196,15 +209,14 @@ class Mission:
     def spraying(self, phase: np.ndarray, leg: np.ndarray) -> np.ndarray:
         """The sprayer rule over a flight log: :func:`sprayer_on` for arrays of the guidance's
         ``phase`` and ``leg`` columns."""
-        phase = np.asarray(phase)
-        return ((phase == SPRAY_PHASES[0]) | (phase == SPRAY_PHASES[1])) & self.spray_mask(leg)
+        return sprayer_on_log(phase, leg, self._leg_flags())
 
     def spray_mask(self, leg: np.ndarray) -> np.ndarray:
         """:meth:`sprays` for an array of leg indices (a trajectory's ``leg`` column)."""
-        leg = np.asarray(leg, dtype=np.int64)
-        flags = np.concatenate(([False], np.ones(len(self._legs), dtype=bool) if self.spray_legs is None
-                                else np.asarray(self.spray_legs, dtype=bool), [False]))
-        return flags[np.clip(leg, 0, len(flags) - 1)]
+        return leg_flag_mask(leg, self._leg_flags())
+
+    def _leg_flags(self) -> tuple[bool, ...]:
+        return (True,) * len(self._legs) if self.spray_legs is None else tuple(self.spray_legs)
 
     @property
     def spray_runs_xy(self) -> list[np.ndarray]:

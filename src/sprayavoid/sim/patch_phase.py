@@ -39,7 +39,7 @@ from ..control.guidance import (
 )
 from ..mission.patch import PatchPlan, plan_patch
 from ..mission.swath import DEFAULT_TOLERANCE_M, swath
-from ..mission.waypoints import SPRAY_PHASES, sprayer_on
+from ..mission.waypoints import sprayer_on, sprayer_on_log
 from .core import L_LEG, L_PHASE, L_T, L_VX, L_VY, L_X, L_Y, RC_OK
 from .sprayer import Sprayer
 
@@ -106,10 +106,7 @@ class SprayTracker:
 
     def commands(self, phase: np.ndarray, leg: np.ndarray) -> np.ndarray:
         """:meth:`command` over log columns (the same rule on arrays)."""
-        leg = np.asarray(leg).astype(np.int64)
-        flags = np.array([False, *self.leg_flags(), False], dtype=bool)
-        on = np.isin(np.asarray(phase), SPRAY_PHASES)
-        return on & flags[np.clip(leg, 0, len(flags) - 1)]
+        return sprayer_on_log(phase, leg, self.leg_flags())
 
     def feed(self, dense: np.ndarray) -> None:
         """Process the dense-log rows written since the last call."""
