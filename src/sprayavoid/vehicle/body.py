@@ -38,7 +38,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numba import njit
 
-from ..world.kernels import distances_kernel, prism_distance
+from ..world.kernels import distances_kernel, prism_distance, slab_gap
 
 if TYPE_CHECKING:
     from ..vehicle.params import Vehicle
@@ -305,6 +305,17 @@ def _rot_euler(roll, pitch, yaw, R):
     R[2, 2] = cp * cr
 
 
+@njit(cache=True, inline="always")
+def _to_world(R, px, py, pz, bx, by, bz):
+    """A body-frame point (bx, by, bz) in the world for the drone centre (px, py, pz) and the
+    rotation R (body → world), m."""
+    return (
+        px + R[0, 0] * bx + R[0, 1] * by + R[0, 2] * bz,
+        py + R[1, 0] * bx + R[1, 1] * by + R[1, 2] * bz,
+        pz + R[2, 0] * bx + R[2, 1] * by + R[2, 2] * bz,
+    )
+
+
 @njit(cache=True)
 def _lower_bound(x, y, z, obs, k):
     """A lower bound of the 3-D distance of (x, y, z) to obstacle k (exact for a circle), m."""
@@ -313,11 +324,7 @@ def _lower_bound(x, y, z, obs, k):
     dh = math.sqrt(dx * dx + dy * dy) - obs[k, 3]
     if dh < 0.0:
         dh = 0.0
-    dz = 0.0
-    if z < 0.0:
-        dz = -z
-    elif z > obs[k, 4]:
-        dz = z - obs[k, 4]
+    dz = slab_gap(z, obs[k, 4])
     return math.sqrt(dh * dh + dz * dz)
 
 
@@ -352,18 +359,14 @@ def _touching_parts(px, py, pz, R, points, prims, obs, edges, k):
         if mask & bit:
             continue
         bx, by, bz = prims[q, 0], prims[q, 1], prims[q, 2]
-        cx = px + R[0, 0] * bx + R[0, 1] * by + R[0, 2] * bz
-        cy = py + R[1, 0] * bx + R[1, 1] * by + R[1, 2] * bz
-        cz = pz + R[2, 0] * bx + R[2, 1] * by + R[2, 2] * bz
+        cx, cy, cz = _to_world(R, px, py, pz, bx, by, bz)
         r = prims[q, 3]
         if _lower_bound(cx, cy, cz, obs, k) > r or prism_distance(cx, cy, cz, obs, edges, k) > r:
             continue  # the primitive's bounding sphere is clear of the obstacle
         j0 = int(prims[q, 4])
         for j in range(j0, j0 + int(prims[q, 5])):
             ux, uy, uz = points[j, 0], points[j, 1], points[j, 2]
-            x = px + R[0, 0] * ux + R[0, 1] * uy + R[0, 2] * uz
-            y = py + R[1, 0] * ux + R[1, 1] * uy + R[1, 2] * uz
-            z = pz + R[2, 0] * ux + R[2, 1] * uy + R[2, 2] * uz
+            x, y, z = _to_world(R, px, py, pz, ux, uy, uz)
             if _contains(x, y, z, obs, edges, k):
                 mask |= bit
                 break
@@ -488,9 +491,7 @@ def body_clearance_kernel(pos, euler, points, prims, reach, obs, edges):
                 rotated = True
             for q in range(prims.shape[0]):
                 bx, by, bz = prims[q, 0], prims[q, 1], prims[q, 2]
-                cx = px + R[0, 0] * bx + R[0, 1] * by + R[0, 2] * bz
-                cy = py + R[1, 0] * bx + R[1, 1] * by + R[1, 2] * bz
-                cz = pz + R[2, 0] * bx + R[2, 1] * by + R[2, 2] * bz
+                cx, cy, cz = _to_world(R, px, py, pz, bx, by, bz)
                 r = prims[q, 3]
                 if _lower_bound(cx, cy, cz, obs, k) - r >= best:
                     continue
@@ -499,9 +500,7 @@ def body_clearance_kernel(pos, euler, points, prims, reach, obs, edges):
                 j0 = int(prims[q, 4])
                 for j in range(j0, j0 + int(prims[q, 5])):
                     ux, uy, uz = points[j, 0], points[j, 1], points[j, 2]
-                    x = px + R[0, 0] * ux + R[0, 1] * uy + R[0, 2] * uz
-                    y = py + R[1, 0] * ux + R[1, 1] * uy + R[1, 2] * uz
-                    z = pz + R[2, 0] * ux + R[2, 1] * uy + R[2, 2] * uz
+                    x, y, z = _to_world(R, px, py, pz, ux, uy, uz)
                     if _lower_bound(x, y, z, obs, k) >= best:
                         continue
                     d = prism_distance(x, y, z, obs, edges, k)

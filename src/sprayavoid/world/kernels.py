@@ -164,6 +164,16 @@ def distances_kernel(points, obs, edges):
     return out
 
 
+@njit(cache=True, inline="always")
+def slab_gap(z, h):
+    """Vertical distance from height z to the slab [0, h] of a prism (0 inside it), m."""
+    if z < 0.0:
+        return -z
+    if z > h:
+        return z - h
+    return 0.0
+
+
 @njit(cache=True)
 def prism_distance(x, y, z, obs, edges, k):
     """Exact 3-D distance of (x, y, z) to obstacle k's prism (footprint × [0, height]), 0 inside, m."""
@@ -201,9 +211,5 @@ def prism_distance(x, y, z, obs, edges, k):
                 if q2 < best2:
                     best2 = q2
             d2 = math.sqrt(best2)
-    dz = 0.0
-    if z < 0.0:
-        dz = -z
-    elif z > obs[k, 4]:
-        dz = z - obs[k, 4]
+    dz = slab_gap(z, obs[k, 4])
     return math.sqrt(d2 * d2 + dz * dz)
