@@ -181,6 +181,22 @@ def test_reproduce_refuses_an_unwritable_out_before_flying(bad_out, no_flight):
                           "cannot create or write")
 
 
+@pytest.mark.parametrize("content", [None, "# no markers\n"])
+def test_reproduce_update_docs_checks_the_document_before_flying(tmp_path, no_flight, content):
+    doc = tmp_path / "doc.md"
+    if content is not None:
+        doc.write_text(content)
+    r = invoke("reproduce", "--out", tmp_path / "o", "--quiet", "--update-docs", doc)
+    assert_one_line_error(r, str(doc), "not found" if content is None else "reproduction:begin")
+
+
+def test_reproduce_update_docs_needs_every_segment(tmp_path, no_flight):
+    doc = tmp_path / "doc.md"
+    doc.write_text("<!-- reproduction:begin -->\n<!-- reproduction:end -->\n")
+    r = invoke("reproduce", "--segment", "1", "--out", tmp_path / "o", "--update-docs", doc)
+    assert r.exit_code == 2 and "every segment" in r.output and "Traceback" not in r.output
+
+
 def test_sysid_refuses_an_unwritable_out_before_flying(bad_out, no_flight):
     _, out = bad_out
     assert_one_line_error(invoke("sysid", "--out", f"{out}/p.toml", "--no-progress"), out, "cannot create or write")

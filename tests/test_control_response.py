@@ -69,3 +69,20 @@ def test_takeoff_climbs_and_holds(vehicle):
     assert nav[2] == pytest.approx(3.0, abs=0.1)
     assert abs(nav[0] + 20.0) < 0.05 and abs(nav[1]) < 0.05
     assert f.gs[0] == 0  # still holding: the main flight starts after 5 s
+
+
+@pytest.mark.parametrize("level", [0.1, 1.0])
+@pytest.mark.parametrize("turn_deg", [100.0, 179.0])
+def test_a_heading_turn_at_a_leg_start_does_not_overshoot(vehicle, level, turn_deg):
+    """At full tank hover takes 96 % of the rotors' thrust, so the mixer can give yaw little
+    torque; the yaw-rate integrator must not wind up meanwhile (it did: 40° of overshoot on a
+    179° turn, and a limit cycle of ±130° in a planned join that held a field mission for 200 s)."""
+    a = math.radians(turn_deg)
+    wp = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 3.0], [10.0, 0.0, 3.0], [10.0 + 10 * math.cos(a), 10 * math.sin(a), 3.0]])
+    f = Flight(vehicle, level, wp, 3.5, max_time_s=60)
+    f.advance(50.0)
+    log = f.log_array()
+    yaw = np.degrees(np.unwrap(euler_from_quat(log[:, 7:11])[..., 2]))
+    turn = yaw[log[:, 15] == 2]  # the second leg: its alignment turns, then it is flown
+    assert len(turn) and abs(turn[-1] - turn_deg) < 1.0  # it gets there
+    assert turn.max() - turn_deg < 5.0  # and does not swing past

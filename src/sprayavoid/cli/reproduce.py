@@ -8,6 +8,8 @@ from pathlib import Path
 
 import click
 
+from ..errors import ConfigError
+from ..experiments.docs import splice, sync_docs
 from ..experiments.reproduce import DEFAULT_OUT, SEGMENTS, reproduce, segment_specs
 from .common import user_errors
 
@@ -64,15 +66,29 @@ def _segments(values: tuple[str, ...]) -> list[int]:
 @click.option("--resume", is_flag=True, help="reuse complete stored runs made from the same inputs")
 @click.option("--no-figures", is_flag=True, help="skip the figures")
 @click.option("--quiet", is_flag=True, help="no progress bar and no tables")
+@click.option(
+    "--update-docs",
+    "update_docs",
+    type=click.Path(dir_okay=False, path_type=Path),
+    multiple=True,
+    help="rewrite the tables between the reproduction markers of this Markdown file (repeatable; needs all segments)",
+)
 @user_errors
 def reproduce_command(
-    segment: tuple[str, ...], out: Path, workers: int | None, resume: bool, no_figures: bool, quiet: bool
+    segment: tuple[str, ...], out: Path, workers: int | None, resume: bool, no_figures: bool, quiet: bool,
+    update_docs: tuple[Path, ...],
 ) -> None:
     """Reproduce the paper's test segments 1-4 and write, per segment, segmentN.json (one row per run:
     parameters, our metrics, the paper's values and the difference), segmentN.md (ours beside the
     paper's) and the figures (in --out/figures), plus reproduce.json (timings) and README.md."""
     segments = _segments(segment)
     total = len(segment_specs(segments))
+    if update_docs and tuple(segments) != tuple(sorted(SEGMENTS)):
+        raise click.UsageError("--update-docs quotes every segment: run all of them (no --segment)")
+    for doc in update_docs:  # checked before the work, so a wrong path or marker costs nothing
+        if not doc.is_file():
+            raise ConfigError("document not found", file=doc)
+        splice(doc.read_text(encoding="utf-8"), "", str(doc))
     if not quiet:
         click.echo(f"segments {', '.join(map(str, segments))}: {total} runs into {out}", err=True)
     bar = _Bar(total, enabled=not quiet)
@@ -80,6 +96,8 @@ def reproduce_command(
         result = reproduce(segments, out, workers=workers, resume=resume, figures=not no_figures, progress=bar, stage=bar.stage)
     finally:
         bar.close()
+    for doc in sync_docs(out, update_docs):
+        click.echo(f"updated the reproduction tables in {doc}", err=True)
     if quiet:
         return
     for n in segments:

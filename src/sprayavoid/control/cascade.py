@@ -250,5 +250,10 @@ def control_step(nav, vx_ref, vy_ref, ax_ff, ay_ff, z_ref, cos_yaw, sin_yaw, mod
     )
     dw, dx, dy, dz, thrust = attitude_target(ax, ay, az, cos_yaw, sin_yaw, g, model[C_MASS], nav[6], nav[7], nav[8], nav[9])
     rx, ry, rz = attitude_stage(nav[6], nav[7], nav[8], nav[9], dw, dx, dy, dz, model[C_YAW_ACC], gains)
+    i_rz = mem[I_RZ]
     tx, ty, tz = rate_stage(rx, ry, rz, nav[10], nav[11], nav[12], model[C_JX], model[C_JY], model[C_JZ], mem, gains, dt)
-    mix(mixer, thrust, tx, ty, tz, model[C_UMAX], u_out)
+    if mix(mixer, thrust, tx, ty, tz, model[C_UMAX], u_out) < 1.0 and (mem[I_RZ] - i_rz) * tz > 0.0:
+        # yaw anti-windup: the mixer could not deliver the yaw torque (a heavy vehicle near its
+        # thrust limit), so the yaw-rate integrator must not grow toward it; otherwise it winds up
+        # during a slow turn and the heading overshoots by tens of degrees
+        mem[I_RZ] = i_rz

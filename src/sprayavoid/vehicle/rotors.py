@@ -50,6 +50,9 @@ def mix(M, thrust, tx, ty, tz, u_max, out):
     Saturation policy: collective thrust and roll/pitch torque come first (a sprayer holding
     its line needs them); the yaw torque is scaled down to the largest part of it that the
     remaining rotor headroom allows (possibly none); then each rotor is clipped.
+
+    Returns the share of the yaw torque delivered, in [0, 1] (1: not limited), so the yaw
+    rate loop can stop integrating while it is limited.
     """
     scale = 1.0
     for i in range(4):
@@ -69,3 +72,4 @@ def mix(M, thrust, tx, ty, tz, u_max, out):
         elif u > u_max:
             u = u_max
         out[i] = u
+    return scale

@@ -1,0 +1,59 @@
+"""Documents that quote the reproduction: their tables are generated, never copied by hand.
+
+A document (the README, ``docs/reproduction.md``) marks the place of the tables with two
+HTML comments, :data:`BEGIN` and :data:`END`; :func:`sync_docs` replaces what lies between them
+with :func:`~sprayavoid.experiments.reproduce.summary_markdown` of a reproduction's output, and a
+test checks that the shipped documents hold exactly that text. After a change to the model run
+``sprayavoid reproduce --update-docs README.md --update-docs docs/reproduction.md``.
+
+>>> splice("intro\\n" + BEGIN + "\\nold\\n" + END + "\\nrest\\n", "new\\n", "doc.md")
+'intro\\n<!-- reproduction:begin -->\\nnew\\n<!-- reproduction:end -->\\nrest\\n'
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from pathlib import Path
+
+from ..errors import ConfigError
+from ..io.files import atomic_write
+from .reproduce import summary_markdown
+
+BEGIN = "<!-- reproduction:begin -->"
+END = "<!-- reproduction:end -->"
+
+
+def splice(text: str, block: str, name: str = "document") -> str:
+    """``text`` with the part between :data:`BEGIN` and :data:`END` replaced by ``block``.
+
+    Raises :class:`~sprayavoid.errors.ConfigError` naming ``name`` when the markers are missing,
+    repeated or out of order.
+    """
+    if text.count(BEGIN) != 1 or text.count(END) != 1 or text.index(BEGIN) > text.index(END):
+        raise ConfigError(f"needs one {BEGIN} line followed by one {END} line", file=name)
+    head, rest = text.split(BEGIN, 1)
+    _, tail = rest.split(END, 1)
+    return f"{head}{BEGIN}\n{block.strip()}\n{END}{tail}"
+
+
+def quoted_block(text: str) -> str:
+    """What lies between the markers of ``text`` (stripped), or "" when it has none."""
+    if BEGIN not in text or END not in text:
+        return ""
+    return text.split(BEGIN, 1)[1].split(END, 1)[0].strip()
+
+
+def sync_docs(out_dir: Path, paths: Iterable[Path]) -> list[Path]:
+    """Rewrite (atomically) the marked block of every document in ``paths`` with the tables of
+    the reproduction in ``out_dir``; return the documents whose text changed."""
+    block = summary_markdown(out_dir)
+    changed = []
+    for p in map(Path, paths):
+        if not p.is_file():
+            raise ConfigError("document not found", file=p)
+        old = p.read_text(encoding="utf-8")
+        new = splice(old, block, str(p))
+        if new != old:
+            atomic_write(p, lambda q, new=new: q.write_text(new, encoding="utf-8"))
+            changed.append(p)
+    return changed
