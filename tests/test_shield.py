@@ -123,3 +123,32 @@ def test_a_limited_request_keeps_every_path_clear(vx, vy, cvx, cvy, discs):
         assert not stop_enters(0.0, 0.0, cvx, cvy, ox, oy, x, y, R, T_R, A)
     # the shield never speeds the vehicle up
     assert math.hypot(ox, oy) <= max(math.hypot(vx, vy), math.hypot(cvx, cvy), 0.5) + 1e-9
+
+
+def _enters_by_path(px, py, cvx, cvy, vx, vy, cx, cy, R, t_r, a):
+    """Reference of stop_enters over predicted_path's corner points (plain Python)."""
+    d2 = (cx - px) ** 2 + (cy - py) ** 2
+    lim2 = R * R
+    if d2 < lim2:
+        d = math.sqrt(d2) - 1e-3
+        lim2 = d * d if d > 0.0 else 0.0
+    pts = predicted_path(px, py, cvx, cvy, vx, vy, t_r, a)
+    for j in range(4):
+        (ax, ay), (bx, by) = pts[j], pts[j + 1]
+        L2 = (bx - ax) ** 2 + (by - ay) ** 2
+        u = 0.0 if L2 <= 1e-18 else min(1.0, max(0.0, ((cx - ax) * (bx - ax) + (cy - ay) * (by - ay)) / L2))
+        if (ax + u * (bx - ax) - cx) ** 2 + (ay + u * (by - ay) - cy) ** 2 < lim2:
+            return True
+    return False
+
+
+vel = st.floats(-4.0, 4.0)
+
+
+@settings(max_examples=300, deadline=None)
+@given(vel, vel, vel, vel, st.floats(-8.0, 8.0), st.floats(-8.0, 8.0), st.floats(0.1, 3.0))
+def test_stop_enters_is_the_predicted_path_test(cvx, cvy, vx, vy, cx, cy, R):
+    """The compiled test (corners in scalars, no array) agrees with the path's corner points."""
+    assert stop_enters(0.0, 0.0, cvx, cvy, vx, vy, cx, cy, R, T_R, A) == _enters_by_path(
+        0.0, 0.0, cvx, cvy, vx, vy, cx, cy, R, T_R, A
+    )

@@ -213,3 +213,31 @@ def test_spray_missions_with_sensor_noise_and_faults_do_not_collide(gap, seed):
     assert s["status"] == "completed"
     assert s["collisions"] == 0
     assert s["min_clearance_m"] > 0.5
+
+
+def test_the_dense_log_grows_with_the_flight_not_with_the_time_limit(vehicle):
+    """A 1e5 s time limit must not allocate a day of log up front (it took 3 GB for a 24 s
+    flight); a flight longer than the first allocation keeps every row, evenly spaced."""
+    from sprayavoid.sim.flight import LOG_START_ROWS, Flight
+
+    wp = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 3.0], [5000.0, 0.0, 3.0]])
+    f = Flight(vehicle, 0.1, wp, 3.5, max_time_s=1e5)
+    assert f.log.shape[0] == LOG_START_ROWS  # not 1e5 s worth of rows
+    seconds = 1.5 * LOG_START_ROWS * f.dt * f.log_every
+    for _ in range(int(seconds / 0.1)):
+        f.advance(0.1)
+    log = f.log_array()
+    assert len(log) == pytest.approx(seconds / (f.dt * f.log_every), abs=2)
+    assert LOG_START_ROWS < f.log.shape[0] <= 2 * LOG_START_ROWS
+    step = np.diff(log[:, 0])
+    assert np.allclose(step, f.dt * f.log_every) and np.isfinite(log).all()
+    assert log[-1, 1] > 100.0  # it flew on along the line
+
+
+def test_the_dense_log_stops_at_its_time_limit(vehicle):
+    from sprayavoid.sim.flight import Flight
+
+    wp = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 3.0], [5000.0, 0.0, 3.0]])
+    f = Flight(vehicle, 0.1, wp, 3.5, max_time_s=2.0)
+    f.advance(3.0)
+    assert len(f.log_array()) <= int(2.0 / (f.dt * f.log_every)) + 2

@@ -80,21 +80,34 @@ def predicted_path(px, py, cvx, cvy, vx, vy, t_r, a):
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def stop_enters(px, py, cvx, cvy, vx, vy, cx, cy, R, t_r, a):
     """True when the predicted path (:func:`predicted_path`) comes closer to (cx, cy) than R —
-    or, already inside R, closer than the vehicle is now (it may slide out, never in)."""
+    or, already inside R, closer than the vehicle is now (it may slide out, never in).
+
+    The path's corners are computed here as in :func:`predicted_path`, in scalars: this runs for
+    every near row at every guidance step, and an array per call cost most of the flight's time.
+    """
     dx, dy = cx - px, cy - py
     d2 = dx * dx + dy * dy
     lim2 = R * R
     if d2 < lim2:
         d = math.sqrt(d2) - 1e-3
         lim2 = d * d if d > 0.0 else 0.0
-    pts = predicted_path(px, py, cvx, cvy, vx, vy, t_r, a)
-    for j in range(4):  # noqa: SIM110 (a generator is slower in compiled code)
-        if _segment_gap2(pts[j, 0], pts[j, 1], pts[j + 1, 0], pts[j + 1, 1], cx, cy) < lim2:
-            return True
-    return False
+    x1, y1 = px + cvx * t_r, py + cvy * t_r
+    if _segment_gap2(px, py, x1, y1, cx, cy) < lim2:
+        return True
+    dvx, dvy = vx - cvx, vy - cvy
+    T2 = math.sqrt(dvx * dvx + dvy * dvy) / a
+    xm = x1 + T2 * (3.0 * cvx + vx) / 8.0
+    ym = y1 + T2 * (3.0 * cvy + vy) / 8.0
+    if _segment_gap2(x1, y1, xm, ym, cx, cy) < lim2:
+        return True
+    x2, y2 = x1 + T2 * (cvx + vx) / 2.0, y1 + T2 * (cvy + vy) / 2.0
+    if _segment_gap2(xm, ym, x2, y2, cx, cy) < lim2:
+        return True
+    T3 = math.sqrt(vx * vx + vy * vy) / a
+    return _segment_gap2(x2, y2, x2 + vx * T3 / 2.0, y2 + vy * T3 / 2.0, cx, cy) < lim2
 
 
 @njit(cache=True)

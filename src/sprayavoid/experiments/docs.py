@@ -46,9 +46,12 @@ def quoted_block(text: str) -> str:
 def sync_docs(out_dir: Path, paths: Iterable[Path]) -> list[Path]:
     """Rewrite (atomically) the marked block of every document in ``paths`` with the tables of
     the reproduction in ``out_dir``; return the documents whose text changed."""
+    paths = [Path(p) for p in paths]
+    if not paths:
+        return []
     block = summary_markdown(out_dir)
     changed = []
-    for p in map(Path, paths):
+    for p in paths:
         if not p.is_file():
             raise ConfigError("document not found", file=p)
         old = p.read_text(encoding="utf-8")

@@ -13,7 +13,7 @@ from numba import njit
 from ..world.kernels import cast_rays_kernel
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _body_to_world(R, v):
     """R @ v for a (3,) vector, as a (1, 3) array."""
     out = np.empty((1, 3))
@@ -22,7 +22,7 @@ def _body_to_world(R, v):
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def radar_kernel(dirs_b, az_b, R, position, mount, cos_psi, sin_psi, max_range, obs, edges, n_el=1, el_step=0.0):
     """One radar scan, reduced per obstacle.
 
@@ -139,7 +139,7 @@ def radar_kernel(dirs_b, az_b, R, position, mount, cos_psi, sin_psi, max_range, 
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def laser_kernel(pos_b, dirs_b, R, position, max_range, obs, edges):
     """Readings (L,) of L single-point lasers at body points ``pos_b`` (L, 3) facing unit body
     directions ``dirs_b`` (L, 3): the first hit distance, or exactly ``max_range`` without a

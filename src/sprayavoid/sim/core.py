@@ -78,7 +78,7 @@ def navigation(x, comz, nav):
         nav[6 + i] = x[6 + i]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def fly(x, plant, model, mixer, gains, ctrl_mem, wp, legs, gp, gs, mode, cmd, t0, n_steps, dt,
         log, log_row, log_every, step0, nav, u, sh_obs):
     """Run up to ``n_steps`` physics steps from time ``t0``.

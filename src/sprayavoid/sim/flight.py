@@ -30,6 +30,9 @@ from ..vehicle.params import Vehicle
 from ..vehicle.rotors import mixer_matrix
 from .core import LOG_COLUMNS, N_LOG, N_NAV, RC_DONE, RC_EVENT, RC_OK, fly, navigation
 
+#: dense-log rows allocated at the start (60 s at the default 200 Hz); the log doubles as needed
+LOG_START_ROWS = 12_000
+
 
 @dataclass
 class Flight:
@@ -43,7 +46,9 @@ class Flight:
     speed_mps: mission speed v_D
     dt: physics step, s (default 1 kHz)
     log_every: keep one dense-log row every this many physics steps
-    max_time_s: capacity of the dense log, s
+    max_time_s: longest flight the dense log may hold, s; the log grows with the flight (it
+        starts with :data:`LOG_START_ROWS` rows and doubles), so memory follows the time flown,
+        not this limit
     shield, shield_lag_s, shield_accel_fraction: the collision shield (on/off, the response lag
         t_r of its stop model, s, and its braking acceleration as a fraction of g tan θ_max); its
         obstacles are :attr:`shield_obstacles`, set by the caller between advances
@@ -86,7 +91,8 @@ class Flight:
         self.gs = new_guidance_state()
         self.cmd = np.zeros(2)
         self.mode = MODE_GUIDE
-        self.log = np.full((int(self.max_time_s / (self.dt * self.log_every)) + 2, N_LOG), np.nan)
+        self._log_cap = int(self.max_time_s / (self.dt * self.log_every)) + 2
+        self.log = np.empty((min(LOG_START_ROWS, self._log_cap), N_LOG))  # rows past log_row: unread
         self.log_row = 0
         self._nav = np.zeros(N_NAV)
         self._u = np.zeros(4)
@@ -134,6 +140,7 @@ class Flight:
         through when ``stop_on_event`` is set, otherwise flight continues.
         """
         remaining = int(round(seconds / self.dt))
+        self._reserve(remaining // self.log_every + 2)
         rc = RC_OK
         while remaining > 0:
             rc, done, self.log_row = fly(
@@ -152,6 +159,16 @@ class Flight:
                 self.status_code = rc
                 break
         return rc
+
+    def _reserve(self, rows: int) -> None:
+        """Room for ``rows`` more dense-log rows (doubling, up to the capacity of max_time_s)."""
+        need = min(self.log_row + rows, self._log_cap)
+        if need <= len(self.log):
+            return
+        # rows past log_row are never read (log_array); only the written ones are copied
+        grown = np.empty((min(max(need, 2 * len(self.log)), self._log_cap), N_LOG))
+        grown[: self.log_row] = self.log[: self.log_row]
+        self.log = grown
 
     @property
     def done(self) -> bool:

@@ -50,7 +50,7 @@ def pack(obstacles: list[Obstacle]) -> tuple[np.ndarray, np.ndarray]:
     return np.ascontiguousarray(obs), np.ascontiguousarray(edges)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def cast_rays_kernel(origins, directions, max_range, obs, edges, out_d, out_i):
     """First hit of each ray into out_d (N,) (inf: miss) and out_i (N,) (−1: miss).
 
