@@ -104,14 +104,59 @@ def test_demo_command(tmp_path):
     assert json.loads((tmp_path / "summary.json").read_text())["avoidance_sides"] == ["right"]
 
 
-def test_run_by_shipped_name_into_a_used_folder_leaves_no_stale_files(tmp_path):
-    # what an earlier `run --csv` with figures left behind, and a file of the user's
-    for name in ("log.csv", "top_view.png", "timeseries.png", "summary.json", "notes.txt"):
-        (tmp_path / name).write_text("old")
+def _earlier_run(folder, extra=()):
+    """What an earlier `run --csv` with figures left behind (and ``extra`` files of the user's)."""
+    for name in ("log.csv", "top_view.png", "timeseries.png", "summary.json", *extra):
+        (folder / name).write_text("old")
+
+
+def test_run_refuses_a_used_folder_without_force_and_touches_nothing(tmp_path):
+    _earlier_run(tmp_path)
     r = invoke("run", "demo", "--out", str(tmp_path), "--no-figures", "--quiet")
+    assert r.exit_code == 2 and "not empty" in r.output and "--force" in r.output, r.output
+    assert (tmp_path / "summary.json").read_text() == "old" and (tmp_path / "log.csv").read_text() == "old"
+
+
+def test_run_force_replaces_an_earlier_result_whole(tmp_path):
+    _earlier_run(tmp_path)
+    (tmp_path / ".log.parquet.abc.tmp").write_text("left by a killed run")
+    r = invoke("run", "demo", "--out", str(tmp_path), "--no-figures", "--quiet", "--force")
     assert r.exit_code == 0, r.output
     assert json.loads((tmp_path / "summary.json").read_text())["status"] == "completed"
     assert not (tmp_path / "log.csv").exists()
     assert not (tmp_path / "top_view.png").exists() and not (tmp_path / "timeseries.png").exists()
-    assert (tmp_path / "notes.txt").read_text() == "old"  # not ours: kept
-    assert (tmp_path / "log.parquet").exists() and (tmp_path / "trajectory.parquet").exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["log.parquet", "summary.json", "trajectory.parquet"]
+
+
+def test_run_force_never_deletes_files_it_did_not_write(tmp_path):
+    _earlier_run(tmp_path, extra=("notes.txt",))
+    r = invoke("run", "demo", "--out", str(tmp_path), "--no-figures", "--quiet", "--force")
+    assert r.exit_code == 2 and "notes.txt" in r.output and "did not write" in r.output, r.output
+    assert (tmp_path / "notes.txt").read_text() == "old" and (tmp_path / "summary.json").read_text() == "old"
+
+
+def test_a_second_process_is_kept_out_of_a_folder_being_written(tmp_path):
+    import subprocess
+    import sys
+
+    other = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(30)"])
+    try:
+        (tmp_path / ".sprayavoid.lock").write_text(f"{other.pid}\n")
+        r = invoke("run", "demo", "--out", str(tmp_path), "--no-figures", "--quiet")
+        assert r.exit_code == 2 and f"pid {other.pid}" in r.output and "Traceback" not in r.output, r.output
+        assert sorted(p.name for p in tmp_path.iterdir()) == [".sprayavoid.lock"]
+    finally:
+        other.kill()
+        other.wait()
+    # the same lock left by a process that is gone is taken over, and released after the run
+    r = invoke("run", "demo", "--out", str(tmp_path), "--no-figures", "--quiet")
+    assert r.exit_code == 0, r.output
+    assert not (tmp_path / ".sprayavoid.lock").exists()
+
+
+def test_run_json_prints_the_summary_and_the_files(tmp_path):
+    r = invoke("run", "demo", "--out", str(tmp_path / "o"), "--no-figures", "--json")
+    assert r.exit_code == 0, r.output
+    doc = json.loads(r.stdout)
+    assert doc["summary"]["status"] == "completed" and doc["summary"]["avoidance_sides"] == ["right"]
+    assert set(doc["written"]) == {"summary", "log", "trajectory"}

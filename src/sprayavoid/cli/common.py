@@ -12,9 +12,13 @@ import click
 
 from ..errors import UserError
 
+#: exit code of a command stopped by Ctrl-C (SIGINT), as shells report it
+EXIT_INTERRUPTED = 130
+
 
 def user_errors(func: Callable[..., Any]) -> Callable[..., Any]:
-    """Print a :class:`UserError` as one clear message (no traceback) and exit with its code."""
+    """Print a :class:`UserError` as one clear message (no traceback) and exit with its code
+    (2); an interruption (Ctrl-C) prints ``interrupted`` and exits with 130."""
 
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
@@ -23,6 +27,10 @@ def user_errors(func: Callable[..., Any]) -> Callable[..., Any]:
         except UserError as exc:
             click.echo(f"error: {exc.format()}", err=True)
             sys.exit(exc.exit_code)
+        except KeyboardInterrupt:
+            # Ctrl-C: finished files stay (every file is written atomically); 130 = 128 + SIGINT
+            click.echo("interrupted", err=True)
+            sys.exit(EXIT_INTERRUPTED)
 
     return wrapper
 

@@ -8,10 +8,10 @@ from pathlib import Path
 
 import click
 
-from ..app.run import run_scenario, write_outcome
+from ..app.run import RUN_FILES, run_scenario, write_outcome
 from ..config import read_toml
 from ..errors import ConfigError
-from ..io.files import check_writable_dir
+from ..io.files import OutputLock, check_writable_dir, prepare_output_folder
 from ..mission.scenario import list_shipped_scenarios, load_scenario, shipped_scenario_path, shipped_scenarios_dir
 from .common import print_json, print_table, user_errors
 
@@ -61,9 +61,16 @@ def resolve_scenario(arg: str | Path) -> Path:
 
 
 def fly_and_report(scenario_path: Path, out: Path, liquid: float | None, sets: tuple[str, ...], csv: bool,
-                   figures: bool, quiet: bool) -> dict:
+                   figures: bool, quiet: bool, force: bool = False, as_json: bool = False) -> dict:
     scenario = load_scenario(scenario_path, overrides=list(sets), liquid=liquid)
     check_writable_dir(out)  # before the flight: an unwritable --out would fail only at the end
+    with OutputLock(out):  # one process per folder; stale temporaries of a killed run removed
+        prepare_output_folder(out, RUN_FILES, force)
+        return _fly_and_report(scenario, scenario_path, out, csv, figures, quiet, as_json)
+
+
+def _fly_and_report(scenario, scenario_path: Path, out: Path, csv: bool, figures: bool, quiet: bool,
+                    as_json: bool) -> dict:
     if not quiet:
         click.echo(f"scenario {scenario.name} ({scenario_path}), liquid {scenario.liquid_level:.2f}, "
                    f"{len(scenario.mission().legs)} legs, {len(scenario.obstacles)} obstacles", err=True)
@@ -74,7 +81,9 @@ def fly_and_report(scenario_path: Path, out: Path, liquid: float | None, sets: t
         progress.close()
     paths = write_outcome(outcome, out, csv=csv, figures=figures)
     s = outcome.summary
-    if not quiet:
+    if as_json:
+        print_json({"summary": s, "written": {k: str(v) for k, v in paths.items()}})
+    elif not quiet:
         print_table(
             [
                 ("status", f"{s['status']} ({s['reason']})"),
@@ -105,11 +114,16 @@ def fly_and_report(scenario_path: Path, out: Path, liquid: float | None, sets: t
 @click.option("--csv", is_flag=True, help="also write log.csv")
 @click.option("--no-figures", is_flag=True, help="skip the figures")
 @click.option("--quiet", is_flag=True, help="no progress and no result table")
+@click.option("--force", is_flag=True, help="replace an earlier result in --out (a folder holding other files is still refused)")
+@click.option("--json", "as_json", is_flag=True, help="print {summary, written} as JSON on stdout instead of the table")
 @user_errors
-def run(scenario: str, out: Path, liquid: float | None, sets: tuple[str, ...], csv: bool, no_figures: bool, quiet: bool) -> None:
+def run(scenario: str, out: Path, liquid: float | None, sets: tuple[str, ...], csv: bool, no_figures: bool, quiet: bool,
+        force: bool, as_json: bool) -> None:
     """Fly SCENARIO (a .toml file, or a shipped name such as `demo`: see `sprayavoid scenarios`) in closed
-    loop and write summary.json, log.parquet, trajectory.parquet and figures to --out."""
-    s = fly_and_report(resolve_scenario(scenario), out, liquid, sets, csv, not no_figures, quiet)
+    loop and write summary.json, log.parquet, trajectory.parquet and figures to --out, which must be a new
+    or empty folder (--force replaces an earlier result). Exit 0 when the mission completed, 1 when it
+    did not (collision, blocked, timeout), 2 on bad input, 130 when interrupted."""
+    s = fly_and_report(resolve_scenario(scenario), out, liquid, sets, csv, not no_figures, quiet, force, as_json)
     if s["status"] != "completed":
         sys.exit(1)
 
@@ -118,8 +132,9 @@ def run(scenario: str, out: Path, liquid: float | None, sets: tuple[str, ...], c
 @click.option("--out", "out", type=click.Path(file_okay=False, path_type=Path), default=Path("out/demo"), show_default=True)
 @user_errors
 def demo(out: Path) -> None:
-    """Fly the shipped demo scenario (the paper's Segment 1 at 10 %) and write its results."""
-    s = fly_and_report(shipped_scenario_path("demo"), out, None, (), False, True, False)
+    """Fly the shipped demo scenario (the paper's Segment 1 at 10 %) and write its results (an earlier
+    demo result in --out is replaced)."""
+    s = fly_and_report(shipped_scenario_path("demo"), out, None, (), False, True, False, force=True)
     if s["status"] != "completed":
         sys.exit(1)
 

@@ -17,6 +17,8 @@ from matplotlib.patches import PathPatch  # noqa: E402
 from matplotlib.path import Path as MplPath  # noqa: E402
 from shapely.geometry.base import BaseGeometry  # noqa: E402
 
+from ..io.files import atomic_write  # noqa: E402
+
 STATE_COLOURS = {
     "q0": "#999999", "q1": "#e6ab02", "q2": "#7570b3", "q3": "#d95f02", "q4": "#1b9e77", "q5": "#e7298a",
     "q6": "#66a61e", "q7": "#a6761d", "q8": "#1f78b4", "q9": "#fb9a99", "q10": "#cab2d6",
@@ -137,8 +139,9 @@ def sensor_time_series(ticks: dict[str, np.ndarray], title: str = "", window: tu
 
 
 def save(fig, path: Path, dpi: int = 120) -> Path:
-    """Save a figure and close it."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=dpi)
-    plt.close(fig)
-    return path
+    """Save a figure atomically (a temporary file renamed onto ``path``) and close it."""
+    try:
+        atomic_write(Path(path), lambda p: fig.savefig(p, dpi=dpi, format=Path(path).suffix[1:] or "png"))
+    finally:
+        plt.close(fig)
+    return Path(path)

@@ -1,0 +1,199 @@
+"""Bad input, every file type and command (issue 13): one line, exit 2, the file and the field
+named, the allowed range given, no traceback, and no work started.
+
+The file cases are derived from the schemas themselves: every bounded number of the vehicle,
+scenario, avoidance, sensor-noise, sprayer and sweep models is set just beyond each of its
+bounds, to NaN and to text; every strict boolean to ``"yes"``; every choice to a word it does not
+allow. ``docs/errors.md`` is the table of these cases with the message each gets; it is checked
+here and rewritten with ``SPRAYAVOID_WRITE_ERRORS_DOC=1 python -m pytest tests/test_bad_inputs.py``.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import typing
+from dataclasses import dataclass
+from pathlib import Path
+
+import annotated_types as at
+import pytest
+from click.testing import CliRunner
+from pydantic import BaseModel
+
+from sprayavoid.avoidance.options import AvoidanceOptions
+from sprayavoid.cli.main import cli
+from sprayavoid.mission.scenario import MissionSpec, SimOptions, SprayerSpec, shipped_scenario_path
+from sprayavoid.sensors.noise import SensorNoise
+from sprayavoid.vehicle.gains import ControlGains
+from sprayavoid.vehicle.params import Drag, Frame, Limits, Rotors, Tank, default_vehicle_path
+from sprayavoid.vehicle.sensor_specs import LaserConfig, RadarConfig
+
+ROOT = Path(__file__).resolve().parents[1]
+DOC = ROOT / "docs" / "errors.md"
+
+
+@dataclass(frozen=True)
+class Case:
+    """One bad input: the file kind, the dotted field, the TOML value written, why it is bad."""
+
+    kind: str  # "vehicle" | "scenario"
+    field: str  # dotted path, e.g. "frame.mass_kg"
+    value: str  # TOML text of the value
+    why: str
+
+    @property
+    def id(self) -> str:
+        return f"{self.kind}:{self.field}={self.value}"
+
+
+def _bounds(info) -> dict[str, float]:
+    out = {}
+    for m in info.metadata:
+        for name in ("gt", "ge", "lt", "le"):
+            if isinstance(m, getattr(at, name.capitalize())):
+                out[name] = float(getattr(m, name))
+    return out
+
+
+def _beyond(name: str, bound: float, is_int: bool) -> str:
+    step = 1 if is_int else max(abs(bound) * 0.01, 1e-3)
+    v = {"gt": bound, "ge": bound - step, "lt": bound, "le": bound + step}[name]
+    return str(int(v)) if is_int else repr(float(v))
+
+
+def _model_cases(kind: str, table: str, model: type[BaseModel]) -> list[Case]:
+    cases = []
+    for name, info in model.model_fields.items():
+        ann = info.annotation
+        field = f"{table}.{name}" if table else name
+        origin = typing.get_origin(ann)
+        if ann is bool:
+            cases.append(Case(kind, field, '"yes"', "a boolean must be true or false"))
+        elif origin is typing.Literal:
+            cases.append(Case(kind, field, '"no-such-choice"', f"one of {list(typing.get_args(ann))}"))
+        elif ann in (float, int):
+            for bname, bound in _bounds(info).items():
+                cases.append(Case(kind, field, _beyond(bname, bound, ann is int), f"must be {bname} {bound:g}"))
+            if ann is float:
+                cases.append(Case(kind, field, "nan", "not a number"))
+            cases.append(Case(kind, field, '"ten"', "text where a number belongs"))
+    return cases
+
+
+VEHICLE_TABLES = {
+    "frame": Frame, "rotors": Rotors, "tank": Tank, "limits": Limits, "drag": Drag, "control": ControlGains,
+    "sensors.radar": RadarConfig, "sensors.lasers": LaserConfig,
+}
+SCENARIO_TABLES = {
+    "mission": MissionSpec, "avoidance": AvoidanceOptions, "sensor_noise": SensorNoise, "sprayer": SprayerSpec,
+    "sim": SimOptions,
+}
+CASES = [c for t, m in VEHICLE_TABLES.items() for c in _model_cases("vehicle", t, m)]
+CASES += [c for t, m in SCENARIO_TABLES.items() for c in _model_cases("scenario", t, m)]
+CASES += [
+    Case("scenario", "liquid_level", "1.5", "must be le 1"),
+    Case("scenario", "liquid_level", "-0.1", "must be ge 0"),
+    Case("scenario", "liquid_level", "nan", "not a number"),
+    Case("scenario", "seed", "-1", "must be ge 0"),
+    Case("scenario", "time_limit_s", "0.0", "must be gt 0"),
+    Case("scenario", "time_limit_s", "1e7", "must be le 1e6"),
+    Case("scenario", "no_such_key", "1", "an unknown key (a typo) is an error, not ignored"),
+    Case("vehicle", "frame.no_such_key", "1", "an unknown key (a typo) is an error, not ignored"),
+    Case("vehicle", "gravity_mps2", "0.0", "must be gt 0"),
+]
+
+
+def _set(text: str, field: str, value: str) -> str:
+    """``text`` (a TOML file) with ``field`` (dotted: table.key) set to ``value``: the key's line
+    replaced in its table, added under the table's header, or a new table appended."""
+    table, _, key = field.rpartition(".")
+    lines = text.splitlines()
+    header = f"[{table}]" if table else None
+    start = 0
+    if header is not None:
+        idx = [i for i, ln in enumerate(lines) if ln.strip() == header]
+        if not idx:
+            return text.rstrip("\n") + f"\n\n{header}\n{key} = {value}\n"
+        start = idx[0] + 1
+    is_header = re.compile(r"^\[\[?[A-Za-z0-9_.]+\]\]?\s*(#.*)?$")
+    end = next((i for i in range(start, len(lines)) if is_header.match(lines[i])), len(lines))
+    pat = re.compile(rf"^\s*{re.escape(key)}\s*=")
+    for i in range(start, end):
+        if pat.match(lines[i]):
+            lines[i] = f"{key} = {value}"
+            return "\n".join(lines) + "\n"
+    lines.insert(start, f"{key} = {value}")
+    return "\n".join(lines) + "\n"
+
+
+def _no_work(monkeypatch):
+    def boom(*a, **k):
+        raise AssertionError("the work started before the input was checked")
+
+    monkeypatch.setattr("sprayavoid.cli.run.run_scenario", boom)
+
+
+def _invoke(case: Case, tmp_path: Path):
+    if case.kind == "vehicle":
+        p = tmp_path / "vehicle.toml"
+        p.write_text(_set(default_vehicle_path().read_text(encoding="utf-8"), case.field, case.value), encoding="utf-8")
+        return p, CliRunner().invoke(cli, ["vehicle", "show", str(p)])
+    p = tmp_path / "scenario.toml"
+    p.write_text(_set(shipped_scenario_path("demo").read_text(encoding="utf-8"), case.field, case.value), encoding="utf-8")
+    return p, CliRunner().invoke(cli, ["run", str(p), "--out", str(tmp_path / "out"), "--quiet"])
+
+
+def _message(r, p: Path) -> str:
+    return r.output.strip().replace(str(p), p.name)
+
+
+def test_there_are_at_least_150_cases():
+    assert len(CASES) >= 150, len(CASES)
+    assert len({c.id for c in CASES}) == len(CASES)
+
+
+@pytest.mark.parametrize("case", CASES, ids=[c.id for c in CASES])
+def test_a_bad_value_is_one_line_naming_the_file_and_the_field(case, tmp_path, monkeypatch):
+    _no_work(monkeypatch)
+    p, r = _invoke(case, tmp_path)
+    assert r.exit_code == 2, (case, r.output)
+    assert r.exception is None or isinstance(r.exception, SystemExit), r.exception
+    lines = r.output.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: ") and "Traceback" not in r.output, r.output
+    assert str(p) in lines[0], lines[0]
+    leaf = case.field.rpartition(".")[2]
+    assert leaf in lines[0], lines[0]  # the field is named
+    if case.value == "nan":
+        assert "not a number" in lines[0]
+    if case.why.startswith("must be"):  # the allowed bound is given: "… than 0", "… or equal to 20"
+        m = re.search(r"(?:than|equal to) (-?[0-9.e+-]+)", lines[0])
+        assert m and float(m.group(1)) == pytest.approx(float(case.why.split()[-1])), lines[0]
+    assert not (tmp_path / "out" / "summary.json").exists()
+
+
+def _render() -> str:
+    rows = ["| file | field | value | why it is refused |", "|---|---|---|---|"]
+    rows += [f"| {c.kind} | `{c.field}` | `{c.value}` | {c.why} |" for c in CASES]
+    return (
+        "# Errors: what bad input gets\n\n"
+        "Every mistake in a file or an option is one line on stderr, `error: FILE: field 'NAME': what is wrong "
+        "(got VALUE)`, with exit code 2 and nothing written or flown. Exit codes: 0 the command did its work, "
+        "1 a mission did not complete (collision, blocked, timeout), 2 bad input, 130 interrupted (Ctrl-C; "
+        "finished files are kept, each written atomically).\n\n"
+        f"The {len(CASES)} cases below are the test suite `tests/test_bad_inputs.py` (generated from the file "
+        "schemas: every bounded number just beyond each bound, NaN and text; every boolean as `\"yes\"`; every "
+        "choice as an unknown word), each run through the command line (`sprayavoid vehicle show` for vehicle "
+        "files, `sprayavoid run` for scenarios). More cases (paths, encodings, options, sweeps, the field "
+        "generator) are in `tests/test_cli_inputs.py` and the command tests.\n\n"
+        + "\n".join(rows) + "\n"
+    )
+
+
+def test_docs_errors_md_lists_these_cases():
+    text = _render()
+    if os.environ.get("SPRAYAVOID_WRITE_ERRORS_DOC"):
+        DOC.write_text(text, encoding="utf-8")
+    assert DOC.read_text(encoding="utf-8") == text, (
+        "docs/errors.md is stale: SPRAYAVOID_WRITE_ERRORS_DOC=1 python -m pytest tests/test_bad_inputs.py"
+    )
