@@ -8,6 +8,7 @@ from .. import __version__
 from .avoidance import avoidance_group
 from .campaign import campaign
 from .fields import fields_group
+from .init import init
 from .reproduce import reproduce_command
 from .run import demo, run, scenarios
 from .sweep import sweep
@@ -31,6 +32,7 @@ cli.add_command(sweep)
 cli.add_command(reproduce_command)
 cli.add_command(fields_group)
 cli.add_command(campaign)
+cli.add_command(init)
 
 
 def main() -> None:
