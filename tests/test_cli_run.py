@@ -160,3 +160,16 @@ def test_run_json_prints_the_summary_and_the_files(tmp_path):
     doc = json.loads(r.stdout)
     assert doc["summary"]["status"] == "completed" and doc["summary"]["avoidance_sides"] == ["right"]
     assert set(doc["written"]) == {"summary", "log", "trajectory"}
+
+
+@pytest.mark.parametrize("cached", [False, True])
+def test_the_first_run_says_it_compiles_the_simulator(tmp_path, monkeypatch, cached):
+    from sprayavoid.sim.core import fly
+
+    index = tmp_path / "core.fly.nbi"
+    if cached:
+        index.write_text("")
+    monkeypatch.setattr(fly._cache._cache_file, "_index_path", str(index))
+    r = invoke("run", "demo", "--out", str(tmp_path / "o"), "--no-figures")
+    assert r.exit_code == 0, r.output
+    assert ("first run: compiling the simulator" in r.output) is not cached

@@ -8,7 +8,7 @@ from pathlib import Path
 import click
 
 from ..experiments.campaign import DEFAULT_OUT, GROUP_NAMES, run_campaign
-from .common import print_json, user_errors
+from .common import compile_notice, print_json, user_errors
 
 
 def _fmt(v: float | None, spec: str = ".2f") -> str:
@@ -50,6 +50,8 @@ def campaign(
                 param_hint="'--groups'",
             )
     try:
+        if not quiet:
+            compile_notice()
         report = run_campaign(out, seed=seed, quick=quick, workers=workers, resume=resume, progress=progress,
                               groups=names)
     finally:

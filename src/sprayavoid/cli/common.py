@@ -35,6 +35,22 @@ def user_errors(func: Callable[..., Any]) -> Callable[..., Any]:
     return wrapper
 
 
+def compile_notice() -> None:
+    """Say on stderr that the first flight compiles the simulator (numba, ≈ 25 s, once), when the
+    compiled core is not in numba's on-disk cache yet; silent otherwise."""
+    from pathlib import Path
+
+    try:
+        from ..sim.core import fly
+
+        index = Path(fly._cache._cache_file._index_path)  # numba's cache index of the core
+    except (AttributeError, ImportError):  # another numba layout: say nothing rather than guess
+        return
+    if not index.exists():
+        click.echo("first run: compiling the simulator (numba, about 25 s, once; later runs load it from the cache)",
+                   err=True)
+
+
 def print_json(obj: Any) -> None:
     """Print ``obj`` as indented JSON on stdout."""
     click.echo(json.dumps(obj, indent=2, sort_keys=False))

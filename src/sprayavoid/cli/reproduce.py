@@ -11,7 +11,7 @@ import click
 from ..errors import ConfigError
 from ..experiments.docs import splice, sync_docs
 from ..experiments.reproduce import DEFAULT_OUT, SEGMENTS, reproduce, segment_specs
-from .common import user_errors
+from .common import compile_notice, user_errors
 
 
 class _Bar:
@@ -91,6 +91,8 @@ def reproduce_command(
         splice(doc.read_text(encoding="utf-8"), "", str(doc))
     if not quiet:
         click.echo(f"segments {', '.join(map(str, segments))}: {total} runs into {out}", err=True)
+    if not quiet:
+        compile_notice()
     bar = _Bar(total, enabled=not quiet)
     try:
         result = reproduce(segments, out, workers=workers, resume=resume, figures=not no_figures, progress=bar, stage=bar.stage)

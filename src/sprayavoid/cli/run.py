@@ -13,7 +13,7 @@ from ..config import read_toml
 from ..errors import ConfigError
 from ..io.files import OutputLock, check_writable_dir, prepare_output_folder
 from ..mission.scenario import list_shipped_scenarios, load_scenario, shipped_scenario_path, shipped_scenarios_dir
-from .common import print_json, print_table, user_errors
+from .common import compile_notice, print_json, print_table, user_errors
 
 
 class Progress:
@@ -64,6 +64,8 @@ def fly_and_report(scenario_path: Path, out: Path, liquid: float | None, sets: t
                    figures: bool, quiet: bool, force: bool = False, as_json: bool = False) -> dict:
     scenario = load_scenario(scenario_path, overrides=list(sets), liquid=liquid)
     check_writable_dir(out)  # before the flight: an unwritable --out would fail only at the end
+    if not quiet:
+        compile_notice()
     with OutputLock(out):  # one process per folder; stale temporaries of a killed run removed
         prepare_output_folder(out, RUN_FILES, force)
         return _fly_and_report(scenario, scenario_path, out, csv, figures, quiet, as_json)

@@ -8,7 +8,7 @@ from pathlib import Path
 import click
 
 from ..experiments.sweep import run_sweep
-from .common import print_table, user_errors
+from .common import compile_notice, print_table, user_errors
 
 
 @click.command("sweep")
@@ -25,6 +25,8 @@ def sweep(sweep_file: Path, out: Path, workers: int | None, fresh: bool, quiet: 
         if not quiet and sys.stderr.isatty():
             click.echo(f"\r  {done}/{total} runs", nl=False, err=True)
 
+    if not quiet:
+        compile_notice()
     s = run_sweep(sweep_file, out, workers=workers, fresh=fresh, progress=progress)
     if not quiet:
         if sys.stderr.isatty():

@@ -26,7 +26,7 @@ from ..sysid.identify import (
 )
 from ..sysid.profile import Profile, drift_csv, drift_table_lines, write_profile
 from ..vehicle.params import load_vehicle
-from .common import print_json, user_errors
+from .common import compile_notice, print_json, user_errors
 
 
 def parse_floats(text: str, option: str, what: str, allowed: str) -> list[float]:
@@ -182,6 +182,8 @@ def sysid_command(
     args += ["--speeds", ",".join(f"{s:g}" for s in sp), "--levels", ",".join(f"{p:g}" for p in lv)]
     args += ["--d-dr", f"{d_dr:g}", "--safe-multiplier", f"{multiplier:g}", "--v-min", f"{v_min:g}", "--v-max", f"{v_max:g}"]
     cmd = " ".join(shlex.quote(a) for a in args)
+    if not as_json:
+        compile_notice()
     profile = identify(
         vehicle, sp, lv, d_dr, multiplier, v_min, v_max, workers=workers,
         progress=_progress if progress else None, command=cmd,
