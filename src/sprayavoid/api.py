@@ -170,7 +170,7 @@ def load_vehicle(path: str | Path | None = None) -> Vehicle:
 
 
 def identify(vehicle: Vehicle | str | Path | None = None, **options: Any) -> Profile:
-    """Identify a vehicle's avoidance profile (drift table and v_A(P_LQ), SPEC §7) by flying the
+    """Identify a vehicle's avoidance profile (drift table and v_A(P_LQ), docs/method.md §7) by flying the
     drift test over the speed × level grid; ``options`` are those of
     :func:`sprayavoid.sysid.identify.identify` (``speeds``, ``levels``, ``d_dr_m``, ``workers``, …).
     Save it with :func:`sprayavoid.sysid.profile.write_profile` or ``sprayavoid sysid``."""

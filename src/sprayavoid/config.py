@@ -1,6 +1,6 @@
 """Loading TOML files and validating them with pydantic models, with clear error messages.
 
-Every file the user gives is validated before any work starts (SPEC §11). Validation errors
+Every file the user gives is validated before any work starts (docs/method.md §11). Validation errors
 become a single :class:`~sprayavoid.errors.ConfigError` whose message names the file, the
 dotted field and the allowed values or range.
 """

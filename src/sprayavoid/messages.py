@@ -1,6 +1,6 @@
 """Per-step messages between the parts of the system (STYLE: frozen dataclasses, SI units).
 
-Frames follow SPEC §1: world ENU, body FLU, heading frame = x along the heading, y to the
+Frames follow docs/method.md §1: world ENU, body FLU, heading frame = x along the heading, y to the
 left. Azimuths and lateral offsets are positive to the left. These are the boundary between
 parts; the compiled physics loop works on flat arrays.
 """
@@ -22,7 +22,7 @@ class RadarTarget:
     lateral_m: d_b = d0 sin φ, positive when the obstacle is on the left, m
     forward_m: d_c = d0 cos φ, m
     min_abs_lateral_m: smallest |lateral offset| over all of this obstacle's returns, measured
-        from the vehicle's centre line (for the threat corridor, SPEC §6.2), m
+        from the vehicle's centre line (for the threat corridor, docs/method.md §6.2), m
     track_id: the radar's track identifier for this obstacle (mmWave radars report tracked
         targets; the simulated radar associates returns per obstacle). The avoidance machine may
         use it only to associate targets between scans, never as ground truth.
@@ -68,7 +68,7 @@ class LaserFrame:
     """Readings of the four lasers S1..S4, m. A laser with no return reads exactly ``max_range_m``.
 
     S1 front-left facing forward, S2 back-left facing left, S3 front-right facing forward,
-    S4 back-right facing right (SPEC §4).
+    S4 back-right facing right (docs/method.md §4).
     """
 
     t_s: float

@@ -1,4 +1,4 @@
-"""Avoidance: distance rules (Eqs 16–22, 29), threat corridor and the 11-state machine (SPEC §6).
+"""Avoidance: distance rules (Eqs 16–22, 29), threat corridor and the 11-state machine (docs/method.md §6).
 
 Typical use::
 

@@ -2,7 +2,7 @@
 
 :class:`AvoidanceConfig` is built once, before a run, from the vehicle file, the scenario's
 ``[avoidance]`` options and the vehicle's avoidance velocity v_A(P_LQ). It validates the
-combination (d_DR < d_DRmax, SPEC §6.1) and then holds plain floats so that the machine's
+combination (d_DR < d_DRmax, docs/method.md §6.1) and then holds plain floats so that the machine's
 ``step`` never touches pydantic or scipy.
 """
 
@@ -29,7 +29,7 @@ _CHECK_LEVELS = tuple(i / 100.0 for i in range(101))
 
 @dataclass(frozen=True)
 class AvoidanceConfig:
-    """Thresholds and switches of the avoidance machine (SPEC §6).
+    """Thresholds and switches of the avoidance machine (docs/method.md §6).
 
     Attributes
     ----------
@@ -42,7 +42,7 @@ class AvoidanceConfig:
     drift_m: d_DR, the constant allowed drift, m
     max_drift_m: d_DRmax = d_s − l_DA cos α (Rule 1), m
     arm_tip_lateral_m: l_DA sin α, the q3/q4 corner-case threshold on d_b, m
-    corridor_half_width_m: threat corridor half width (default d_s, SPEC §6.2), m
+    corridor_half_width_m: threat corridor half width (default d_s, docs/method.md §6.2), m
     recovery: ``"timer"`` (paper) or ``"position"`` (return until the cross-track error is
         within ``recovery_tolerance_m``)
     recovery_tolerance_m: m
@@ -146,7 +146,7 @@ class AvoidanceConfig:
         ----------
         vehicle: the vehicle (arm, masses, thrust, tilt cap, radar field of view)
         options: the scenario's ``[avoidance]`` table (default: all defaults)
-        velocity: v_A(P_LQ) (default: the paper reference, SPEC §7 — until the vehicle has an
+        velocity: v_A(P_LQ) (default: the paper reference, docs/method.md §7 — until the vehicle has an
             identified profile)
 
         Raises
@@ -276,7 +276,7 @@ def check_speed(speed_mps: float, field: str = "speed") -> float:
 def avoidance_params(
     config: AvoidanceConfig, level: float, speed: float, level_field: str = "liquid_level", speed_field: str = "speed"
 ) -> dict:
-    """Every distance and time of SPEC §6.1 at liquid level ``level`` and mission speed ``speed``.
+    """Every distance and time of docs/method.md §6.1 at liquid level ``level`` and mission speed ``speed``.
 
     Returns a dict with ``d_s_m``, ``d_sd_m``, ``d_s1_m``, ``d_dr_m``, ``d_dr_max_m``,
     ``t_tr_s``, ``v_a_mps``, ``trigger_distance_m`` (= d_SD + d_S1), plus ``liquid_level``,

@@ -1,4 +1,4 @@
-"""Threat corridor (SPEC §6.2): which radar targets the avoidance machine reacts to.
+"""Threat corridor (docs/method.md §6.2): which radar targets the avoidance machine reacts to.
 
 A target is a threat iff it is ahead (d_c = forward_m > 0) and reaches into the avoid
 region: its smallest |lateral offset| over all of its returns is below the corridor half width

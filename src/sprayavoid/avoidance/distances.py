@@ -1,4 +1,4 @@
-"""Distance and time rules of the avoidance method (paper Eqs 16–22, 29; SPEC §6.1).
+"""Distance and time rules of the avoidance method (paper Eqs 16–22, 29; docs/method.md §6.1).
 
 Pure functions of floats in SI units (m, s, rad, kg, N). They never read files or
 vehicles, so the state machine, the CLI and the reports all use the same formulas. The

@@ -1,9 +1,9 @@
-"""The pure avoidance step: ``step(memory, perception, config) -> (memory, decision)`` (SPEC §6.3).
+"""The pure avoidance step: ``step(memory, perception, config) -> (memory, decision)`` (docs/method.md §6.3).
 
 One step, in this order (:func:`_observe`, :func:`_advance`, :func:`_fire`, then the command):
 
 1. **Observe** — turn the perception into "no data"-safe values: lasers (NaN, negative or
-   invalid → no data), the nearest threat in the corridor (SPEC §6.2), the avoided obstacle in
+   invalid → no data), the nearest threat in the corridor (docs/method.md §6.2), the avoided obstacle in
    this scan (by the radar's ``track_id``, else by gating around its predicted position), a new
    close threat (safety layer), data age, liquid level and mission speed.
 2. **Advance** the memory by dt = perception.t_s − memory.last_t_s, spent under the previous

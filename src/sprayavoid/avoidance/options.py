@@ -1,4 +1,4 @@
-"""Avoidance options as they appear in scenario files (``[avoidance]`` table), SPEC §6."""
+"""Avoidance options as they appear in scenario files (``[avoidance]`` table), docs/method.md §6."""
 
 from __future__ import annotations
 

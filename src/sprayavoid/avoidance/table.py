@@ -1,4 +1,4 @@
-"""The 11-state avoidance machine as data (SPEC §6.3, the paper's Table 1 corrected).
+"""The 11-state avoidance machine as data (docs/method.md §6.3, the paper's Table 1 corrected).
 
 States q0..q10 are :data:`STATES`; transitions are the rows of :data:`TRANSITIONS`, each a
 :class:`Transition` with a name, a source state, a guard, a target state, the command issued
@@ -12,7 +12,7 @@ holds it). Guards and actions read only the memory (already updated with this ti
 data: timers, touched flags, the avoided obstacle's latest reading), the per-tick observation
 and the configuration — see :mod:`sprayavoid.avoidance.machine`.
 
-Conventions (SPEC §1): commands are (forward, lateral) in the heading frame, lateral positive to
+Conventions (docs/method.md §1): commands are (forward, lateral) in the heading frame, lateral positive to
 the left; "right" is −y. d_b > 0: obstacle on the left.
 """
 
@@ -87,7 +87,7 @@ class Transition:
     target: state after the row fires (equal to ``source`` for the safety layer's holds)
     command_kind: command issued when the row fires (normally the target's own command)
     action: optional ``action(memory, observation, config) -> memory`` applied when it fires
-    layer: ``"paper"`` (SPEC §6.3 table), ``"safety"`` (safety layer, off for strict-paper
+    layer: ``"paper"`` (the docs/method.md §6.3 table), ``"safety"`` (safety layer, off for strict-paper
         runs) or ``"recovery"`` (the ``position`` recovery mode)
     """
 

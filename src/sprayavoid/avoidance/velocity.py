@@ -1,4 +1,4 @@
-"""Avoidance velocity v_A as a function of the liquid level P_LQ (SPEC §6.1, §7).
+"""Avoidance velocity v_A as a function of the liquid level P_LQ (docs/method.md §6.1, §7).
 
 Anything callable as ``velocity(level) -> v_A`` (m/s) is an :class:`AvoidanceVelocity`.
 :class:`TabulatedVelocity` interpolates a table of (level, v_A) monotonically (PCHIP, no
@@ -40,7 +40,7 @@ class TabulatedVelocity:
     levels: liquid levels P_LQ, strictly increasing, within [0, 1]
     v_a: v_A at those levels, m/s, each finite and > 0
     source: where the table comes from (shown by the CLI and in reports), e.g. ``"paper
-        reference (SPEC §7)"`` or a profile file path
+        reference (docs/method.md §7)"`` or a profile file path
     drift_m: the d_DR the table was identified for, m, if known
     field: the dotted field name used in error messages (e.g. ``"avoidance_velocity"`` in a
         profile file)
@@ -119,6 +119,6 @@ PAPER_V_A_MPS: tuple[float, ...] = (0.75, 0.92, 1.10, 1.17, 1.17, 1.17, 1.17)
 PAPER_DRIFT_M = 0.59
 
 PAPER_REFERENCE = TabulatedVelocity(
-    PAPER_LEVELS, PAPER_V_A_MPS, source="paper reference (SPEC §7, d_DR = 0.59 m)", drift_m=PAPER_DRIFT_M
+    PAPER_LEVELS, PAPER_V_A_MPS, source="paper reference (docs/method.md §7, d_DR = 0.59 m)", drift_m=PAPER_DRIFT_M
 )
-"""The paper's v_A(P_LQ) for d_DR = 0.59 m (Section 2.3, SPEC §7)."""
+"""The paper's v_A(P_LQ) for d_DR = 0.59 m (Section 2.3, docs/method.md §7)."""

@@ -8,6 +8,7 @@ from pathlib import Path
 import click
 
 from ..experiments.campaign import DEFAULT_OUT, GROUP_NAMES, run_campaign
+from ..io.files import OutputLock
 from .common import compile_notice, print_json, user_errors
 
 
@@ -52,8 +53,9 @@ def campaign(
     try:
         if not quiet:
             compile_notice()
-        report = run_campaign(out, seed=seed, quick=quick, workers=workers, resume=resume, progress=progress,
-                              groups=names)
+        with OutputLock(out):  # one process per folder; stale temporaries of a killed campaign removed
+            report = run_campaign(out, seed=seed, quick=quick, workers=workers, resume=resume, progress=progress,
+                                  groups=names)
     finally:
         if tty:
             click.echo("", err=True)

@@ -11,6 +11,7 @@ import click
 from ..errors import ConfigError
 from ..experiments.docs import splice, sync_docs
 from ..experiments.reproduce import DEFAULT_OUT, SEGMENTS, reproduce, segment_specs
+from ..io.files import OutputLock
 from .common import compile_notice, user_errors
 
 
@@ -95,7 +96,10 @@ def reproduce_command(
         compile_notice()
     bar = _Bar(total, enabled=not quiet)
     try:
-        result = reproduce(segments, out, workers=workers, resume=resume, figures=not no_figures, progress=bar, stage=bar.stage)
+        with OutputLock(out):  # one process per folder; stale temporaries of a killed run removed
+            result = reproduce(
+                segments, out, workers=workers, resume=resume, figures=not no_figures, progress=bar, stage=bar.stage
+            )
     finally:
         bar.close()
     for doc in sync_docs(out, update_docs):

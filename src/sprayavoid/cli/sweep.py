@@ -8,6 +8,7 @@ from pathlib import Path
 import click
 
 from ..experiments.sweep import run_sweep
+from ..io.files import OutputLock
 from .common import compile_notice, print_table, user_errors
 
 
@@ -27,7 +28,8 @@ def sweep(sweep_file: Path, out: Path, workers: int | None, fresh: bool, quiet: 
 
     if not quiet:
         compile_notice()
-    s = run_sweep(sweep_file, out, workers=workers, fresh=fresh, progress=progress)
+    with OutputLock(out):  # one process per folder; stale temporaries of a killed sweep removed
+        s = run_sweep(sweep_file, out, workers=workers, fresh=fresh, progress=progress)
     if not quiet:
         if sys.stderr.isatty():
             click.echo("", err=True)

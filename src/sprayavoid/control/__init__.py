@@ -1,1 +1,1 @@
-"""Cascaded flight control (SPEC §3): velocity → acceleration → attitude → rates → mixer."""
+"""Cascaded flight control (docs/method.md §3): velocity → acceleration → attitude → rates → mixer."""

@@ -1,4 +1,4 @@
-"""Cascaded flight controller, one compiled function per stage (SPEC §3; STYLE: SimCon).
+"""Cascaded flight controller, one compiled function per stage (docs/method.md §3; STYLE: SimCon).
 
     velocity (PI, world horizontal) + altitude (P → climb rate → PI)  → desired acceleration
     acceleration → desired attitude and collective thrust, tilt ≤ min(θ_max(P_LQ), cap)  (Eq 18)

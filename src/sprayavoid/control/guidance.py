@@ -1,4 +1,4 @@
-"""Mission guidance (SPEC §8), compiled: takeoff and hold, yaw to each leg, along-track speed
+"""Mission guidance (docs/method.md §8), compiled: takeoff and hold, yaw to each leg, along-track speed
 profile limited by the current tilt limit, cross-track and altitude correction, leg completion
 by along-track progress.
 

@@ -1,5 +1,5 @@
 """Experiments: the paper's four test segments as data (which runs, with which parameters),
-run on all cores, compared with the paper's reported values (SPEC §10).
+run on all cores, compared with the paper's reported values (docs/method.md §10).
 
 ``reproduce(...)`` is what ``sprayavoid reproduce`` calls; the figures are drawn separately from
 the saved results by :mod:`sprayavoid.report.paper_figures`.

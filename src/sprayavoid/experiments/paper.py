@@ -1,4 +1,4 @@
-"""The paper's reported results (SPEC §10), as data: Table 4 (Segment 1, re-aligned), the
+"""The paper's reported results (docs/method.md §10), as data: Table 4 (Segment 1, re-aligned), the
 Fig. 10 timeline, Segment 2's expected sides, Table 6 (Segment 3) and Segment 4's coverage.
 
 Every value is the paper's, in the units of its tables; ``None`` where the paper gives none.
@@ -14,7 +14,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 
 #: Source of every value below.
-SOURCE = "Agronomy 2022, 12(4), 873 (SPEC §10)"
+SOURCE = "Agronomy 2022, 12(4), 873 (docs/method.md §10)"
 
 
 # --- Segment 1 (Table 4, Fig. 10) ---------------------------------------------------------
@@ -22,7 +22,7 @@ SOURCE = "Agronomy 2022, 12(4), 873 (SPEC §10)"
 class Table4Row:
     """One liquid level of Table 4 (single obstacle, ideal case).
 
-    The extracted table is shifted by one row; SPEC §10 re-aligns it using the text (largest
+    The extracted table is shifted by one row; docs/method.md §10 re-aligns it using the text (largest
     y move 128.6 cm, largest z fall at 25 %). The last row is uncertain; it has no roll values.
     """
 
@@ -52,7 +52,7 @@ TABLE4: dict[float, Table4Row] = {
 SEGMENT1_IDEAL_Y_MOVE_CM = 110.0
 SEGMENT1_PAPER_IDEAL_Y_MOVE_CM = 120.0
 
-#: The state sequence of a centred pole avoided to the right (SPEC §6.3).
+#: The state sequence of a centred pole avoided to the right (docs/method.md §6.3).
 SEGMENT1_STATE_SEQUENCE = ("q0", "q1", "q2", "q3", "q5", "q6", "q8", "q9", "q0")
 
 #: Fig. 10c at 10 %: times of the events the text names (points a–g), s from takeoff start.
@@ -69,7 +69,7 @@ FIG10_TIMELINE_S: dict[str, float] = {
 
 
 # --- Segment 2 (Fig. 13) -------------------------------------------------------------------
-#: Expected side per approach (SPEC §10): left-appearing → right, right-appearing → left. The
+#: Expected side per approach (docs/method.md §10): left-appearing → right, right-appearing → left. The
 #: centre case has no expected side (the paper's text avoids it to the left, by the d3 ≥ d1 test).
 SEGMENT2_EXPECTED_SIDE: dict[str, str | None] = {"left": "right", "centre": None, "right": "left"}
 SEGMENT2_LEVEL = 0.10

@@ -20,6 +20,8 @@ import hashlib
 import json
 import math
 import os
+import signal
+import sys
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, field
@@ -216,6 +218,36 @@ def warm_up() -> None:
     run_scenario(sc)
 
 
+def _init_worker() -> None:
+    """A pool worker: Ctrl-C goes to the parent, which stops the workers (:func:`_stop`); the
+    worker ends with its parent even when the parent is killed outright (Linux); then load the
+    compiled loop."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _die_with_parent()
+    warm_up()
+
+
+def _die_with_parent() -> None:
+    """Ask Linux to send SIGTERM to this process when its parent dies (prctl PR_SET_PDEATHSIG), so
+    a SIGKILLed command leaves no pool workers behind; elsewhere nothing is done."""
+    if not sys.platform.startswith("linux"):
+        return
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, int(signal.SIGTERM), 0, 0, 0)  # PR_SET_PDEATHSIG = 1
+    except (OSError, AttributeError):
+        pass
+
+
+def _stop(pool: ProcessPoolExecutor) -> None:
+    """Cancel the queued runs and end the running ones at once."""
+    for proc in list((getattr(pool, "_processes", None) or {}).values()):
+        proc.terminate()
+    pool.shutdown(wait=True, cancel_futures=True)
+
+
 def _execute_in_worker(args: tuple[RunSpec, str]) -> dict[str, Any]:
     spec, out_dir = args
     return execute(spec, Path(out_dir))
@@ -263,7 +295,8 @@ def run_all(
                 progress(done, total, specs[i])
     else:
         warm_up()
-        with ProcessPoolExecutor(max_workers=min(workers, len(todo)), initializer=warm_up) as pool:
+        pool = ProcessPoolExecutor(max_workers=min(workers, len(todo)), initializer=_init_worker)
+        try:
             futures = {pool.submit(_execute_in_worker, (specs[i], str(out_dir))): i for i in todo}
             for fut in as_completed(futures):
                 i = futures[fut]
@@ -271,4 +304,10 @@ def run_all(
                 done += 1
                 if progress:
                     progress(done, total, specs[i])
+        except BaseException:
+            # Ctrl-C (or a failed run): stop now rather than after every queued run; the runs that
+            # finished are on disk (each written atomically) and a resume reuses them
+            _stop(pool)
+            raise
+        pool.shutdown()
     return [r for r in records if r is not None]

@@ -1,4 +1,4 @@
-"""Segment 1 (SPEC §10, Table 4, Figs. 10–12): the 0.2 m pole straight ahead at six liquid
+"""Segment 1 (docs/method.md §10, Table 4, Figs. 10–12): the 0.2 m pole straight ahead at six liquid
 levels, 3.5 m/s, d_s = 1 m."""
 
 from __future__ import annotations
@@ -151,7 +151,7 @@ def document(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
         "rows": rows,
         "checks": checks(rows),
         "notes": [
-            "Table 4 as re-aligned by SPEC §10 (the extracted table is shifted by one row; its last row is uncertain).",
+            "Table 4 as re-aligned in docs/method.md §10 (the extracted table is shifted by one row; its last row is uncertain).",
             "Travel time is the mission time: takeoff start to the end of the last leg (the main flight starts at 5 s).",
             "The paper's ideal lateral move is 120 cm (it adds the 0.2 m diameter); radius + d_s is 110 cm.",
         ],

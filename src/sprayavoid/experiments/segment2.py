@@ -1,10 +1,10 @@
-"""Segment 2 (SPEC §10, Fig. 13): corner cases. The tilted box 1 × 0.4 × 6 m at (0, 0),
+"""Segment 2 (docs/method.md §10, Fig. 13): corner cases. The tilted box 1 × 0.4 × 6 m at (0, 0),
 yaw −45°, approached so that it appears on the left, centre and right of the radar; and a
 fine sweep of the lateral offset across the whole avoid region for the box and for the 0.2 m
 pole, recording the side taken, the minimum clearance and whether the shorter side was chosen.
 
 Offsets: the flight line is y = ``line_y_m`` (the drone flies east, +x); the obstacle's centre
-is then ``obstacle_lateral_m = −line_y_m`` to the drone's left (positive = left, SPEC §1). The
+is then ``obstacle_lateral_m = −line_y_m`` to the drone's left (positive = left, docs/method.md §1). The
 avoid region is every line with ``|line_y_m| < d_s + h``, h the footprint's lateral half-extent
 (0.495 m for the box, 0.1 m for the pole); the sweep covers it in 0.05 m steps.
 
@@ -212,7 +212,7 @@ def document(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
         "sweep": sweep,
         "sweep_summary": summary,
         "notes": [
-            "Paper (Fig. 13 text): right-appearing → left, left-appearing → right, centre → left. SPEC §10 expects the "
+            "Paper (Fig. 13 text): right-appearing → left, left-appearing → right, centre → left. docs/method.md §10 expects the "
             "first two; the centre case has no expected side (the lasers decide it by d3 ≥ d1).",
             "obstacle_lateral_m: the obstacle centre's offset from the flight line, positive = on the drone's left.",
             "Shorter side: the side needing the smaller lateral move of the vehicle centre to clear the footprint.",
@@ -272,7 +272,7 @@ def markdown(doc: dict[str, Any], details: bool = True) -> str:
     parts = [
         f"## {doc['title']}\n\n",
         "Approaches (Fig. 13), box at 10 %: the flight line y, the side taken by us and by the paper, the side "
-        "SPEC §10 expects, the geometrically shorter side.\n\n",
+        "docs/method.md §10 expects, the geometrically shorter side.\n\n",
         md_table(
             ["approach", "line y m", "ours", "paper", "expected", "shorter", "min clearance m", "y max move cm", "states"],
             rows,

@@ -1,4 +1,4 @@
-"""Segment 3 (SPEC §10, Tables 5–6, Figs. 14–15): boustrophedon spray missions over the
+"""Segment 3 (docs/method.md §10, Tables 5–6, Figs. 14–15): boustrophedon spray missions over the
 40 × 12 m field with four obstacles; path gaps 4, 3, 2 m at 5, 3.5, 2.5 m/s; levels 10, 25, 50,
 75, 100 % (15 missions)."""
 
@@ -204,7 +204,9 @@ def document(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
         "rows": rows,
         "aggregates": aggs,
         "checks": checks(rows, aggs),
-        "notes": ["Coverage per SPEC §9 (Eqs 30–31; Y_M = 12 m). Increased length = actual − ideal (takeoff included)."],
+        "notes": [
+            "Coverage per docs/method.md §9 (Eqs 30–31; Y_M = 12 m). Increased length = actual − ideal (takeoff included)."
+        ],
     }
 
 

@@ -1,4 +1,4 @@
-"""Segment 4 (SPEC §10, Fig. 16): scalability. Segment 3's 3 m gap mission at 3.5 m/s with a
+"""Segment 4 (docs/method.md §10, Fig. 16): scalability. Segment 3's 3 m gap mission at 3.5 m/s with a
 safe distance d_s = 2 m, at levels 10, 50, 100 %."""
 
 from __future__ import annotations

@@ -23,7 +23,7 @@ Every grid point is validated as a scenario before anything runs, so a bad key o
 clear message naming the sweep file and the grid key. Results: ``DIR/results.parquet`` (and
 ``results.csv``), one row per run with the scenario (for ``scenarios``), the grid values, the seed
 and the summary metrics; ``DIR/sweep.json`` with the counts per status. Finished runs are reused
-when the sweep is run again into the same folder with the same inputs (SPEC §11: an interrupted
+when the sweep is run again into the same folder with the same inputs (docs/method.md §11: an interrupted
 sweep resumes).
 """
 

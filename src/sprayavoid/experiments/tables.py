@@ -24,7 +24,7 @@ def diff(ours: Mapping[str, Any], paper: Mapping[str, Any]) -> tuple[dict[str, f
 
 
 def check(name: str, case: str, value: Any, passed: bool, band: str) -> dict[str, Any]:
-    """One acceptance-band result (SPEC §10 / issue 7)."""
+    """One acceptance-band result (docs/method.md §10 / issue 7)."""
     return {"name": name, "case": case, "value": value, "band": band, "passed": bool(passed)}
 
 

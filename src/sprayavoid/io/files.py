@@ -1,5 +1,5 @@
 """Atomic file writes: every result is written to a temporary file in the same folder and then
-renamed over the target, so an interrupted run never leaves a half-written file (SPEC §11)."""
+renamed over the target, so an interrupted run never leaves a half-written file (docs/method.md §11)."""
 
 from __future__ import annotations
 
@@ -94,7 +94,7 @@ class OutputLock:
     def __enter__(self) -> OutputLock:
         from ..errors import ConfigError
 
-        self.folder.mkdir(parents=True, exist_ok=True)
+        check_writable_dir(self.folder)  # one clear error for a folder that cannot be written
         for _ in range(2):
             try:
                 fd = os.open(self.path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)

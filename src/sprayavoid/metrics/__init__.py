@@ -1,1 +1,1 @@
-"""Metrics of a flight (SPEC §9): coverage, lengths and times, altitude and cross-track errors, safety."""
+"""Metrics of a flight (docs/method.md §9): coverage, lengths and times, altitude and cross-track errors, safety."""

@@ -1,4 +1,4 @@
-"""Spray coverage (SPEC §9, Eqs 30–31) with shapely.
+"""Spray coverage (docs/method.md §9, Eqs 30–31) with shapely.
 
 The swath of a path is its buffer by L_SP/2 with square caps and mitre joins. For the paper's
 boustrophedon routes the ideal region is then exactly the (X_M + L_SP) × (Y_M + L_SP)
@@ -57,7 +57,7 @@ from ..mission.waypoints import Mission
 
 @dataclass(frozen=True)
 class CoverageResult:
-    """Coverage of one flight (SPEC §9).
+    """Coverage of one flight (docs/method.md §9).
 
     Attributes
     ----------

@@ -1,4 +1,4 @@
-"""Flight metrics of SPEC §9 / paper Tables 4 and 6: time, lengths, altitude fall, cross-track, roll.
+"""Flight metrics of docs/method.md §9 / paper Tables 4 and 6: time, lengths, altitude fall, cross-track, roll.
 
 Definitions
 -----------

@@ -1,4 +1,4 @@
-"""Safety metrics (SPEC §9): clearance, collisions, safe-distance shortfall, avoidance events.
+"""Safety metrics (docs/method.md §9): clearance, collisions, safe-distance shortfall, avoidance events.
 
 Obstacles are given as ``(footprint polygon, height m)`` pairs — vertical prisms standing on
 the ground, z ∈ [0, height] — so this module does not depend on the world model
@@ -11,7 +11,7 @@ r (1 − cos(π/n)), 0.03 mm for a 0.75 m cylinder as a 128-gon.
 - Collision: the vehicle touches an obstacle when any of its four arms — the segments from
   the centre to the arm tips at l_DA, at ±α and 180° ± α from body x in the rotor plane,
   turned by the attitude — meets an obstacle prism. That includes every arm tip inside an
-  obstacle (SPEC §9) and also a thin pole passing between the tips. Given the whole vehicle
+  obstacle (docs/method.md §9) and also a thin pole passing between the tips. Given the whole vehicle
   body (``body=``, :func:`sprayavoid.vehicle.body.body_model`: arms, rotor discs, tank, landing
   gear, spray boom; issue 15), a touch of any part counts too, in 3-D: a part above an
   obstacle's top does not touch it. ``collisions`` counts contact episodes (maximal runs of

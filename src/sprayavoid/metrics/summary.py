@@ -1,4 +1,4 @@
-"""All metrics of one flight as the ``summary.json`` dictionary (issue 5; SPEC §9).
+"""All metrics of one flight as the ``summary.json`` dictionary (issue 5; docs/method.md §9).
 
 The simulation adds ``status``, ``sim_time_s``, ``wall_time_s``, ``rtf`` and the scenario's
 resolved parameters; this module produces the flight's measured figures, in this order:

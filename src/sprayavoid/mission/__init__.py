@@ -1,4 +1,4 @@
-"""Missions: waypoints and legs, boustrophedon spray routes, scenario files (SPEC §8, §10)."""
+"""Missions: waypoints and legs, boustrophedon spray routes, scenario files (docs/method.md §8, §10)."""
 
 from .boustrophedon import boustrophedon_mission, boustrophedon_waypoints, rectangle
 from .coverage_plan import CoveragePlan, plan_coverage

@@ -1,4 +1,4 @@
-"""Boustrophedon (back-and-forth) spray routes over a rectangular or convex field (SPEC §8, §10).
+"""Boustrophedon (back-and-forth) spray routes over a rectangular or convex field (docs/method.md §8, §10).
 
 The route is a set of parallel spray lines, ``path_gap_m`` apart, flown in alternating
 directions and joined end to start. The rules, chosen so that the paper's Table 5 comes out

@@ -1,4 +1,4 @@
-"""Scenario files: one TOML file names everything a run needs (SPEC §10–§11; docs/scenarios.md).
+"""Scenario files: one TOML file names everything a run needs (docs/method.md §10–§11; docs/scenarios.md).
 
 A scenario file is validated on load (pydantic, unknown keys rejected); every error is a
 :class:`~sprayavoid.errors.ConfigError` naming the file, the dotted field and the allowed

@@ -1,6 +1,6 @@
 """The region a sprayer covers along horizontal paths: each path buffered by half the swath width
 (square caps, mitre joins), split at turns sharper than 90°. Used by the coverage metric
-(:mod:`sprayavoid.metrics.coverage`, SPEC §9) and by the live missed-area map of a flight.
+(:mod:`sprayavoid.metrics.coverage`, docs/method.md §9) and by the live missed-area map of a flight.
 """
 
 from __future__ import annotations

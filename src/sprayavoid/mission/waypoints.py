@@ -1,4 +1,4 @@
-"""A spray mission: waypoints, mission speed, swath width and takeoff hold (SPEC §8).
+"""A spray mission: waypoints, mission speed, swath width and takeoff hold (docs/method.md §8).
 
 Conventions (shared with the guidance in :mod:`sprayavoid.control.guidance`):
 
@@ -10,7 +10,7 @@ Conventions (shared with the guidance in :mod:`sprayavoid.control.guidance`):
   the cells of a coverage route, flown with the sprayer off). ``spray_legs = None`` (the default)
   sprays every leg. A trajectory's ``leg`` column carries this *k*; 0 means the
   takeoff (climb and hold).
-- The ideal length is the waypoint polyline's 3-D length, takeoff included (SPEC §9).
+- The ideal length is the waypoint polyline's 3-D length, takeoff included (docs/method.md §9).
 
 >>> m = Mission([(-20, 0, 0), (-20, 0, 3), (20, 0, 3)], speed_mps=3.5, path_gap_m=3.0)
 >>> m.ideal_length_m, len(m.legs), m.legs[0].index, m.altitude_m
@@ -239,7 +239,7 @@ class Mission:
         """Horizontal polyline of the legs (waypoints 1 … N−1), (N−1, 2), m: the ideal spray path."""
         return np.array(self.waypoints[1:, :2])
 
-    # --- ideal figures (SPEC §9) --------------------------------------------------------
+    # --- ideal figures (docs/method.md §9) ----------------------------------------------
     @property
     def ideal_length_m(self) -> float:
         """3-D length of the waypoint polyline, takeoff included, m."""

@@ -13,7 +13,7 @@ segment1_timeseries.png    radar, lasers, commands and state changes at 10 %    
 segment1_levels.png        position, velocity and attitude of every level        Fig. 11a–c
 segment1_times.png         travel time per level, ours and the paper's           Fig. 11d
 segment2_approaches.png    the left, centre and right approaches to the box      Fig. 13
-segment2_sweep.png         lateral-offset sweep: paths, side, min clearance      (SPEC §10)
+segment2_sweep.png         lateral-offset sweep: paths, side, min clearance      (docs/method.md §10)
 segment3_paths.png         every flight path per path gap with the obstacles     Fig. 14
 segment3_coverage.png      coverage map of the 2 m gap mission at 10 %           Fig. 15
 segment4_coverage.png      coverage maps at 10, 50, 100 % with d_s = 2 m         Fig. 16

@@ -1,4 +1,4 @@
-"""Sensors: millimetre-wave radar S0 and single-point lasers S1–S4 (SPEC §4).
+"""Sensors: millimetre-wave radar S0 and single-point lasers S1–S4 (docs/method.md §4).
 
 The classes are imported lazily so that reading a vehicle file (which uses
 :mod:`sprayavoid.vehicle.sensor_specs`) does not load numba.

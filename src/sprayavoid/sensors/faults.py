@@ -1,4 +1,4 @@
-"""Sensor noise and faults (SPEC §4), applied to noiseless frames: the behaviour of
+"""Sensor noise and faults (docs/method.md §4), applied to noiseless frames: the behaviour of
 :class:`~sprayavoid.sensors.noise.SensorNoise`.
 
 Everything random is drawn from a ``numpy.random.Generator`` passed in by the caller (never

@@ -1,4 +1,4 @@
-"""Single-point lasers S1–S4 at the arm tips (SPEC §4, paper Fig. 5 and Table 2).
+"""Single-point lasers S1–S4 at the arm tips (docs/method.md §4, paper Fig. 5 and Table 2).
 
 With arm length l = l_DA and arm angle α (X configuration), body frame FLU:
 

@@ -1,4 +1,4 @@
-"""Optional sensor noise and faults (SPEC §4), off by default and for paper reproduction.
+"""Optional sensor noise and faults (docs/method.md §4), off by default and for paper reproduction.
 
 The ``[sensor_noise]`` table of a scenario. All randomness comes from a seeded
 ``numpy.random.Generator`` passed in by the caller: same seed → same readings.

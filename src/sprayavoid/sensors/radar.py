@@ -1,4 +1,4 @@
-"""Millimetre-wave radar S0 (SPEC §4, paper Section 2.1.2 and Table 2).
+"""Millimetre-wave radar S0 (docs/method.md §4, paper Section 2.1.2 and Table 2).
 
 Modelled as ray casting over the field of view: rays on a regular azimuth × elevation grid
 (both FoV edges included), fixed in the body frame at the mount point and therefore tilted by
@@ -13,7 +13,7 @@ Per obstacle seen, one :class:`~sprayavoid.messages.RadarTarget`:
 - d_b = d0 sin φ (Eq 20), lateral, positive left; d_c = d0 cos φ (Eq 21), forward;
 - the smallest |lateral offset| over all of that obstacle's returns, measured from the
   vehicle's centre line: the lateral coordinate of each return point in the yaw-only heading
-  frame relative to the drone centre (SPEC §6.2, the threat corridor);
+  frame relative to the drone centre (docs/method.md §6.2, the threat corridor);
 - track id = the obstacle's index in the world.
 
 Grid resolution: a thin obstacle can fall between two rays. At 1° a pole of diameter D is

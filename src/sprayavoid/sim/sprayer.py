@@ -9,7 +9,7 @@ has stayed below it for longer than ``off_delay_s`` (``AC_SPRAYER_DEFAULT_SHUT_O
 avoidance sidestep or a stop at a corner sprays nothing once the off delay has run out, and the
 first few decimetres after a standing start are dry.
 
-Rule ``"legs"`` is the paper's assumption (SPEC §9): the pump follows the command alone.
+Rule ``"legs"`` is the paper's assumption (docs/method.md §8): the pump follows the command alone.
 
 >>> import numpy as np
 >>> s = Sprayer("speed", min_speed_mps=1.0, on_delay_s=0.1, off_delay_s=1.0)

@@ -1,4 +1,4 @@
-"""System identification of a vehicle's avoidance profile (SPEC §7, paper Section 2.3).
+"""System identification of a vehicle's avoidance profile (docs/method.md §7, paper Section 2.3).
 
 - :mod:`.drift` — the drift test in the real closed loop (steady lateral flight, stop command,
   distance until the speed is below 0.05 m/s), and the sidestep check;

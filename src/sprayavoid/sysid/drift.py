@@ -1,4 +1,4 @@
-"""The drift test of SPEC §7 in the real compiled closed loop (the one missions fly).
+"""The drift test of docs/method.md §7 in the real compiled closed loop (the one missions fly).
 
 Drift distance d_DR(v, P_LQ): the vehicle flies steadily sideways at fixed heading at speed v
 and liquid level P_LQ (avoidance-style velocity command, ``MODE_VELOCITY``), then receives a
@@ -153,7 +153,7 @@ def _measure_stop(
 def drift_test(
     vehicle: Vehicle, level: float, speed_mps: float, settings: DriftSettings | None = None, side: float = 1.0
 ) -> DriftResult:
-    """Drift after a stop command from steady lateral flight (SPEC §7), in the real closed loop.
+    """Drift after a stop command from steady lateral flight (docs/method.md §7), in the real closed loop.
 
     Parameters
     ----------

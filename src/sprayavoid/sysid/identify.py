@@ -1,4 +1,4 @@
-"""System identification (SPEC §7): drift grid → v_A per level (Rule 2) → Eq 28 fit → profile.
+"""System identification (docs/method.md §7): drift grid → v_A per level (Rule 2) → Eq 28 fit → profile.
 
 Steps, each a plain function so they can be tested alone:
 
@@ -345,7 +345,7 @@ def identify(
     progress: Callable[[int, int], None] | None = None,
     command: str = "",
 ) -> Profile:
-    """Identify ``vehicle``'s avoidance profile (SPEC §7). All inputs are checked before any flight.
+    """Identify ``vehicle``'s avoidance profile (docs/method.md §7). All inputs are checked before any flight.
 
     Raises
     ------

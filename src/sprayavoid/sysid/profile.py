@@ -1,4 +1,4 @@
-"""Avoidance profile files (SPEC §7): the result of system identification that missions load.
+"""Avoidance profile files (docs/method.md §7): the result of system identification that missions load.
 
 A profile is TOML, validated on load by :class:`Profile` (bad values → one
 :class:`~sprayavoid.errors.ConfigError` naming the file and the field). It records the
@@ -331,7 +331,7 @@ def to_toml(profile: Profile) -> str:
     """The profile as TOML text (floats at full precision), with the drift table as a comment."""
     data = profile.model_dump(by_alias=True, mode="python")
     lines = [
-        "# sprayavoid avoidance profile (SPEC §7), written by `sprayavoid sysid`; regenerate rather than edit.",
+        "# sprayavoid avoidance profile (docs/method.md §7), written by `sprayavoid sysid`; regenerate rather than edit.",
         f"# vehicle '{profile.vehicle.name}', d_DR = {profile.d_dr_m:g} m. Drift distance, m (rows: speed, columns: level):",
     ]
     lines += ["#   " + row for row in drift_table_lines(profile)]
@@ -392,7 +392,7 @@ def read_profile(path: str | Path) -> Profile:
 
 
 def load_profile(path: str | Path, vehicle: Vehicle) -> Profile:
-    """Read a profile and check that it belongs to ``vehicle`` (SPEC §7).
+    """Read a profile and check that it belongs to ``vehicle`` (docs/method.md §7).
 
     Raises
     ------

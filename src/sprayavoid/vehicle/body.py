@@ -2,7 +2,7 @@
 
 Two models of the vehicle:
 
-- **Arms only** (:func:`arm_points`, :func:`first_contact`): SPEC §9 counts a collision when an
+- **Arms only** (:func:`arm_points`, :func:`first_contact`): docs/method.md §9 starts from a collision when an
   arm tip (l_DA from the centre, in the rotor plane) enters an obstacle; a thin pole can pass
   between the tips and through the hub, so the whole arm, from the centre to the tip, is tested
   (as :mod:`sprayavoid.metrics.safety` does exactly). The arms are sampled every
@@ -269,7 +269,7 @@ def body_model(vehicle: Vehicle, spacing_m: float = BODY_SAMPLE_M) -> BodyModel:
 
 
 def arms_body(arm_length_m: float, arm_angle_rad: float = math.pi / 4, spacing_m: float = BODY_SAMPLE_M) -> BodyModel:
-    """The arms alone as a body model (the SPEC §9 vehicle)."""
+    """The arms alone as a body model (the arms-only vehicle of docs/method.md §9)."""
     return _cached_body(arm_length_m, arm_angle_rad, None, None, (), (), spacing_m)
 
 

@@ -1,4 +1,4 @@
-"""6-DOF rigid-body dynamics of the tank-carrying quadrotor (paper Eqs 1–2; SPEC §2).
+"""6-DOF rigid-body dynamics of the tank-carrying quadrotor (paper Eqs 1–2; docs/method.md §2).
 
 State vector (17 float64, world ENU, body FLU)::
 

@@ -1,6 +1,6 @@
 """Controller gains as they appear in a vehicle file (``[control]`` table).
 
-One fixed set for all liquid levels (SPEC §3). Rate-loop gains are in angular-acceleration
+One fixed set for all liquid levels (docs/method.md §3). Rate-loop gains are in angular-acceleration
 units (rad/s² per rad/s), turned into torque with the inertia the vehicle knows from its tank
 level, so the same numbers give the same closed-loop bandwidth whatever the load.
 """

@@ -1,4 +1,4 @@
-"""Vehicle files: the parameters of a tank-carrying quadrotor (SPEC §2, paper Table 2).
+"""Vehicle files: the parameters of a tank-carrying quadrotor (docs/method.md §2, paper Table 2).
 
 A vehicle file is TOML validated on load by :class:`Vehicle`. The paper's vehicle ships as
 ``data/vehicles/paper.toml`` and is what :func:`default_vehicle` returns.
@@ -96,7 +96,7 @@ class BodyBox(StrictModel):
 
 
 class Body(StrictModel):
-    """The vehicle's solid parts for contact and clearance (SPEC §9; docs/vehicles.md).
+    """The vehicle's solid parts for contact and clearance (docs/method.md §9; docs/vehicles.md).
 
     The arms (centre to rotor, from ``frame``) and the tank (``tank`` size at ``tank.offset_m``
     below the centre) are always part of the body; this table adds the rotor discs and the
@@ -176,7 +176,7 @@ class Vehicle(StrictModel):
     def dynamics_hash(self) -> str:
         """Identity of everything that affects the vehicle's dynamics and control.
 
-        Used by avoidance profiles to detect that they are stale (SPEC §7). The name and the
+        Used by avoidance profiles to detect that they are stale (docs/method.md §7). The name and the
         sensors do not change the drift, so they are excluded, and so is the body geometry
         (``body``: rotor discs, gear, boom — used for contact and clearance only). Changes to the loop's *code* are
         detected separately by the profile's loop hash (:func:`sprayavoid.sysid.profile.loop_code_hash`).
@@ -205,5 +205,5 @@ def load_vehicle(path: str | Path | None = None) -> Vehicle:
 
 
 def default_vehicle() -> Vehicle:
-    """The paper's vehicle (SPEC §2, Table 2)."""
+    """The paper's vehicle (docs/method.md §2, Table 2)."""
     return load_vehicle(None)

@@ -1,4 +1,4 @@
-"""Rotor geometry and the X-configuration mixer (SPEC §1, §2).
+"""Rotor geometry and the X-configuration mixer (docs/method.md §1, §2).
 
 Rotors are numbered 0 front-left, 1 back-left, 2 back-right, 3 front-right, at
 (±l_DA cos α, ±l_DA sin α) in the body frame (FLU). Diagonal pairs spin the same way; the

@@ -1,4 +1,4 @@
-"""Sensor configuration as it appears in a vehicle file (``[sensors]`` table), SPEC §4."""
+"""Sensor configuration as it appears in a vehicle file (``[sensors]`` table), docs/method.md §4."""
 
 from __future__ import annotations
 

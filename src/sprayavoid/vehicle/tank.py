@@ -1,4 +1,4 @@
-"""Tank and mass properties for any liquid level (paper Eqs 3–15, 18; SPEC §2, §3).
+"""Tank and mass properties for any liquid level (paper Eqs 3–15, 18; docs/method.md §2, §3).
 
 Positions are in the body frame (FLU) relative to the drone centre; the system centre of mass
 lies on the body z axis, below the centre (negative). Inertia is about the system CoM.
@@ -46,7 +46,7 @@ def mass_properties(vehicle: Vehicle, level: float) -> MassProperties:
     """Mass, CoM and inertia of ``vehicle`` at liquid level ``level`` (Eqs 3–15).
 
     The liquid is a rigid block of height h_T P_LQ resting on the tank bottom (Eqs 6–9).
-    Erratum (SPEC §2): Eq 14 uses I_yD and I_yL (the paper prints the x terms).
+    Erratum (docs/method.md §2): Eq 14 uses I_yD and I_yL (the paper prints the x terms).
 
     >>> from sprayavoid.vehicle.params import default_vehicle
     >>> mp = mass_properties(default_vehicle(), 0.5)
@@ -77,7 +77,7 @@ def mass_properties(vehicle: Vehicle, level: float) -> MassProperties:
 def tilt_limit(dry_mass_kg: float, total_mass_kg: float, max_total_thrust_n: float, gravity_mps2: float = 9.8) -> float:
     """θ_max(P_LQ) = (M_D / M) · acos( sqrt(M g / u_Tmax) ) (Eq 18, with the square root), rad.
 
-    Eq 19 as printed drops the square root (SPEC §3 erratum). No hard cap here (see
+    Eq 19 as printed drops the square root (erratum, docs/method.md §2). No hard cap here (see
     :func:`effective_tilt_limit_rad`); :func:`tilt_limit_rad` is this for a vehicle file.
 
     Parameters
@@ -100,7 +100,7 @@ def tilt_limit(dry_mass_kg: float, total_mass_kg: float, max_total_thrust_n: flo
 def tilt_limit_rad(vehicle: Vehicle, level: float) -> float:
     """θ_max(P_LQ) = (M_D / M) · acos( sqrt(M g / u_Tmax) ) (Eq 18 with the square root), rad.
 
-    Eq 19 as printed drops the square root (SPEC §3 erratum). The hard cap is *not* applied
+    Eq 19 as printed drops the square root (erratum, docs/method.md §2). The hard cap is *not* applied
     here; see :func:`effective_tilt_limit_rad`.
 
     >>> from sprayavoid.vehicle.params import default_vehicle

@@ -1,4 +1,4 @@
-"""World: obstacles standing on the ground (vertical prisms) and the field (SPEC §5).
+"""World: obstacles standing on the ground (vertical prisms) and the field (docs/method.md §5).
 
 The classes are imported lazily so that validating a scenario file (which uses
 :mod:`sprayavoid.world.specs`) does not load numba.

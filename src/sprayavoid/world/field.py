@@ -1,4 +1,4 @@
-"""The field: the polygon boundary of the area to spray, world frame (SPEC §5)."""
+"""The field: the polygon boundary of the area to spray, world frame (docs/method.md §5)."""
 
 from __future__ import annotations
 

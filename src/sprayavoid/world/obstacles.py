@@ -1,4 +1,4 @@
-"""Obstacles: vertical prisms standing on the ground, z ∈ [0, height] (SPEC §5).
+"""Obstacles: vertical prisms standing on the ground, z ∈ [0, height] (docs/method.md §5).
 
 Three shapes, all in the world frame (ENU, metres):
 

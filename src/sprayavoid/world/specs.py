@@ -1,4 +1,4 @@
-"""Obstacle and field descriptions as they appear in scenario files (SPEC §5).
+"""Obstacle and field descriptions as they appear in scenario files (docs/method.md §5).
 
 Obstacles are vertical prisms standing on the ground (z from 0 to ``height_m``)::
 

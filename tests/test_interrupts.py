@@ -1,0 +1,103 @@
+"""Interruptions (issue 13): Ctrl-C stops a command promptly with exit 130 and keeps what was
+finished; a resume after SIGINT or SIGKILL gives the same results as an uninterrupted run, and
+no temporary file is left behind."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pyarrow.parquet as pq
+import pytest
+
+CLI = [sys.executable, "-c", "from sprayavoid.cli.main import main; main()"]
+SWEEP = 'scenario = "demo"\nrepeats = 2\n[grid]\nliquid_level = [0.1, 0.25, 0.5, 0.75, 0.9, 1.0]\n'
+
+
+def start(*args) -> subprocess.Popen:
+    return subprocess.Popen([*CLI, *map(str, args)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def wait_for(cond, timeout_s: float = 120.0) -> None:
+    t0 = time.monotonic()
+    while not cond():
+        if time.monotonic() - t0 > timeout_s:
+            raise AssertionError("timed out waiting")
+        time.sleep(0.05)
+
+
+def records(out: Path) -> list[Path]:
+    return list(out.rglob("record.json"))
+
+
+def results(out: Path) -> list[tuple]:
+    t = pq.read_table(out / "results.parquet").to_pylist()
+    keep = ("run_id", "liquid_level", "seed", "status", "mission_time_s", "coverage_pct", "min_clearance_m")
+    return sorted(tuple(r.get(k) for k in keep) for r in t)
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    """The sweep flown without interruption."""
+    d = tmp_path_factory.mktemp("ref")
+    (d / "sweep.toml").write_text(SWEEP)
+    p = start("sweep", d / "sweep.toml", "--out", d / "out", "--quiet")
+    assert p.wait(timeout=300) == 0, p.stderr.read()
+    return results(d / "out")
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL])
+def test_an_interrupted_sweep_resumes_to_the_same_results(tmp_path, reference, sig):
+    (tmp_path / "sweep.toml").write_text(SWEEP)
+    out = tmp_path / "out"
+    p = start("sweep", tmp_path / "sweep.toml", "--out", out, "--quiet")
+    wait_for(lambda: len(records(out)) >= 2 or p.poll() is not None)
+    assert p.poll() is None, "the sweep ended before it could be interrupted"
+    t0 = time.monotonic()
+    p.send_signal(sig)
+    rc = p.wait(timeout=60)
+    stopped_s = time.monotonic() - t0
+    _, err = p.communicate(timeout=30)  # EOF only once the pool workers are gone too
+    if sig == signal.SIGINT:
+        assert rc == 130 and "interrupted" in err and "Traceback" not in err, err
+        assert stopped_s < 15.0  # not after every queued run
+    else:
+        assert rc == -signal.SIGKILL
+    kept = len(records(out))
+    assert 2 <= kept < 12  # finished runs kept, the rest not flown
+    again = start("sweep", tmp_path / "sweep.toml", "--out", out, "--quiet")
+    assert again.wait(timeout=300) == 0, again.stderr.read()
+    assert results(out) == reference
+    assert not list(out.rglob("*.tmp")) and not (out / ".sprayavoid.lock").exists()
+
+
+def test_an_interrupted_run_exits_130_and_leaves_no_temporary(tmp_path):
+    out = tmp_path / "o"
+    p = start("run", "paper/segment3_gap2", "--out", out, "--liquid", "1.0")
+    wait_for(lambda: (out / ".sprayavoid.lock").exists() or p.poll() is not None)
+    time.sleep(1.0)  # in flight
+    p.send_signal(signal.SIGINT)
+    rc = p.wait(timeout=60)
+    _, err = p.communicate(timeout=30)
+    assert rc == 130 and "interrupted" in err and "Traceback" not in err, err
+    assert not list(out.rglob("*.tmp")) and not (out / ".sprayavoid.lock").exists()
+    assert not (out / "summary.json").exists()  # nothing half-done presented as a result
+    again = start("run", "demo", "--out", out, "--no-figures", "--quiet")
+    assert again.wait(timeout=120) == 0, again.stderr.read()
+
+
+@pytest.mark.skipif(os.name != "posix", reason="signals")
+def test_a_killed_runs_lock_and_temporaries_are_cleaned_by_the_next_run(tmp_path):
+    out = tmp_path / "o"
+    p = start("run", "paper/segment3_gap2", "--out", out, "--liquid", "1.0")
+    wait_for(lambda: (out / ".sprayavoid.lock").exists() or p.poll() is not None)
+    p.kill()
+    p.communicate(timeout=30)
+    (out / ".summary.json.x1.tmp").write_text("half")  # as a kill during a write leaves it
+    again = start("run", "demo", "--out", out, "--no-figures", "--quiet", "--force")
+    assert again.wait(timeout=120) == 0, again.stderr.read()
+    assert not list(out.rglob("*.tmp")) and not (out / ".sprayavoid.lock").exists()
