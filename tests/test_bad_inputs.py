@@ -197,3 +197,34 @@ def test_docs_errors_md_lists_these_cases():
     assert DOC.read_text(encoding="utf-8") == text, (
         "docs/errors.md is stale: SPRAYAVOID_WRITE_ERRORS_DOC=1 python -m pytest tests/test_bad_inputs.py"
     )
+
+
+FIELD_SCENARIO = """name = "x"
+liquid_level = 0.1
+[mission]
+speed_mps = 3.5
+[mission.boustrophedon]
+x_range_m = [0.0, 10.0]
+y_range_m = [0.0, 10.0]
+path_gap_m = 3.0
+altitude_m = 3.0
+[field]
+boundary_m = {boundary}
+"""
+
+
+@pytest.mark.parametrize(
+    "boundary, words",
+    [
+        ("[[0, 0], [10, 10], [10, 0], [0, 10]]", "crosses itself"),  # a bow tie
+        ("[[0, 0], [10, 0], [10, 10], [0, 10], [5, -5]]", "crosses itself"),
+        ("[[0, 0], [5, 0], [10, 0]]", "zero area"),  # on one line
+    ],
+)
+def test_a_field_boundary_says_what_is_wrong_with_it(tmp_path, monkeypatch, boundary, words):
+    _no_work(monkeypatch)
+    p = tmp_path / "f.toml"
+    p.write_text(FIELD_SCENARIO.format(boundary=boundary), encoding="utf-8")
+    r = CliRunner().invoke(cli, ["run", str(p), "--out", str(tmp_path / "o"), "--quiet"])
+    assert r.exit_code == 2 and words in r.output and "field" in r.output, r.output
+    assert len(r.output.strip().splitlines()) == 1

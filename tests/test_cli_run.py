@@ -173,3 +173,10 @@ def test_the_first_run_says_it_compiles_the_simulator(tmp_path, monkeypatch, cac
     r = invoke("run", "demo", "--out", str(tmp_path / "o"), "--no-figures")
     assert r.exit_code == 0, r.output
     assert ("first run: compiling the simulator" in r.output) is not cached
+
+
+def test_the_result_table_summarises_many_avoidances_on_one_line():
+    from sprayavoid.cli.run import _sides
+
+    assert _sides(2, ["right", "left"]) == "2 ['right', 'left']"
+    assert _sides(1199, ["right"] * 600 + ["left"] * 599) == "1199 (left 599, right 600)"

@@ -241,3 +241,15 @@ def test_the_dense_log_stops_at_its_time_limit(vehicle):
     f = Flight(vehicle, 0.1, wp, 3.5, max_time_s=2.0)
     f.advance(3.0)
     assert len(f.log_array()) <= int(2.0 / (f.dt * f.log_every)) + 2
+
+
+def test_an_obstacle_on_the_last_waypoint_is_said_in_the_reason(tmp_path):
+    """Avoiding a pole that stands on the goal ends the mission off the goal: completed, but the
+    reason says so (it used to read plain "all legs flown")."""
+    text = DEMO.read_text(encoding="utf-8").replace("center_m = [0.0, 0.0]", "center_m = [20.0, 0.0]")
+    p = tmp_path / "goal.toml"
+    p.write_text(text, encoding="utf-8")
+    s = run_scenario(load_scenario(p)).summary
+    assert s["status"] == "completed" and s["collisions"] == 0
+    assert "the last waypoint lies inside 'pole'" in s["reason"] and "ended" in s["reason"]
+    assert "last waypoint" not in run_scenario(load_scenario(DEMO)).summary["reason"]

@@ -9,7 +9,7 @@ import click
 
 from ..experiments.campaign import DEFAULT_OUT, GROUP_NAMES, run_campaign
 from ..io.files import OutputLock
-from .common import compile_notice, print_json, user_errors
+from .common import ProgressLine, compile_notice, print_json, user_errors
 
 
 def _fmt(v: float | None, spec: str = ".2f") -> str:
@@ -35,11 +35,10 @@ def campaign(
     """Fly the safety campaign's groups of missions; print per group the failures, the clearance
     (m and fraction of d_s) and coverage percentiles, and the failing runs; write --out/campaign.json.
     Exits 1 when any mission collided."""
-    tty = sys.stderr.isatty() and not quiet
+    bar = ProgressLine("missions", enabled=not quiet)
 
     def progress(done: int, total: int, spec) -> None:
-        if tty:
-            click.echo(f"\r  {done}/{total} missions ({spec.folder})      ", nl=False, err=True)
+        bar(done, total, spec.folder)
 
     names = None
     if groups is not None:
@@ -57,8 +56,7 @@ def campaign(
             report = run_campaign(out, seed=seed, quick=quick, workers=workers, resume=resume, progress=progress,
                                   groups=names)
     finally:
-        if tty:
-            click.echo("", err=True)
+        bar.close()
     if as_json:
         print_json(report)
     else:

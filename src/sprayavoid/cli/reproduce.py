@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import re
-import sys
 from pathlib import Path
 
 import click
@@ -12,33 +11,21 @@ from ..errors import ConfigError
 from ..experiments.docs import splice, sync_docs
 from ..experiments.reproduce import DEFAULT_OUT, SEGMENTS, reproduce, segment_specs
 from ..io.files import OutputLock
-from .common import compile_notice, user_errors
+from .common import ProgressLine, compile_notice, user_errors
 
 
 class _Bar:
-    """A progress bar on stderr (click's; a plain final line when stderr is not a terminal)."""
+    """The reproduction's progress (:class:`~sprayavoid.cli.common.ProgressLine`) and its stages."""
 
     def __init__(self, total: int, enabled: bool):
         self.enabled = enabled
-        self.done = 0
-        self.bar = None
-        if enabled:
-            self.bar = click.progressbar(
-                length=total, label="reproducing", file=sys.stderr, show_pos=True, show_eta=True, item_show_func=lambda s: s or ""
-            )
-            self.bar.__enter__()
+        self.line = ProgressLine("runs", enabled=enabled)
 
     def __call__(self, done: int, total: int, spec) -> None:
-        if self.bar is not None:
-            self.bar.current_item = f"segment {spec.segment} {spec.run_id}"
-            self.bar.update(done - self.done)
-        self.done = done
+        self.line(done, total, f"segment {spec.segment} {spec.run_id}")
 
     def close(self) -> None:
-        if self.bar is not None:
-            self.bar.current_item = ""
-            self.bar.__exit__(None, None, None)
-            self.bar = None
+        self.line.close()
 
     def stage(self, name: str) -> None:
         self.close()

@@ -45,6 +45,15 @@ def _fmt(v, unit: str = "", digits: int = 2) -> str:
     return f"{v}{unit}"
 
 
+def _sides(n: int, sides: list[str], shown: int = 8) -> str:
+    """The avoidance count and sides: every side up to ``shown`` of them, else the count per side
+    (a fine-gap mission can avoid a thousand times; its table must stay one line)."""
+    if len(sides) <= shown:
+        return f"{n} {sides}"
+    counts = ", ".join(f"{side} {sides.count(side)}" for side in sorted(set(sides)))
+    return f"{n} ({counts})"
+
+
 def resolve_scenario(arg: str | Path) -> Path:
     """A scenario file, or the name of a shipped scenario (``demo``, ``paper/segment1``) when no
     such file exists; neither is one clear error pointing at ``sprayavoid scenarios``."""
@@ -92,7 +101,7 @@ def _fly_and_report(scenario, scenario_path: Path, out: Path, csv: bool, figures
                 ("mission time", _fmt(s["mission_time_s"], " s", 1)),
                 ("length actual / ideal", f"{_fmt(s['actual_length_m'], ' m')} / {_fmt(s['ideal_length_m'], ' m')}"),
                 ("coverage", _fmt(s["coverage_pct"], " %")),
-                ("avoidances", f"{s['avoidances']} {s['avoidance_sides']}"),
+                ("avoidances", _sides(s["avoidances"], s["avoidance_sides"])),
                 ("min clearance", _fmt(s["min_clearance_m"], " m")),
                 ("min body clearance", f"{_fmt(s.get('min_body_clearance_m'), ' m')} ({s.get('min_body_clearance_part')})"),
                 ("collisions", str(s["collisions"]) + (f" ({s['contact_part']})" if s.get("contact_part") else "")),

@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import click
 
 from ..experiments.sweep import run_sweep
 from ..io.files import OutputLock
-from .common import compile_notice, print_table, user_errors
+from .common import ProgressLine, compile_notice, print_table, user_errors
 
 
 @click.command("sweep")
@@ -22,17 +21,19 @@ from .common import compile_notice, print_table, user_errors
 def sweep(sweep_file: Path, out: Path, workers: int | None, fresh: bool, quiet: bool) -> None:
     """Fly the scenario of SWEEP_FILE at every grid point; write results.parquet/.csv and sweep.json to --out."""
 
+    bar = ProgressLine("runs", enabled=not quiet)
+
     def progress(done: int, total: int, spec) -> None:
-        if not quiet and sys.stderr.isatty():
-            click.echo(f"\r  {done}/{total} runs", nl=False, err=True)
+        bar(done, total)
 
     if not quiet:
         compile_notice()
-    with OutputLock(out):  # one process per folder; stale temporaries of a killed sweep removed
-        s = run_sweep(sweep_file, out, workers=workers, fresh=fresh, progress=progress)
+    try:
+        with OutputLock(out):  # one process per folder; stale temporaries of a killed sweep removed
+            s = run_sweep(sweep_file, out, workers=workers, fresh=fresh, progress=progress)
+    finally:
+        bar.close()
     if not quiet:
-        if sys.stderr.isatty():
-            click.echo("", err=True)
         print_table(
             [
                 ("runs", str(s["runs"])),

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 import shlex
-import sys
 from pathlib import Path
 
 import click
@@ -26,7 +25,7 @@ from ..sysid.identify import (
 )
 from ..sysid.profile import Profile, drift_csv, drift_table_lines, write_profile
 from ..vehicle.params import load_vehicle
-from .common import compile_notice, print_json, user_errors
+from .common import ProgressLine, compile_notice, print_json, user_errors
 
 
 def parse_floats(text: str, option: str, what: str, allowed: str) -> list[float]:
@@ -125,15 +124,6 @@ def _print_report(profile: Profile, files: dict[str, str]) -> None:
         click.echo(f"wrote {k}: {v}")
 
 
-def _progress(done: int, total: int) -> None:
-    width = 30
-    n = width * done // total
-    sys.stderr.write(f"\rsysid [{'#' * n}{'.' * (width - n)}] {done}/{total} drift tests")
-    if done == total:
-        sys.stderr.write("\n")
-    sys.stderr.flush()
-
-
 def output_paths(out: Path) -> dict[str, Path]:
     """Where the profile, the drift CSV and the figure go: PROFILE.toml, PROFILE.drift.csv, PROFILE.png."""
     stem = out.with_suffix("") if out.suffix.lower() == ".toml" else out
@@ -186,7 +176,7 @@ def sysid_command(
         compile_notice()
     profile = identify(
         vehicle, sp, lv, d_dr, multiplier, v_min, v_max, workers=workers,
-        progress=_progress if progress else None, command=cmd,
+        progress=ProgressLine("drift tests") if progress else None, command=cmd,
     )
     write_profile(profile, paths["profile"])
     write_bytes_atomic(paths["drift_csv"], drift_csv(profile))

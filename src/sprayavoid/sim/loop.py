@@ -351,6 +351,7 @@ def simulate(
             status, reason = "completed", "all legs flown"
             if join.skipped:
                 reason += f" but {join.skipped} skipped (within an obstacle's safe distance)"
+            reason += _goal_note(world, settings.waypoints[-1], flight.nav(), d_s)
             break
         held = int(flight.gs[GS_SH_KIND]) != 0 and math.hypot(nav[3], nav[4]) < HELD_SPEED_MPS
         held_s = held_s + tick_dt if held else 0.0
@@ -455,6 +456,21 @@ def _flown_over(omem: ObstacleMemory | None, world: World) -> list[dict]:
         if 0 <= tr.key < len(world.obstacles):
             out.append({"obstacle": tr.key, "top_bound_m": float(tr.top_hi_m)})
     return out
+
+
+def _goal_note(world: World, goal, nav: np.ndarray, d_s: float) -> str:
+    """A note for the reason of a completed mission whose last waypoint lies within d_s of an
+    obstacle: the vehicle avoided it and ended off the goal, which must not pass unsaid."""
+    if not world.obstacles:
+        return ""
+    gap = world.distances(np.asarray(goal, dtype=float))
+    k = int(np.argmin(gap))
+    if not gap[k] < d_s:
+        return ""
+    name = world.obstacles[k].name or f"obstacle {k}"
+    off = math.hypot(float(nav[0]) - float(goal[0]), float(nav[1]) - float(goal[1]))
+    where = "inside" if gap[k] <= 0.0 else f"{gap[k]:.2f} m from"
+    return f"; the last waypoint lies {where} {name!r} (within d_s = {d_s:g} m): the vehicle ended {off:.2f} m from it"
 
 
 class _Join:

@@ -99,8 +99,20 @@ class FieldSpec(StrictModel):
             x0, y0 = pts[i]
             x1, y1 = pts[(i + 1) % len(pts)]
             a += x0 * y1 - x1 * y0
+        from shapely.geometry import Polygon
+
+        x0, y0 = pts[0]
+        collinear = all(
+            abs((x1 - x0) * (y2 - y0) - (y1 - y0) * (x2 - x0)) < 1e-9
+            for (x1, y1), (x2, y2) in zip(pts[1:-1], pts[2:], strict=True)
+        )
+        if not collinear and math.isfinite(a) and not Polygon(pts).is_valid:
+            raise ValueError(
+                "the field boundary crosses itself (a self-intersecting polygon): list its corners in order "
+                "around the field"
+            )
         if not math.isfinite(a) or abs(a) < 1e-9:
-            raise ValueError("the field boundary has zero area")
+            raise ValueError("the field boundary has zero area (its corners lie on one line)")
         return self
 
     @classmethod
