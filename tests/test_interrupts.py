@@ -67,11 +67,12 @@ def test_an_interrupted_sweep_resumes_to_the_same_results(tmp_path, reference, s
         assert stopped_s < 15.0  # not after every queued run
     else:
         assert rc == -signal.SIGKILL
-    kept = len(records(out))
-    assert 2 <= kept < 12  # finished runs kept, the rest not flown
-    again = start("sweep", tmp_path / "sweep.toml", "--out", out, "--quiet")
+    kept = {r: r.stat().st_mtime_ns for r in records(out)}
+    assert 2 <= len(kept) < 12  # finished runs kept, the rest not flown
+    again = start("sweep", tmp_path / "sweep.toml", "--out", out, "--quiet", "--resume")
     assert again.wait(timeout=300) == 0, again.stderr.read()
     assert results(out) == reference
+    assert all(r.stat().st_mtime_ns == m for r, m in kept.items())  # the finished runs were reused
     assert not list(out.rglob("*.tmp")) and not (out / ".sprayavoid.lock").exists()
 
 

@@ -15,11 +15,16 @@ from .common import ProgressLine, compile_notice, print_table, user_errors
 @click.argument("sweep_file", type=click.Path(dir_okay=False, path_type=Path))
 @click.option("--out", "out", type=click.Path(file_okay=False, path_type=Path), required=True, help="output folder")
 @click.option("--workers", type=click.IntRange(min=1), default=None, help="processes (default: all cores)")
-@click.option("--fresh", is_flag=True, help="redo every run (default: reuse finished runs with the same inputs)")
-@click.option("--quiet", is_flag=True)
+@click.option("--resume", is_flag=True, help="reuse complete stored runs made from the same inputs (as reproduce and campaign)")
+@click.option("--fresh", is_flag=True, hidden=True, help="redo every run (the default; kept for old scripts)")
+@click.option("--quiet", is_flag=True, help="no progress and no result table")
 @user_errors
-def sweep(sweep_file: Path, out: Path, workers: int | None, fresh: bool, quiet: bool) -> None:
-    """Fly the scenario of SWEEP_FILE at every grid point; write results.parquet/.csv and sweep.json to --out."""
+def sweep(sweep_file: Path, out: Path, workers: int | None, resume: bool, fresh: bool, quiet: bool) -> None:
+    """Fly the scenario of SWEEP_FILE at every grid point; write results.parquet/.csv and sweep.json to --out.
+    Every run is flown anew unless --resume (one convention for sweep, reproduce and campaign; a resume does
+    not notice code changes)."""
+    if resume and fresh:
+        raise click.UsageError("--resume and --fresh contradict each other: give one")
 
     bar = ProgressLine("runs", enabled=not quiet)
 
@@ -30,7 +35,7 @@ def sweep(sweep_file: Path, out: Path, workers: int | None, fresh: bool, quiet: 
         compile_notice()
     try:
         with OutputLock(out):  # one process per folder; stale temporaries of a killed sweep removed
-            s = run_sweep(sweep_file, out, workers=workers, fresh=fresh, progress=progress)
+            s = run_sweep(sweep_file, out, workers=workers, fresh=not resume, progress=progress)
     finally:
         bar.close()
     if not quiet:
