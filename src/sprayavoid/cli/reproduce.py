@@ -11,7 +11,7 @@ from ..errors import ConfigError
 from ..experiments.docs import splice, sync_docs
 from ..experiments.reproduce import DEFAULT_OUT, SEGMENTS, reproduce, segment_specs
 from ..io.files import OutputLock
-from .common import ProgressLine, compile_notice, user_errors
+from .common import ProgressLine, compile_notice, print_json, user_errors
 
 
 class _Bar:
@@ -61,10 +61,11 @@ def _segments(values: tuple[str, ...]) -> list[int]:
     multiple=True,
     help="rewrite the tables between the reproduction markers of this Markdown file (repeatable; needs all segments)",
 )
+@click.option("--json", "as_json", is_flag=True, help="print reproduce.json (band counts, timings, figures) on stdout")
 @user_errors
 def reproduce_command(
     segment: tuple[str, ...], out: Path, workers: int | None, resume: bool, no_figures: bool, quiet: bool,
-    update_docs: tuple[Path, ...],
+    update_docs: tuple[Path, ...], as_json: bool,
 ) -> None:
     """Reproduce the paper's test segments 1-4 and write, per segment, segmentN.json (one row per run:
     parameters, our metrics, the paper's values and the difference), segmentN.md (ours beside the
@@ -91,6 +92,9 @@ def reproduce_command(
         bar.close()
     for doc in sync_docs(out, update_docs):
         click.echo(f"updated the reproduction tables in {doc}", err=True)
+    if as_json:
+        print_json(result["report"])
+        return
     if quiet:
         return
     for n in segments:

@@ -8,7 +8,7 @@ import click
 
 from ..experiments.sweep import run_sweep
 from ..io.files import OutputLock
-from .common import ProgressLine, compile_notice, print_table, user_errors
+from .common import ProgressLine, compile_notice, print_json, print_table, user_errors
 
 
 @click.command("sweep")
@@ -18,8 +18,9 @@ from .common import ProgressLine, compile_notice, print_table, user_errors
 @click.option("--resume", is_flag=True, help="reuse complete stored runs made from the same inputs (as reproduce and campaign)")
 @click.option("--fresh", is_flag=True, hidden=True, help="redo every run (the default; kept for old scripts)")
 @click.option("--quiet", is_flag=True, help="no progress and no result table")
+@click.option("--json", "as_json", is_flag=True, help="print the sweep's summary (sweep.json) on stdout instead of the table")
 @user_errors
-def sweep(sweep_file: Path, out: Path, workers: int | None, resume: bool, fresh: bool, quiet: bool) -> None:
+def sweep(sweep_file: Path, out: Path, workers: int | None, resume: bool, fresh: bool, quiet: bool, as_json: bool) -> None:
     """Fly the scenario of SWEEP_FILE at every grid point; write results.parquet/.csv and sweep.json to --out.
     Every run is flown anew unless --resume (one convention for sweep, reproduce and campaign; a resume does
     not notice code changes)."""
@@ -38,7 +39,9 @@ def sweep(sweep_file: Path, out: Path, workers: int | None, resume: bool, fresh:
             s = run_sweep(sweep_file, out, workers=workers, fresh=not resume, progress=progress)
     finally:
         bar.close()
-    if not quiet:
+    if as_json:
+        print_json(s)
+    elif not quiet:
         print_table(
             [
                 ("runs", str(s["runs"])),
