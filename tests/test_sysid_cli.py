@@ -136,3 +136,13 @@ def test_figure_draws_the_saved_data(small_run):
     assert "PCHIP (fallback)" in labels2  # this profile falls back
     assert list(labels2["paper"].get_ydata()) == [0.75, 0.92, 1.10, 1.17, 1.17, 1.17, 1.17]
     assert "liquid level" in ax2.get_xlabel() and "drift" in ax1.get_ylabel()
+
+
+def test_figure_draws_the_papers_v_a_only_for_the_papers_vehicle(small_run):
+    from sprayavoid.sysid.figures import profile_figure
+
+    out, _ = small_run
+    prof = read_profile(out)
+    other = prof.model_copy(update={"vehicle": prof.vehicle.model_copy(update={"dynamics_hash": "0" * 16})})
+    labels = {line.get_label() for line in profile_figure(other).axes[1].get_lines()}
+    assert "paper" not in labels and "v_A (Rule 2)" in labels

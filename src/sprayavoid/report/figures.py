@@ -98,13 +98,68 @@ def draw_plan(ax: Axes, plan, keep_out: Sequence[BaseGeometry] = ()) -> None:
                 label="connections (no spray)" if k == 0 else None)
 
 
-def mark_states(ax: Axes, t: np.ndarray, states: np.ndarray) -> None:
-    """Vertical lines at each state change, labelled with the new state."""
-    changes = np.nonzero(states[1:] != states[:-1])[0] + 1
-    for i in changes:
-        s = str(states[i])
-        ax.axvline(t[i], color=STATE_COLOURS.get(s, "k"), linewidth=0.8, alpha=0.8)
-        ax.text(t[i], ax.get_ylim()[1], s, rotation=90, va="top", ha="right", fontsize=7)
+_GLYPHS: dict[str, set[int]] = {}
+
+
+def _font_glyphs() -> set[int]:
+    """Code points the default sans-serif font can draw (cached)."""
+    from matplotlib import font_manager
+    from matplotlib.ft2font import FT2Font
+
+    path = font_manager.findfont(font_manager.FontProperties(family=matplotlib.rcParams["font.family"]))
+    if path not in _GLYPHS:
+        _GLYPHS[path] = set(FT2Font(path).get_charmap())
+    return _GLYPHS[path]
+
+
+def drawable(text: str) -> str:
+    """``text`` with the characters the figure font cannot draw (CJK names with no CJK font
+    installed) replaced by ``?``, so a title reads cleanly instead of as boxes with warnings.
+
+    >>> drawable("field 1")
+    'field 1'
+    """
+    glyphs = _font_glyphs()
+    return "".join(c if (ord(c) in glyphs or c.isspace()) else "?" for c in text)
+
+
+def state_runs(t: np.ndarray, states: np.ndarray) -> list[tuple[str, float, float]]:
+    """The stretches of one avoidance state, (state, t_start, t_end), q0 left out.
+
+    >>> state_runs(np.array([0.0, 1.0, 2.0, 3.0, 4.0]), np.array(["q0", "q1", "q1", "q3", "q0"]))
+    [('q1', 1.0, 3.0), ('q3', 3.0, 4.0)]
+    """
+    out = []
+    if len(t) == 0:
+        return out
+    starts = np.r_[0, np.nonzero(states[1:] != states[:-1])[0] + 1]
+    ends = np.r_[starts[1:], len(t) - 1]
+    for a, b in zip(starts, ends, strict=True):
+        s = str(states[a])
+        if s != "q0":
+            out.append((s, float(t[a]), float(t[b])))
+    return out
+
+
+def mark_states(ax: Axes, t: np.ndarray, states: np.ndarray) -> set[str]:
+    """Shade each stretch of an avoidance state in its colour (bands, not labels: many avoidances
+    would clump labels into an unreadable smear); returns the states shown, for one legend."""
+    shown = set()
+    for s, a, b in state_runs(t, states):
+        ax.axvspan(a, b, color=STATE_COLOURS.get(s, "k"), alpha=0.18, linewidth=0)
+        shown.add(s)
+    return shown
+
+
+def state_legend(fig, shown: set[str]) -> None:
+    """One legend of the state colours, outside the data, on the right of the figure."""
+    if not shown:
+        return
+    from matplotlib.patches import Patch
+
+    order = sorted(shown, key=lambda s: int(s[1:]) if s[1:].isdigit() else 99)
+    handles = [Patch(color=STATE_COLOURS.get(s, "k"), alpha=0.35, label=s) for s in order]
+    fig.legend(handles=handles, title="state", loc="center right", fontsize=8, title_fontsize=8, frameon=False)
 
 
 def sensor_time_series(ticks: dict[str, np.ndarray], title: str = "", window: tuple[float, float] | None = None):
@@ -130,11 +185,13 @@ def sensor_time_series(ticks: dict[str, np.ndarray], title: str = "", window: tu
     ax.set_ylabel("m/s")
     ax.set_xlabel("t (s)")
     ax.legend(fontsize=8, loc="upper right")
+    shown: set[str] = set()
     for ax in axes:
-        mark_states(ax, t[sel], ticks["state"][sel])
+        shown |= mark_states(ax, t[sel], ticks["state"][sel])
     if title:
-        fig.suptitle(title)
-    fig.tight_layout()
+        fig.suptitle(drawable(title))
+    fig.tight_layout(rect=(0.0, 0.0, 0.92 if shown else 1.0, 1.0))
+    state_legend(fig, shown)
     return fig
 
 

@@ -13,7 +13,7 @@ import numpy as np
 from ..io.tables import read_table
 from ..metrics.coverage import coverage
 from ..mission.scenario import Scenario
-from .figures import draw_geometry, draw_plan, save, sensor_time_series, top_view
+from .figures import draw_geometry, draw_plan, drawable, save, sensor_time_series, top_view
 
 
 def top_view_figure(scenario: Scenario, trajectory: Mapping[str, np.ndarray]):
@@ -66,7 +66,7 @@ def top_view_figure(scenario: Scenario, trajectory: Mapping[str, np.ndarray]):
     ax.plot([], [], color="#fdae61", linestyle=":", label="d_s rings")
     if plan is not None:
         draw_plan(ax, plan, scenario.keep_out_polygons())
-    ax.set_title(title, fontsize=10)
+    ax.set_title(drawable(title), fontsize=10)
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     fig.tight_layout()
     return fig

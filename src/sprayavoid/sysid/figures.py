@@ -20,11 +20,19 @@ from ..io.files import write_bytes_atomic
 from .profile import Profile, double_exponential, read_profile
 
 
+def _is_paper_vehicle(profile: Profile) -> bool:
+    """True when the profile was identified for the paper's vehicle (its dynamics, Table 2)."""
+    from ..vehicle.params import default_vehicle
+
+    return profile.vehicle.dynamics_hash == default_vehicle().dynamics_hash()
+
+
 def profile_figure(profile: Profile) -> Figure:
     """Drift vs speed per level (left) and v_A vs level with the fit (right).
 
     Lines carry labels (``"P=0.5"``, ``"d_DR"``, ``"v_A (Rule 2)"``, ``"Eq 28 fit"`` or
-    ``"PCHIP (fallback)"``, ``"paper"``) so tests can check the data drawn.
+    ``"PCHIP (fallback)"``, and ``"paper"`` — the paper's v_A, drawn only for the paper's vehicle) so
+    tests can check the data drawn.
     """
     fig = Figure(figsize=(11.0, 4.5), layout="constrained")
     FigureCanvasAgg(fig)
@@ -58,7 +66,8 @@ def profile_figure(profile: Profile) -> Figure:
     else:
         f = profile.fit
         ax2.plot(P, double_exponential(P, f.a, f.b, f.c, f.d), "-", color="C0", label="Eq 28 fit")
-    ax2.plot(PAPER_LEVELS, PAPER_V_A_MPS, "^--", color="C1", ms=5, lw=1, label="paper")
+    if _is_paper_vehicle(profile):  # the paper's curve belongs to the paper's vehicle only
+        ax2.plot(PAPER_LEVELS, PAPER_V_A_MPS, "^--", color="C1", ms=5, lw=1, label="paper")
     ax2.axhspan(profile.v_min_mps, profile.v_max_mps, color="0.9", zorder=0)
     ax2.set_xlabel("liquid level P_LQ")
     ax2.set_ylabel("avoidance velocity v_A, m/s")
