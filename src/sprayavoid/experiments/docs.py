@@ -17,30 +17,24 @@ from pathlib import Path
 
 from ..errors import ConfigError
 from ..io.files import atomic_write
+from ..io.markers import block, markers
+from ..io.markers import splice as splice_block
 from .reproduce import summary_markdown
 
-BEGIN = "<!-- reproduction:begin -->"
-END = "<!-- reproduction:end -->"
+#: the block name of the reproduction tables in a document
+BLOCK = "reproduction"
+BEGIN, END = markers(BLOCK)
 
 
-def splice(text: str, block: str, name: str = "document") -> str:
-    """``text`` with the part between :data:`BEGIN` and :data:`END` replaced by ``block``.
-
-    Raises :class:`~sprayavoid.errors.ConfigError` naming ``name`` when the markers are missing,
-    repeated or out of order.
-    """
-    if text.count(BEGIN) != 1 or text.count(END) != 1 or text.index(BEGIN) > text.index(END):
-        raise ConfigError(f"needs one {BEGIN} line followed by one {END} line", file=name)
-    head, rest = text.split(BEGIN, 1)
-    _, tail = rest.split(END, 1)
-    return f"{head}{BEGIN}\n{block.strip()}\n{END}{tail}"
+def splice(text: str, block_text: str, name: str = "document") -> str:
+    """``text`` with the part between :data:`BEGIN` and :data:`END` replaced by ``block_text``
+    (:func:`sprayavoid.io.markers.splice`); bad markers are one ConfigError naming ``name``."""
+    return splice_block(text, BLOCK, block_text, name)
 
 
 def quoted_block(text: str) -> str:
     """What lies between the markers of ``text`` (stripped), or "" when it has none."""
-    if BEGIN not in text or END not in text:
-        return ""
-    return text.split(BEGIN, 1)[1].split(END, 1)[0].strip()
+    return block(text, BLOCK)
 
 
 def sync_docs(out_dir: Path, paths: Iterable[Path]) -> list[Path]:
