@@ -45,6 +45,7 @@ Measured accuracy and speed (2 cores, shared):
 
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass
 
 import numpy as np
@@ -111,11 +112,29 @@ def spraying_runs(xy: np.ndarray, spraying: np.ndarray) -> list[np.ndarray]:
     return [xy[a:b] for a, b in zip(starts, stops, strict=True)]
 
 
+#: the last few sprayed regions, by the content of their inputs (the summary and the spray
+#: metrics of one run ask for the same region; shapely geometries are immutable, so sharing is safe)
+_REGIONS: dict[bytes, BaseGeometry] = {}
+_REGIONS_KEPT = 4
+
+
 def sprayed_region(
     xy: np.ndarray, spraying: np.ndarray, path_gap_m: float, tolerance_m: float = DEFAULT_TOLERANCE_M
 ) -> BaseGeometry:
     """Region sprayed by a flown horizontal path ``xy`` (N, 2) with sprayer flags ``spraying`` (N,)."""
-    return swath(spraying_runs(xy, spraying), path_gap_m, tolerance_m)
+    xy = np.ascontiguousarray(xy, dtype=float)
+    on = np.ascontiguousarray(spraying, dtype=bool)
+    h = hashlib.blake2b(xy.tobytes(), digest_size=16)
+    h.update(on.tobytes())
+    h.update(np.array([path_gap_m, tolerance_m, xy.shape[0]], dtype=float).tobytes())
+    key = h.digest()
+    region = _REGIONS.get(key)
+    if region is None:
+        region = swath(spraying_runs(xy, on), path_gap_m, tolerance_m)
+        if len(_REGIONS) >= _REGIONS_KEPT:
+            _REGIONS.pop(next(iter(_REGIONS)))
+        _REGIONS[key] = region
+    return region
 
 
 def coverage(

@@ -93,6 +93,7 @@ class SprayTracker:
         self.fed = 0
         self.region: BaseGeometry = Polygon()
         self._run: list[np.ndarray] = []  # the open spraying run's samples
+        self._closed: list[np.ndarray] = []  # closed runs not merged into ``region`` yet
 
     def leg_flags(self) -> tuple[bool, ...]:
         """The sprayer flag of every leg flown: the mission's, then the patch legs'."""
@@ -133,13 +134,17 @@ class SprayTracker:
     def _close(self) -> None:
         if not self._run:
             return
-        run = np.vstack(self._run)
+        self._closed.append(np.vstack(self._run))
         self._run = []
-        self.region = shapely.union(self.region, swath([run], self.width_m, DEFAULT_TOLERANCE_M))
 
     def sprayed(self) -> BaseGeometry:
-        """The region sprayed so far (an open run is closed first)."""
+        """The region sprayed so far (an open run is closed first). The closed runs are kept as
+        samples and their swaths built and merged here, on demand, in one pass: a union per run
+        during the flight cost more than the rest of the loop's bookkeeping."""
         self._close()
+        if self._closed:
+            self.region = shapely.union(self.region, swath(self._closed, self.width_m, DEFAULT_TOLERANCE_M))
+            self._closed = []
         return self.region
 
     def pump_flags(self) -> np.ndarray:
