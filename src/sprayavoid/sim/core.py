@@ -16,7 +16,9 @@ The outer loop (sensors, avoidance at 10 Hz) lives in :mod:`sprayavoid.sim.loop`
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
+import numpy as np
 from numba import njit
 
 from ..control.cascade import C_G, C_TAN_TILT, control_step
@@ -78,17 +80,54 @@ def navigation(x, comz, nav):
         nav[6 + i] = x[6 + i]
 
 
+class FlightArrays(NamedTuple):
+    """Every array the compiled flight reads or writes, in place (one structured argument of
+    :func:`fly` instead of fifteen positional ones; layouts in the modules named)."""
+
+    x: np.ndarray  #: plant state (17,): position, velocity, quaternion, rates, rotor thrusts (vehicle.dynamics)
+    plant: np.ndarray  #: plant parameters ``P_*`` (vehicle.dynamics.plant_params)
+    model: np.ndarray  #: what the controller knows ``C_*`` (control.cascade.controller_model)
+    mixer: np.ndarray  #: (4, 4) thrusts = M @ [T, τx, τy, τz] (vehicle.rotors.mixer_matrix)
+    gains: np.ndarray  #: packed gains ``G_*`` (vehicle.gains)
+    ctrl_mem: np.ndarray  #: controller integrators ``I_*`` (control.cascade)
+    waypoints: np.ndarray  #: (N, 3) mission waypoints, m
+    legs: np.ndarray  #: leg table ``LT_*`` (control.guidance.leg_table)
+    gp: np.ndarray  #: guidance parameters ``GP_*``
+    gs: np.ndarray  #: guidance state ``GS_*`` (written)
+    cmd: np.ndarray  #: (2,) the avoidance machine's held velocity command (forward, lateral), m/s
+    log: np.ndarray  #: dense log (rows, ``N_LOG``) (written)
+    nav: np.ndarray  #: navigation estimate scratch (13,)
+    u: np.ndarray  #: rotor thrust command scratch (4,)
+    shield_obstacles: np.ndarray  #: (K, 3) the shield's rows x, y, radius + d_s, held for the call
+
+
+class FlightStep(NamedTuple):
+    """The scalars of one :func:`fly` call."""
+
+    mode: int  #: ``MODE_GUIDE`` or ``MODE_VELOCITY`` (control.phases)
+    t0: float  #: time of the first step, s
+    n_steps: int  #: physics steps to run at most
+    dt: float  #: physics step, s
+    log_row: int  #: next dense-log row to write
+    log_every: int  #: one log row every this many steps
+    step0: int  #: global index of the first step (log decimation and the guidance rate)
+
+
 @njit(cache=True, error_model="numpy")
-def fly(x, plant, model, mixer, gains, ctrl_mem, wp, legs, gp, gs, mode, cmd, t0, n_steps, dt,
-        log, log_row, log_every, step0, nav, u, sh_obs):
-    """Run up to ``n_steps`` physics steps from time ``t0``.
+def fly(arrays, step):
+    """Run up to ``step.n_steps`` physics steps from time ``step.t0`` on ``arrays``
+    (:class:`FlightArrays`, updated in place).
 
     Returns ``(rc, steps_done, log_row)``; ``rc`` is ``RC_OK`` when all steps ran, ``RC_EVENT``
     when guidance started a new leg (the caller may need to react), ``RC_DONE`` when the mission
-    completed, or a divergence code (``RC_NAN``, ``RC_GROUND``, ``RC_ATTITUDE``). ``step0`` is
-    the global index of the first step (for log decimation). ``sh_obs`` (K, 3) are the collision
-    shield's obstacle rows (x, y, radius + d_s), held for the call.
+    completed, or a divergence code (``RC_NAN``, ``RC_GROUND``, ``RC_ATTITUDE``). The collision
+    shield's rows ``arrays.shield_obstacles`` are held for the call.
     """
+    x, plant, model, mixer, gains, ctrl_mem = arrays.x, arrays.plant, arrays.model, arrays.mixer, arrays.gains, arrays.ctrl_mem
+    wp, legs, gp, gs, cmd, log = arrays.waypoints, arrays.legs, arrays.gp, arrays.gs, arrays.cmd, arrays.log
+    nav, u, sh_obs = arrays.nav, arrays.u, arrays.shield_obstacles
+    mode, t0, n_steps, dt = step.mode, step.t0, step.n_steps, step.dt
+    log_row, log_every, step0 = step.log_row, step.log_every, step.step0
     comz = plant[P_COMZ]
     g = model[C_G]
     tan_tilt = model[C_TAN_TILT]

@@ -28,7 +28,7 @@ from ..control.shield import reach_bound_m
 from ..vehicle.dynamics import hover_state, plant_params
 from ..vehicle.params import Vehicle
 from ..vehicle.rotors import mixer_matrix
-from .core import LOG_COLUMNS, N_LOG, N_NAV, RC_DONE, RC_EVENT, RC_OK, fly, navigation
+from .core import LOG_COLUMNS, N_LOG, N_NAV, RC_DONE, RC_EVENT, RC_OK, FlightArrays, FlightStep, fly, navigation
 
 #: dense-log rows allocated at the start (60 s at the default 200 Hz); the log doubles as needed
 LOG_START_ROWS = 12_000
@@ -143,11 +143,12 @@ class Flight:
         self._reserve(remaining // self.log_every + 2)
         rc = RC_OK
         while remaining > 0:
-            rc, done, self.log_row = fly(
+            arrays = FlightArrays(
                 self.x, self.plant, self.model, self.mixer, self.gains, self.ctrl_mem, self.waypoints, self.legs,
-                self.gp, self.gs, self.mode, self.cmd, self.t, remaining, self.dt,
-                self.log, self.log_row, self.log_every, self.step, self._nav, self._u, self.shield_obstacles,
+                self.gp, self.gs, self.cmd, self.log, self._nav, self._u, self.shield_obstacles,
             )
+            step = FlightStep(int(self.mode), float(self.t), remaining, float(self.dt), self.log_row, self.log_every, self.step)
+            rc, done, self.log_row = fly(arrays, step)
             self.step += done
             self.t = self.step * self.dt
             remaining -= done
