@@ -1,4 +1,4 @@
-"""Benchmark of one avoidance-machine step (SPEC §6.3) in CPython.
+"""Benchmark of one avoidance-machine step (docs/method.md §6.3) in CPython.
 
 Usage::
 

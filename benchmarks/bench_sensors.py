@@ -1,4 +1,4 @@
-"""Benchmark of the radar S0 and lasers S1–S4 on the Segment 3 world (SPEC §10).
+"""Benchmark of the radar S0 and lasers S1–S4 on the Segment 3 world (docs/method.md §10).
 
 Usage::
 

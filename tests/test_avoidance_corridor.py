@@ -1,4 +1,4 @@
-"""Threat corridor (SPEC §6.2)."""
+"""Threat corridor (docs/method.md §6.2)."""
 
 from __future__ import annotations
 

@@ -1,5 +1,5 @@
 """Replays of synthetic perception sequences: a point vehicle flies past poles with the machine in
-the loop (geometry in test_avoidance_support); the state sequences must match SPEC §6.3."""
+the loop (geometry in test_avoidance_support); the state sequences must match docs/method.md §6.3."""
 
 from __future__ import annotations
 
@@ -21,7 +21,7 @@ TAU_DRIFT = 0.59 / 0.92  # first-order lag whose stopping distance from v_A is d
 def test_centred_pole_replay(tau, with_ids):
     r = replay((Pole(0.0, 0.0),), tau_s=tau, with_ids=with_ids)
     assert r.states == CENTRED
-    assert r.min_arm_tip_clearance_m > 0.0  # no collision (SPEC §9)
+    assert r.min_arm_tip_clearance_m > 0.0  # no collision (docs/method.md §9)
     if tau > 0.0:  # with the drift the design assumes, the centre keeps more than an arm length
         assert r.min_clearance_m > L_DA
     # back on the line and flying on

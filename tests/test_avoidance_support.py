@@ -2,7 +2,7 @@
 
 The replay is deliberately independent of ``sprayavoid.sensors``: a point vehicle (first-order
 velocity lag) flies with the machine's commands past circular poles, and the radar/laser frames
-are computed here by elementary geometry (SPEC §4 mounting: radar at (0.2, 0), lasers at the arm
+are computed here by elementary geometry (docs/method.md §4 mounting: radar at (0.2, 0), lasers at the arm
 tips (±l cos α, ±l sin α)). Heading is +x, so the heading frame equals the world frame.
 """
 
@@ -153,7 +153,7 @@ class Replay:
     states: list[str] = field(default_factory=list)  # every state entered, in order (starts with q0)
     ticks: list[tuple[float, float, float, Decision, Memory]] = field(default_factory=list)  # (t, x, y, decision, memory)
     min_clearance_m: float = math.inf  # vehicle centre to the nearest pole surface
-    min_arm_tip_clearance_m: float = math.inf  # any arm tip to the nearest pole surface (< 0: collision, SPEC §9)
+    min_arm_tip_clearance_m: float = math.inf  # any arm tip to the nearest pole surface (< 0: collision, docs/method.md §9)
 
     def time_in(self, *states: str, dt: float) -> float:
         """Time the machine ended a tick in one of ``states`` (tick count × dt)."""

@@ -270,7 +270,7 @@ def test_every_state_has_an_exit_and_rows_are_well_formed():
 
 
 def test_paper_table_targets_match_spec():
-    """SPEC §6.3: the paper rows form exactly the corrected Table 1."""
+    """docs/method.md §6.3: the paper rows form exactly the corrected Table 1."""
     edges = {(r.source, r.target) for r in TRANSITIONS if r.layer == "paper"}
     assert edges == {
         ("q0", "q1"), ("q1", "q2"), ("q1", "q0"), ("q2", "q3"), ("q2", "q4"), ("q3", "q5"), ("q4", "q5"),

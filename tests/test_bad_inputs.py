@@ -149,7 +149,7 @@ def _message(r, p: Path) -> str:
 
 
 def test_there_are_at_least_150_cases():
-    assert len(CASES) >= 150, len(CASES)
+    assert len(CASES) + len(COMMANDS) >= 150, len(CASES)
     assert len({c.id for c in CASES}) == len(CASES)
 
 
@@ -172,6 +172,112 @@ def test_a_bad_value_is_one_line_naming_the_file_and_the_field(case, tmp_path, m
     assert not (tmp_path / "out" / "summary.json").exists()
 
 
+# --- commands: options, sweep files, profiles, the field generator, paths, encodings ------------
+@dataclass(frozen=True)
+class Cmd:
+    """A bad command line (with the files it names): what it is, the arguments, the words the one
+    error line must contain."""
+
+    what: str
+    args: tuple[str, ...]
+    words: tuple[str, ...]
+    files: tuple[tuple[str, str], ...] = ()
+
+    @property
+    def id(self) -> str:
+        return self.what.replace(" ", "-")
+
+
+SWEEP_OK = 'scenario = "demo"\n[grid]\nliquid_level = [0.1]\n'
+PROFILE = "profile.toml"
+COMMANDS = [
+    Cmd("run liquid above 1", ("run", "demo", "--out", "{tmp}/o", "--liquid", "2"), ("liquid_level", "--liquid")),
+    Cmd("run set without value", ("run", "demo", "--out", "{tmp}/o", "--set", "novalue"), ("--set",)),
+    Cmd("run set unknown key", ("run", "demo", "--out", "{tmp}/o", "--set", "mission.nope=1"), ("nope",)),
+    Cmd("run set bad value", ("run", "demo", "--out", "{tmp}/o", "--set", "mission.speed_mps=-1"), ("speed_mps", "--set")),
+    Cmd("run unknown scenario", ("run", "no/such", "--out", "{tmp}/o"), ("not found", "sprayavoid scenarios")),
+    Cmd("run unknown option", ("run", "demo", "--out", "{tmp}/o", "--bogus"), ("--bogus", "--help")),
+    Cmd("run missing out", ("run", "demo"), ("--out",)),
+    Cmd("run out under a file", ("run", "demo", "--out", "{tmp}/plain/o"), ("cannot create or write",), (("plain", "x"),)),
+    Cmd("run out in proc", ("run", "demo", "--out", "/proc/sprayavoid-no/o"), ("cannot create or write",)),
+    Cmd("run scenario is a folder", ("run", "{tmp}/adir", "--out", "{tmp}/o"), ("is a folder",), (("adir/x", ""),)),
+    Cmd("run utf16 scenario", ("run", "{tmp}/u.toml", "--out", "{tmp}/o"), ("UTF-16",), (("u.toml", "\ufeffname = 1"),)),
+    Cmd("run not toml", ("run", "{tmp}/t.toml", "--out", "{tmp}/o"), ("not valid TOML",), (("t.toml", "name = = 1"),)),
+    Cmd("run missing vehicle file", ("run", "{tmp}/s.toml", "--out", "{tmp}/o"), ("vehicle", "not found"),
+        (("s.toml", 'vehicle = "nope.toml"\nliquid_level = 0.1\n[mission]\nspeed_mps = 3.5\n'
+          "waypoints_m = [[0.0, 0.0, 0.0], [0.0, 0.0, 3.0], [10.0, 0.0, 3.0]]\n"),)),
+    Cmd("sweep grid key unknown", ("sweep", "{tmp}/sw.toml", "--out", "{tmp}/o"), ("nope",),
+        (("sw.toml", 'scenario = "demo"\n[grid]\n"mission.nope" = [1]\n'),)),
+    Cmd("sweep grid value bad", ("sweep", "{tmp}/sw.toml", "--out", "{tmp}/o"), ("liquid_level", "grid"),
+        (("sw.toml", 'scenario = "demo"\n[grid]\nliquid_level = [0.1, 7.0]\n'),)),
+    Cmd("sweep grid list empty", ("sweep", "{tmp}/sw.toml", "--out", "{tmp}/o"), ("grid",),
+        (("sw.toml", 'scenario = "demo"\n[grid]\nliquid_level = []\n'),)),
+    Cmd("sweep seed in grid", ("sweep", "{tmp}/sw.toml", "--out", "{tmp}/o"), ("seed",),
+        (("sw.toml", 'scenario = "demo"\n[grid]\nseed = [1, 2]\n'),)),
+    Cmd("sweep repeats zero", ("sweep", "{tmp}/sw.toml", "--out", "{tmp}/o"), ("repeats",),
+        (("sw.toml", 'scenario = "demo"\nrepeats = 0\n'),)),
+    Cmd("sweep unknown key", ("sweep", "{tmp}/sw.toml", "--out", "{tmp}/o"), ("repeat",),
+        (("sw.toml", 'scenario = "demo"\nrepeat = 2\n'),)),
+    Cmd("sweep no scenario", ("sweep", "{tmp}/sw.toml", "--out", "{tmp}/o"), ("scenario",),
+        (("sw.toml", "[grid]\nliquid_level = [0.1]\n"),)),
+    Cmd("sweep scenarios match nothing", ("sweep", "{tmp}/sw.toml", "--out", "{tmp}/o"), ("scenarios",),
+        (("sw.toml", 'scenarios = ["nothing/*.toml"]\n'),)),
+    Cmd("sweep workers zero", ("sweep", "{tmp}/sw.toml", "--out", "{tmp}/o", "--workers", "0"), ("--workers",),
+        (("sw.toml", SWEEP_OK),)),
+    Cmd("sweep resume and fresh", ("sweep", "{tmp}/sw.toml", "--out", "{tmp}/o", "--resume", "--fresh"), ("contradict",),
+        (("sw.toml", SWEEP_OK),)),
+    Cmd("profile not toml", ("avoidance", "params", "--profile", "{tmp}/p.toml"), ("p.toml", "TOML"),
+        (("p.toml", "[[["),)),
+    Cmd("profile unknown key", ("avoidance", "params", "--profile", "{tmp}/p.toml"), ("p.toml",),
+        (("p.toml", "nope = 1\n"),)),
+    Cmd("profile missing", ("avoidance", "params", "--profile", "{tmp}/none.toml"), ("none.toml", "not found")),
+    Cmd("avoidance params level", ("avoidance", "params", "--liquid", "1.5"), ("--liquid",)),
+    Cmd("avoidance params speed", ("avoidance", "params", "--speed", "-1"), ("--speed",)),
+    Cmd("sysid speeds text", ("sysid", "--out", "{tmp}/p.toml", "--speeds", "a,b"), ("--speeds", "not a number")),
+    Cmd("sysid levels range", ("sysid", "--out", "{tmp}/p.toml", "--levels", "0.1,2"), ("--levels",)),
+    Cmd("sysid drift too large", ("sysid", "--out", "{tmp}/p.toml", "--d-dr", "5"), ("--d-dr",)),
+    Cmd("fields count zero", ("fields", "generate", "--out", "{tmp}/f", "--count", "0"), ("--count",)),
+    Cmd("fields obstacles reversed", ("fields", "generate", "--out", "{tmp}/f", "--obstacles", "8-5"), ("--obstacles",)),
+    Cmd("fields kinds unknown", ("fields", "generate", "--out", "{tmp}/f", "--kinds", "rock"), ("--kinds",)),
+    Cmd("fields size text", ("fields", "generate", "--out", "{tmp}/f", "--size-m", "big"), ("--size-m",)),
+    Cmd("fields import missing", ("fields", "import", "{tmp}/none.geojson", "--out", "{tmp}/f.toml"), ("none.geojson",)),
+    Cmd("reproduce unknown segment", ("reproduce", "--segment", "7", "--out", "{tmp}/o"), ("--segment",)),
+    Cmd("campaign unknown group", ("campaign", "--groups", "nope", "--out", "{tmp}/o"), ("--groups", "nope")),
+    Cmd("init unknown kind", ("init", "drone", "{tmp}/x.toml"), ("drone",)),
+    Cmd("init existing file", ("init", "scenario", "{tmp}/x.toml"), ("exists", "--force"), (("x.toml", "mine"),)),
+    Cmd("vehicle show missing", ("vehicle", "show", "{tmp}/none.toml"), ("none.toml",)),
+    Cmd("unknown command", ("fly",), ("No such command", "fly")),
+]
+
+
+def _no_work_at_all(monkeypatch):
+    import importlib
+
+    def boom(*a, **k):
+        raise AssertionError("the work started before the input was checked")
+
+    monkeypatch.setattr("sprayavoid.cli.run.run_scenario", boom)
+    monkeypatch.setattr("sprayavoid.experiments.sweep.run_all", boom)
+    monkeypatch.setattr(importlib.import_module("sprayavoid.experiments.reproduce"), "run_all", boom)
+    monkeypatch.setattr("sprayavoid.cli.sysid.identify", boom)
+
+
+@pytest.mark.parametrize("case", COMMANDS, ids=[c.id for c in COMMANDS])
+def test_a_bad_command_line_is_one_line_and_exit_2(case, tmp_path, monkeypatch):
+    _no_work_at_all(monkeypatch)
+    for name, content in case.files:
+        f = tmp_path / name
+        f.parent.mkdir(parents=True, exist_ok=True)
+        f.write_text(content, encoding="utf-16" if content.startswith("\ufeff") else "utf-8")
+    args = [a.replace("{tmp}", str(tmp_path)) for a in case.args]
+    r = CliRunner().invoke(cli, args)
+    assert r.exit_code == 2, (case, r.output)
+    lines = r.output.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: ") and "Traceback" not in r.output, r.output
+    for w in case.words:
+        assert w in lines[0], (w, lines[0])
+
+
 def _render() -> str:
     rows = ["| file | field | value | why it is refused |", "|---|---|---|---|"]
     rows += [f"| {c.kind} | `{c.field}` | `{c.value}` | {c.why} |" for c in CASES]
@@ -186,7 +292,15 @@ def _render() -> str:
         "choice as an unknown word), each run through the command line (`sprayavoid vehicle show` for vehicle "
         "files, `sprayavoid run` for scenarios). More cases (paths, encodings, options, sweeps, the field "
         "generator) are in `tests/test_cli_inputs.py` and the command tests.\n\n"
-        + "\n".join(rows) + "\n"
+        + "\n".join(rows) + "\n\n"
+        f"## Command lines, sweep files, profiles, the field generator, paths and encodings ({len(COMMANDS)} cases)\n\n"
+        "| case | command | the error line says |\n|---|---|---|\n"
+        + "\n".join(
+            f"| {c.what} | `sprayavoid {' '.join(a.replace('{tmp}/', '') for a in c.args)}` | "
+            + ", ".join(f"`{w}`" for w in c.words) + " |"
+            for c in COMMANDS
+        )
+        + "\n"
     )
 
 

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import re
+from pathlib import Path
 
 import pyarrow.parquet as pq
 import pytest
@@ -180,3 +182,27 @@ def test_the_result_table_summarises_many_avoidances_on_one_line():
 
     assert _sides(2, ["right", "left"]) == "2 ['right', 'left']"
     assert _sides(1199, ["right"] * 600 + ["left"] * 599) == "1199 (left 599, right 600)"
+
+
+def test_verbosity_levels_on_stderr(tmp_path):
+    """-v says what is flown; the default shows warnings (a stale profile); -q errors only."""
+    stale = tmp_path / "stale.toml"
+    text = (Path(__file__).resolve().parents[1] / "src/sprayavoid/data/profiles/paper.toml").read_text(encoding="utf-8")
+    stale.write_text(re.sub(r'(?m)^loop_hash = ".*"$', 'loop_hash = "0000000000000000"', text), encoding="utf-8")
+    sc = tmp_path / "s.toml"
+    sc.write_text(Path(DEMO).read_text(encoding="utf-8").replace("seed = 0", 'seed = 0\nprofile = "stale.toml"', 1),
+                  encoding="utf-8")
+    r = invoke("-v", "run", str(sc), "--out", str(tmp_path / "a"), "--no-figures", "--quiet")
+    assert r.exit_code == 0 and "sprayavoid: info: flying" in r.output and "completed" in r.output, r.output
+    import subprocess
+    import sys
+
+    def cli_stderr(*args):  # a real process: pytest records warnings itself in-process
+        p = subprocess.run([sys.executable, "-c", "from sprayavoid.cli.main import main; main()", *args],
+                           capture_output=True, text=True, timeout=120)
+        assert p.returncode == 0, p.stderr
+        return p.stderr
+
+    err = cli_stderr("run", str(sc), "--out", str(tmp_path / "b"), "--no-figures", "--quiet")
+    assert "sprayavoid: warning:" in err and "different version of the closed-loop code" in err and "info:" not in err
+    assert cli_stderr("-q", "run", str(sc), "--out", str(tmp_path / "c"), "--no-figures", "--quiet").strip() == ""

@@ -1,4 +1,4 @@
-"""The paper's values as data (SPEC §10) and the shipped paper scenarios against them."""
+"""The paper's values as data (docs/method.md §10) and the shipped paper scenarios against them."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from sprayavoid.experiments import paper
 from sprayavoid.mission.scenario import load_scenario, shipped_scenario_path
 from sprayavoid.world.specs import BoxSpec, CylinderSpec
 
-SEG3_OBSTACLES = [  # SPEC §10 / Table 5: type, centre, size, yaw
+SEG3_OBSTACLES = [  # docs/method.md §10 / Table 5: type, centre, size, yaw
     ("cylinder", (0.0, -3.0), 0.2, None),
     ("box", (10.0, -3.0), (2.0, 2.0), 0.0),
     ("cylinder", (-10.0, -9.0), 0.75, None),
@@ -43,7 +43,7 @@ def test_table6_lengths_are_ideal_plus_increase():
 def test_table6_has_fifteen_missions_and_eq30_areas():
     assert len(paper.TABLE6) == 15
     for gap, ms in paper.SEGMENT3_GAPS.items():
-        assert ms.ideal_area_m2 == pytest.approx((40.0 + gap) * (12.0 + gap))  # Y_M = 12 m (SPEC §9 erratum)
+        assert ms.ideal_area_m2 == pytest.approx((40.0 + gap) * (12.0 + gap))  # Y_M = 12 m (docs/method.md §9 erratum)
     assert paper.TABLE6[(3.0, 0.50)].coverage_pct == 98.30
     assert paper.table6_mean_increase_m(4.0) == pytest.approx((2.13 + 2.67 + 2.84 + 3.12 + 2.13) / 5)
 
@@ -53,7 +53,7 @@ def test_segment4_values():
     assert paper.SEGMENT4_SAFE_DISTANCE_M == 2.0
 
 
-# --- shipped scenarios against SPEC §10 ---------------------------------------------------
+# --- shipped scenarios against docs/method.md §10 ---------------------------------------------------
 def _load(name: str, liquid: float | None = None):
     return load_scenario(shipped_scenario_path(name), liquid=liquid)
 

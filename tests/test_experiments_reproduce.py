@@ -58,7 +58,7 @@ S4_COVERAGE_XFAIL = {
     1.00: "ours 92.73 % vs paper 95.35 % (band ≥ 93 %): as at 10 %",
 }
 S2_SHORTER_XFAIL = {
-    ("box", -0.10): "line y = +0.10: shorter side left (0.395 vs 0.595 m) but the lasers' d3 ≥ d1 rule (SPEC §6.3 q2) "
+    ("box", -0.10): "line y = +0.10: shorter side left (0.395 vs 0.595 m) but the lasers' d3 ≥ d1 rule (docs/method.md §6.3 q2) "
     "picks right: both front lasers hit the tilted box and S3 reaches further along its long face",
     ("box", -0.05): "line y = +0.05: shorter side left (0.445 vs 0.545 m), d3 ≥ d1 picks right (as at +0.10)",
 }

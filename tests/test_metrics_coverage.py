@@ -1,4 +1,4 @@
-"""Coverage (SPEC §9): ideal areas of Eq 30, a 5 cm raster oracle, hand-computed sidesteps,
+"""Coverage (docs/method.md §9): ideal areas of Eq 30, a 5 cm raster oracle, hand-computed sidesteps,
 and properties (bounds, monotone under added spray runs)."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Flight metrics on synthetic trajectories with hand-computed answers (SPEC §9)."""
+"""Flight metrics on synthetic trajectories with hand-computed answers (docs/method.md §9)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Scenario files: shipped scenarios load, every bad input of SPEC §11 has a clear message,
+"""Scenario files: shipped scenarios load, every bad input of docs/method.md §11 has a clear message,
 --set overrides work and bad ones are rejected."""
 
 from __future__ import annotations
@@ -215,7 +215,7 @@ def test_tank_drain_flow() -> None:
     assert sc.sim.flow_lps_at(4.0, 3.0) == 0.05
 
 
-# --- bad input: one test per SPEC §11 / issue 5 error -------------------------------------
+# --- bad input: one test per docs/method.md §11 / issue 5 error -------------------------------------
 def assert_names(err: ConfigError, path: Path, field: str, *words: str) -> None:
     text = str(err)
     assert str(path) in text, text

@@ -14,7 +14,7 @@ SEG1 = [(-20.0, 0.0, 0.0), (-20.0, 0.0, 3.0), (20.0, 0.0, 3.0)]
 
 def test_segment1_structure() -> None:
     m = Mission(SEG1, speed_mps=3.5, path_gap_m=3.0)
-    assert m.takeoff_hold_s == 5.0  # SPEC §8 default
+    assert m.takeoff_hold_s == 5.0  # docs/method.md §8 default
     assert m.altitude_m == 3.0
     assert m.ideal_length_m == 43.0  # 3 m climb + 40 m leg
     assert m.legs_length_m == 40.0

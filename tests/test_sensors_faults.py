@@ -1,4 +1,4 @@
-"""Sensor noise and faults: seeded, reproducible, off by default (SPEC §4)."""
+"""Sensor noise and faults: seeded, reproducible, off by default (docs/method.md §4)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Lasers S1–S4: mount points, directions, max without a return, tilt (SPEC §4)."""
+"""Lasers S1–S4: mount points, directions, max without a return, tilt (docs/method.md §4)."""
 
 from __future__ import annotations
 

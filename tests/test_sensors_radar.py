@@ -1,4 +1,4 @@
-"""Radar S0: field of view, tilt, range, occlusion, per-obstacle targets (SPEC §4, Eqs 20–21)."""
+"""Radar S0: field of view, tilt, range, occlusion, per-obstacle targets (docs/method.md §4, Eqs 20–21)."""
 
 from __future__ import annotations
 
@@ -187,7 +187,7 @@ def test_targets_obey_eqs_20_21(radar):
 
 
 def test_min_abs_lateral_sees_a_tilted_box_corner(radar):
-    # SPEC §6.2: a box yawed −45° whose nearest return is off the centre line but whose far
+    # docs/method.md §6.2: a box yawed −45° whose nearest return is off the centre line but whose far
     # corner reaches it. Drone at y = −0.35: nearest face is on the left, corner inside.
     box = Box((8.0, 0.0), 1.0, 0.4, 6.0, -45.0 * DEG)
     frame = radar.scan(World([box]), np.array([0.0, -0.35, 3.0]), LEVEL, 0.0)
@@ -271,7 +271,7 @@ def test_bad_pose_shapes_are_rejected(radar):
 
 def test_off_centre_radar_lateral_from_radar_corridor_from_centre_line():
     # a radar mounted 0.3 m left of the centre: d_b is measured from the radar (Eq 20), the
-    # corridor offset from the vehicle's centre line (SPEC §6.2)
+    # corridor offset from the vehicle's centre line (docs/method.md §6.2)
     radar = Radar(RadarConfig(position_m=(0.2, 0.3, 0.0)))
     world = World([Box((10.0, 0.0), 1.0, 3.0, 6.0)])  # face x = 9.5 across the centre line
     (tg,) = radar.scan(world, P0, LEVEL, 0.0).targets

@@ -1,4 +1,4 @@
-"""The drift test (SPEC §7) in the real closed loop: shape of the drift table and of one test."""
+"""The drift test (docs/method.md §7) in the real closed loop: shape of the drift table and of one test."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Obstacles: analytic ray hits and distances on each shape (SPEC §5)."""
+"""Obstacles: analytic ray hits and distances on each shape (docs/method.md §5)."""
 
 from __future__ import annotations
 
@@ -134,7 +134,7 @@ def test_box_yaw_90_swaps_extents():
 
 
 def test_box_yaw_minus_45_from_spec_segment2():
-    # SPEC §10 Segment 2 box: 1 × 0.4, yaw −45°. Along y = 0 it occupies |x| ≤ 0.2·√2.
+    # docs/method.md §10 Segment 2 box: 1 × 0.4, yaw −45°. Along y = 0 it occupies |x| ≤ 0.2·√2.
     b = Box.from_spec(BoxSpec(type="box", center_m=(0.0, 0.0), length_m=1.0, width_m=0.4, height_m=6.0, yaw_deg=-45.0))
     assert b.ray_hit((-5.0, 0.0, 3.0), (1.0, 0.0, 0.0)) == pytest.approx(5.0 - 0.2 * SQRT2, abs=1e-12)
     # corners R(−45°)(±0.5, ±0.2) = ((u + v)/√2, (v − u)/√2)

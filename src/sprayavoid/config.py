@@ -144,10 +144,12 @@ def format_validation_error(
 ) -> ConfigError:
     """Turn a pydantic ``ValidationError`` into one :class:`ConfigError`.
 
-    The first error is the headline (file, field, message); further errors, if any, are listed
-    on following lines so that the user can fix them all at once.
+    The first error is the message (file, field, what is wrong); further errors, if any, are
+    named on the same line (``; 2 more problems: field 'a', field 'b'``), so every mistake stays
+    one line on the terminal.
     """
     lines: list[str] = []
+    more: list[str] = []
     first_field: str | None = None
     for err in exc.errors(include_url=False):
         loc = _clean_loc(model, tuple(err.get("loc", ())))
@@ -174,12 +176,15 @@ def format_validation_error(
             inp = err.get("input")
             if etype not in ("missing",) and not isinstance(inp, dict):
                 msg = f"{msg} (got {inp!r})"
-        if first_field is None:
+        if not lines:
             first_field = field or None
             lines.append(msg)
         else:
-            lines.append(f"also field '{field}': {msg}")
-    return ConfigError("\n  ".join(lines), file=file, field=first_field)
+            more.append(f"field '{field}'")
+    if more:
+        shown = ", ".join(more[:4]) + (", …" if len(more) > 4 else "")
+        lines.append(f"{len(more)} more problem{'s' if len(more) > 1 else ''}: {shown}")
+    return ConfigError("; ".join(lines), file=file, field=first_field)
 
 
 def validate(model: type[M], data: dict[str, Any], file: str | Path | None = None) -> M:

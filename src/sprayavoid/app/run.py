@@ -4,6 +4,7 @@ results. This is what ``sprayavoid run`` and the experiments call.
 
 from __future__ import annotations
 
+import logging
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,6 +27,8 @@ from ..sysid.profile import Profile, default_profile, load_profile
 from ..vehicle.params import Vehicle
 from ..vehicle.quat import euler_from_quat
 from ..world.world import World
+
+log = logging.getLogger(__name__)
 
 #: dense-log decimation: one row every this many 1 kHz steps (5 → 200 Hz; the metrics change by
 #: well under a millimetre / a hundredth of a percent, see tests/test_sim_run.py)
@@ -159,6 +162,8 @@ def run_scenario(scenario: Scenario, progress=None) -> RunOutcome:
     """Fly ``scenario`` and compute its summary (nothing is written)."""
     vehicle = flight_vehicle(scenario)
     profile = resolve_profile(scenario)
+    log.info("flying %s: vehicle %s, liquid %.2f, %d obstacles, v_A from %s", scenario.name, vehicle.name,
+             scenario.liquid_level, len(scenario.obstacles), profile.velocity().source)
     world = World.from_specs(scenario.obstacles, scenario.field)
     avoidance = AvoidanceConfig.from_vehicle(vehicle, scenario.avoidance, profile.velocity())
     settings = loop_settings(scenario)
@@ -188,6 +193,8 @@ def run_scenario(scenario: Scenario, progress=None) -> RunOutcome:
         "transitions": result.transitions,
         "scenario": scenario.resolved_dict(),
     }
+    log.info("%s: %s (%s), %.1f s simulated in %.2f s", scenario.name, result.status, result.reason,
+             result.sim_time_s, result.wall_time_s)
     return RunOutcome(scenario, result, traj, summary)
 
 

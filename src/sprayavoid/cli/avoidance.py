@@ -20,7 +20,7 @@ _OPTION_OF_FIELD = {"safe_distance_multiplier": "--x", "drift_m": "--d-dr"}
 def resolve_velocity(vehicle: Vehicle, profile_file: str | None = None, reference: bool = False) -> AvoidanceVelocity:
     """v_A(P_LQ) for ``vehicle``: from ``profile_file``, else from the shipped profile (which only
     fits the paper's vehicle: any other vehicle gets a clear "run sysid" error), or the paper's
-    reference values with ``reference`` (SPEC §7)."""
+    reference values with ``reference`` (docs/method.md §7)."""
     from ..sysid.profile import default_profile, load_profile
 
     if reference and profile_file is not None:
@@ -43,7 +43,7 @@ def params_summary(
     profile_file: str | None = None,
     reference: bool = False,
 ) -> tuple[dict, list[str]]:
-    """What ``avoidance params`` prints: every distance and time of SPEC §6.1 (see :func:`avoidance_params`),
+    """What ``avoidance params`` prints: every distance and time of docs/method.md §6.1 (see :func:`avoidance_params`),
     and warnings for the user."""
     vehicle = load_vehicle(vehicle_file)
     level = check_level(liquid, field="--liquid")
@@ -75,7 +75,7 @@ def params_summary(
 
 @click.group("avoidance")
 def avoidance_group() -> None:
-    """Avoidance distance rules (Eqs 16–22, 29) and the 11-state machine (SPEC §6)."""
+    """Avoidance distance rules (Eqs 16–22, 29) and the 11-state machine (docs/method.md §6)."""
 
 
 @avoidance_group.command("params")

@@ -1,4 +1,4 @@
-"""``sprayavoid reproduce``: run the paper's experiments (SPEC §10) and compare with the paper."""
+"""``sprayavoid reproduce``: run the paper's experiments (docs/method.md §10) and compare with the paper."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""``sprayavoid sysid``: identify a vehicle's avoidance profile (SPEC §7)."""
+"""``sprayavoid sysid``: identify a vehicle's avoidance profile (docs/method.md §7)."""
 
 from __future__ import annotations
 
@@ -158,7 +158,7 @@ def sysid_command(
     real closed loop, picks v_A per level (largest speed whose drift ≤ d_DR), fits Eq 28 and
     writes PROFILE.toml, PROFILE.drift.csv and PROFILE.png.
     """
-    # everything is checked before any flight starts (SPEC §11)
+    # everything is checked before any flight starts (docs/method.md §11)
     vehicle = load_vehicle(vehicle_file)
     sp = parse_floats(speeds, "--speeds", "speed", "(0, 20] m/s")
     lv = parse_floats(levels, "--levels", "liquid level", "[0, 1]")

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import logging
 import math
 import os
 import signal
@@ -40,6 +41,8 @@ from ..metrics.summary import SUMMARY_KEYS
 from ..mission.scenario import load_scenario, shipped_scenario_path
 from ..sim.core import L_LEG, L_PHASE, L_T
 from .states import avoidance_timeline, state_sequence
+
+log = logging.getLogger(__name__)
 
 #: Rate of the saved (decimated) trajectory, Hz.
 TRAJECTORY_RATE_HZ = 20.0
@@ -283,6 +286,7 @@ def run_all(
             records[i] = rec
     total = len(specs)
     done = total - len(todo)
+    log.info("%d runs into %s: %d to fly, %d reused", total, out_dir, len(todo), done)
     if progress and done:
         progress(done, total, specs[0])
     todo.sort(key=lambda i: -specs[i].cost)
