@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib
 from pathlib import Path
 
 import pytest
@@ -19,3 +20,16 @@ def vehicle():
 def vehicle_text() -> str:
     """Text of the shipped vehicle file, for writing modified copies."""
     return Path(default_vehicle_path()).read_text()
+
+
+@pytest.fixture
+def no_flight(monkeypatch):
+    """Make every simulation entry point fail loudly: the errors must come before any work."""
+
+    def boom(*a, **k):
+        raise AssertionError("the work started before the input was checked")
+
+    monkeypatch.setattr("sprayavoid.cli.run.run_scenario", boom)
+    monkeypatch.setattr("sprayavoid.experiments.sweep.run_all", boom)
+    monkeypatch.setattr(importlib.import_module("sprayavoid.experiments.reproduce"), "run_all", boom)
+    monkeypatch.setattr("sprayavoid.cli.sysid.identify", boom)

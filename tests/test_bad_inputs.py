@@ -127,13 +127,6 @@ def _set(text: str, field: str, value: str) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _no_work(monkeypatch):
-    def boom(*a, **k):
-        raise AssertionError("the work started before the input was checked")
-
-    monkeypatch.setattr("sprayavoid.cli.run.run_scenario", boom)
-
-
 def _invoke(case: Case, tmp_path: Path):
     if case.kind == "vehicle":
         p = tmp_path / "vehicle.toml"
@@ -154,8 +147,7 @@ def test_there_are_at_least_150_cases():
 
 
 @pytest.mark.parametrize("case", CASES, ids=[c.id for c in CASES])
-def test_a_bad_value_is_one_line_naming_the_file_and_the_field(case, tmp_path, monkeypatch):
-    _no_work(monkeypatch)
+def test_a_bad_value_is_one_line_naming_the_file_and_the_field(case, tmp_path, no_flight):
     p, r = _invoke(case, tmp_path)
     assert r.exit_code == 2, (case, r.output)
     assert r.exception is None or isinstance(r.exception, SystemExit), r.exception
@@ -250,21 +242,8 @@ COMMANDS = [
 ]
 
 
-def _no_work_at_all(monkeypatch):
-    import importlib
-
-    def boom(*a, **k):
-        raise AssertionError("the work started before the input was checked")
-
-    monkeypatch.setattr("sprayavoid.cli.run.run_scenario", boom)
-    monkeypatch.setattr("sprayavoid.experiments.sweep.run_all", boom)
-    monkeypatch.setattr(importlib.import_module("sprayavoid.experiments.reproduce"), "run_all", boom)
-    monkeypatch.setattr("sprayavoid.cli.sysid.identify", boom)
-
-
 @pytest.mark.parametrize("case", COMMANDS, ids=[c.id for c in COMMANDS])
-def test_a_bad_command_line_is_one_line_and_exit_2(case, tmp_path, monkeypatch):
-    _no_work_at_all(monkeypatch)
+def test_a_bad_command_line_is_one_line_and_exit_2(case, tmp_path, no_flight):
     for name, content in case.files:
         f = tmp_path / name
         f.parent.mkdir(parents=True, exist_ok=True)
@@ -335,8 +314,7 @@ boundary_m = {boundary}
         ("[[0, 0], [5, 0], [10, 0]]", "zero area"),  # on one line
     ],
 )
-def test_a_field_boundary_says_what_is_wrong_with_it(tmp_path, monkeypatch, boundary, words):
-    _no_work(monkeypatch)
+def test_a_field_boundary_says_what_is_wrong_with_it(tmp_path, no_flight, boundary, words):
     p = tmp_path / "f.toml"
     p.write_text(FIELD_SCENARIO.format(boundary=boundary), encoding="utf-8")
     r = CliRunner().invoke(cli, ["run", str(p), "--out", str(tmp_path / "o"), "--quiet"])

@@ -7,7 +7,6 @@ Every bad input: exit code 2, one line, no traceback, the file or field named. N
 
 from __future__ import annotations
 
-import importlib
 import json
 
 import pytest
@@ -37,17 +36,6 @@ def assert_one_line_error(r, *fragments):
         assert f in lines[0], (f, lines[0])
 
 
-@pytest.fixture
-def no_flight(monkeypatch):
-    """Make every simulation entry point fail loudly: the errors must come before any work."""
-
-    def boom(*a, **k):
-        raise AssertionError("the work started before the input was checked")
-
-    monkeypatch.setattr("sprayavoid.cli.run.run_scenario", boom)
-    monkeypatch.setattr("sprayavoid.experiments.sweep.run_all", boom)
-    monkeypatch.setattr(importlib.import_module("sprayavoid.experiments.reproduce"), "run_all", boom)
-    monkeypatch.setattr("sprayavoid.cli.sysid.identify", boom)
 
 
 def write_scenario(tmp_path, extra="", name="s.toml"):
