@@ -320,3 +320,16 @@ def test_a_field_boundary_says_what_is_wrong_with_it(tmp_path, no_flight, bounda
     r = CliRunner().invoke(cli, ["run", str(p), "--out", str(tmp_path / "o"), "--quiet"])
     assert r.exit_code == 2 and words in r.output and "field" in r.output, r.output
     assert len(r.output.strip().splitlines()) == 1
+
+
+def test_a_route_too_large_to_fly_is_refused_up_front_with_the_numbers(tmp_path, no_flight):
+    """A 10 × 10 km field at a 3 m gap (33,000 km of lines) is refused before it is planned."""
+    import time
+
+    p = tmp_path / "huge.toml"
+    p.write_text(FIELD_SCENARIO.format(boundary="[[0, 0], [10, 0], [10, 10], [0, 10]]")
+                 .replace("[0.0, 10.0]", "[0.0, 10000.0]"), encoding="utf-8")
+    t0 = time.perf_counter()
+    r = CliRunner().invoke(cli, ["run", str(p), "--out", str(tmp_path / "o"), "--quiet"])
+    assert r.exit_code == 2 and "spray lines" in r.output and "km" in r.output and "path_gap_m" in r.output, r.output
+    assert time.perf_counter() - t0 < 10.0  # refused, not planned

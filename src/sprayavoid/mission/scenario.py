@@ -512,6 +512,27 @@ def _start_point(b: BoustrophedonSpec, poly: Polygon) -> tuple[float, float]:
     return (float(b.start_corner[0]), float(b.start_corner[1]))
 
 
+#: the most spray lines a generated route may have (a 3 km wide field at a 1.5 m gap): beyond it
+#: the route is refused before it is planned, with the numbers (planning and flying it would take
+#: hours of the machine for one run)
+MAX_ROUTE_LINES = 2000
+
+
+def _check_route_size(b: BoustrophedonSpec, poly: Polygon, speed_mps: float, file: Path | None) -> None:
+    """Refuse a generated route too large to plan and fly in one run, before any planning."""
+    x0, y0, x1, y1 = poly.bounds
+    width = math.hypot(x1 - x0, y1 - y0)  # the widest the field can be across any line direction
+    lines = width / b.path_gap_m + 1.0
+    if lines > MAX_ROUTE_LINES:
+        length = poly.area / b.path_gap_m
+        raise ConfigError(
+            f"path_gap_m = {b.path_gap_m:g} m is too small for this field: it needs up to ≈ {lines:,.0f} spray "
+            f"lines (≈ {length / 1000:,.0f} km, ≈ {length / speed_mps / 3600:,.0f} h at {speed_mps:g} m/s) and a "
+            f"route may have at most {MAX_ROUTE_LINES}: split the field or widen the gap",
+            file=file, field="mission.boustrophedon.path_gap_m",
+        )
+
+
 def _build_mission(
     spec: MissionSpec, file: Path | None, safe_distance_m: float
 ) -> tuple[Mission, FieldSpec | None, CoveragePlan | None]:
@@ -519,6 +540,7 @@ def _build_mission(
         b = spec.boustrophedon
         poly = b.field_polygon()
         ring = list(poly.exterior.coords)[:-1]
+        _check_route_size(b, poly, spec.speed_mps, file)
         try:
             if b.needs_cells():
                 plan = plan_coverage(
