@@ -102,3 +102,44 @@ def test_a_killed_runs_lock_and_temporaries_are_cleaned_by_the_next_run(tmp_path
     again = start("run", "demo", "--out", out, "--no-figures", "--quiet", "--force")
     assert again.wait(timeout=120) == 0, again.stderr.read()
     assert not list(out.rglob("*.tmp")) and not (out / ".sprayavoid.lock").exists()
+
+
+def _rows(out: Path) -> list:
+    import json
+
+    doc = json.loads((out / "segment2.json").read_text())
+    return [(r["params"], {k: v for k, v in r["ours"].items() if "wall" not in k}) for r in doc["rows"]]
+
+
+def test_an_interrupted_reproduction_resumes_to_the_same_tables(tmp_path):
+    ref = start("reproduce", "--segment", "2", "--out", tmp_path / "ref", "--no-figures", "--quiet")
+    assert ref.wait(timeout=300) == 0, ref.stderr.read()
+    out = tmp_path / "out"
+    p = start("reproduce", "--segment", "2", "--out", out, "--no-figures", "--quiet")
+    wait_for(lambda: len(records(out)) >= 10 or p.poll() is not None)
+    assert p.poll() is None, "the reproduction ended before it could be interrupted"
+    p.send_signal(signal.SIGINT)
+    rc = p.wait(timeout=60)
+    _, err = p.communicate(timeout=30)
+    assert rc == 130 and "interrupted" in err and "Traceback" not in err, err
+    assert 10 <= len(records(out)) < 105 and not (out / "segment2.json").exists()
+    again = start("reproduce", "--segment", "2", "--out", out, "--no-figures", "--quiet", "--resume")
+    assert again.wait(timeout=300) == 0, again.stderr.read()
+    assert _rows(out) == _rows(tmp_path / "ref")
+    assert not list(out.rglob("*.tmp")) and not (out / ".sprayavoid.lock").exists()
+
+
+def test_two_runs_into_one_folder_one_refuses(tmp_path):
+    """Two real processes: the second is kept out of the folder the first is writing."""
+    out = tmp_path / "o"
+    first = start("run", "paper/segment3_gap2", "--out", out, "--liquid", "1.0", "--no-figures", "--quiet")
+    try:
+        wait_for(lambda: (out / ".sprayavoid.lock").exists() or first.poll() is not None)
+        assert first.poll() is None
+        second = start("run", "demo", "--out", out, "--no-figures", "--quiet")
+        _, err = second.communicate(timeout=120)
+        assert second.returncode == 2 and f"pid {first.pid}" in err and len(err.strip().splitlines()) == 1, err
+    finally:
+        first.send_signal(signal.SIGINT)
+        first.communicate(timeout=60)
+    assert not (out / "summary.json").exists()  # the first was interrupted; the second wrote nothing
