@@ -1,5 +1,9 @@
-"""Regenerate the generated blocks of the docs (``<!-- BEGIN GENERATED: <command> -->``) by
-running the named ``sprayavoid`` command. Run after changing the transition table."""
+"""Regenerate the generated blocks of the docs: ``<!-- BEGIN GENERATED: <command> -->`` by running
+the named ``sprayavoid`` command (after changing the transition table), and the option tables
+``<!-- options:NAME:begin -->`` from the models' Field metadata (after changing a default, a range or
+a description; :mod:`sprayavoid.report.option_tables`). The reproduction tables are rewritten by
+``sprayavoid reproduce --update-docs README.md --update-docs docs/reproduction.md``, and
+docs/errors.md by ``SPRAYAVOID_WRITE_ERRORS_DOC=1 python -m pytest tests/test_bad_inputs.py``."""
 
 from __future__ import annotations
 
@@ -36,8 +40,27 @@ def regenerate(path: Path) -> bool:
     return False
 
 
+def regenerate_options(root: Path) -> list[Path]:
+    """Rewrite the option tables of every document that has them; the documents changed."""
+    from sprayavoid.io.markers import splice
+    from sprayavoid.report.option_tables import documented_tables
+
+    changed = []
+    for doc, blocks in documented_tables().items():
+        path = root / doc
+        text = path.read_text(encoding="utf-8")
+        new = text
+        for name, table in blocks.items():
+            new = splice(new, name, table, doc)
+        if new != text:
+            path.write_text(new, encoding="utf-8")
+            changed.append(path)
+    return changed
+
+
 if __name__ == "__main__":
     root = Path(__file__).resolve().parents[1]
     changed = [p for p in sorted((root / "docs").glob("*.md")) + [root / "README.md"] if regenerate(p)]
+    changed += regenerate_options(root)
     print("regenerated:", ", ".join(str(p.relative_to(root)) for p in changed) or "nothing")
     sys.exit(0)
