@@ -13,275 +13,38 @@ folder. ``--set dotted.key=value`` overrides are applied to the raw table before
 
 from __future__ import annotations
 
-import copy
 import math
-import re
-import tomllib
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Any
 
-import shapely
-from pydantic import Field, StrictBool, field_validator, model_validator
 from shapely.geometry import Point, Polygon
 
 from ..avoidance.options import AvoidanceOptions
-from ..config import StrictModel, read_toml, validate
+from ..config import read_toml, validate
 from ..errors import ConfigError
 from ..sensors.noise import SensorNoise
 from ..vehicle.params import Vehicle, default_vehicle_path, load_vehicle
 from ..world.obstacles import Obstacle
-from ..world.specs import BoxSpec, CylinderSpec, FieldSpec, ObstacleSpec, PolygonSpec
-from .boustrophedon import boustrophedon_waypoints, rectangle
+from ..world.specs import BoxSpec, CylinderSpec, FieldSpec, PolygonSpec
+from .boustrophedon import boustrophedon_waypoints
 from .coverage_plan import CoveragePlan, best_direction, plan_coverage
-from .waypoints import MIN_LEG_HORIZONTAL_M, TAKEOFF_XY_TOLERANCE_M, Mission
-
-Finite = Annotated[float, Field(allow_inf_nan=False)]
-Point2 = tuple[Finite, Finite]
-Point3 = tuple[Finite, Finite, Finite]
-
-#: Swath width of an explicit-waypoint mission when ``mission.swath_width_m`` is not given, m.
-DEFAULT_SWATH_WIDTH_M = 3.0
-#: Lower bound of the default time limit, s.
-MIN_DEFAULT_TIME_LIMIT_S = 900.0
-
-
-# --- file model ---------------------------------------------------------------------------
-class BoustrophedonSpec(StrictModel):
-    """``[mission.boustrophedon]``: a back-and-forth route over a rectangle or a polygon field.
-
-    A convex field without holes gets the single boustrophedon of
-    :func:`~sprayavoid.mission.boustrophedon.boustrophedon_waypoints` (the paper's routes); a concave
-    field or one with ``holes_m`` gets a cell decomposition
-    (:func:`~sprayavoid.mission.coverage_plan.plan_coverage`, docs/fields.md).
-    """
-
-    x_range_m: tuple[Finite, Finite] | None = Field(None, description="field rectangle [x_min, x_max], m")
-    y_range_m: tuple[Finite, Finite] | None = Field(None, description="field rectangle [y_min, y_max], m")
-    polygon_m: list[Point2] | None = Field(
-        None, description="field polygon vertices (concave allowed), m (instead of the ranges)"
-    )
-    holes_m: list[list[Point2]] = Field(
-        default_factory=list, description="keep-out zones inside the field (ponds, buildings), each a vertex list, m"
-    )
-    path_gap_m: float = Field(gt=0.0, le=1000.0, description="L_SP: line spacing and swath width, m")
-    altitude_m: float = Field(gt=0.0, le=500.0, description="flight altitude of the lines, m")
-    start_corner: Literal["sw", "se", "nw", "ne"] | Point2 = Field(
-        "nw", description="bounding-box corner (sw, se, nw, ne) or [x, y] point the route starts nearest"
-    )
-    direction_deg: Annotated[float, Field(ge=-360.0, le=360.0)] | Literal["auto"] = Field(
-        0.0, description="line direction, CCW from world x, deg, or \"auto\" (the direction with the fewest lines)"
-    )
-    last_line: Literal["far_edge", "within"] = Field(
-        "far_edge", description="width not a multiple of the gap: add a line on the far edge, or keep whole gaps only"
-    )
-    edge_offset_m: float = Field(
-        0.0, ge=0.0, le=1000.0, description="headland: first/last line distance from the field's outer edge, m"
-    )
-
-    @field_validator("start_corner", mode="before")
-    @classmethod
-    def _corner(cls, v: Any) -> Any:
-        if isinstance(v, str) and v not in ("sw", "se", "nw", "ne"):
-            raise ValueError(f"must be one of 'sw', 'se', 'nw', 'ne' or an [x, y] point, got {v!r}")
-        if not isinstance(v, (str, list, tuple)):
-            raise ValueError(f"must be one of 'sw', 'se', 'nw', 'ne' or an [x, y] point, got {v!r}")
-        return v
-
-    @field_validator("direction_deg", mode="before")
-    @classmethod
-    def _direction(cls, v: Any) -> Any:
-        if isinstance(v, str) and v != "auto":
-            raise ValueError(f"must be a number of degrees or \"auto\", got {v!r}")
-        return v
-
-    @model_validator(mode="after")
-    def _one_field_shape(self) -> BoustrophedonSpec:
-        has_rect = self.x_range_m is not None or self.y_range_m is not None
-        if has_rect and self.polygon_m is not None:
-            raise ValueError("give either x_range_m and y_range_m, or polygon_m, not both")
-        if not has_rect and self.polygon_m is None:
-            raise ValueError("give the field as x_range_m and y_range_m, or as polygon_m")
-        if has_rect:
-            if self.x_range_m is None or self.y_range_m is None:
-                raise ValueError("a rectangle needs both x_range_m and y_range_m")
-            for name, (lo, hi) in (("x_range_m", self.x_range_m), ("y_range_m", self.y_range_m)):
-                if not lo < hi:
-                    raise ValueError(f"{name} must be [min, max] with min < max, got [{lo:g}, {hi:g}]")
-        else:
-            poly = Polygon(self.polygon_m)
-            if len(self.polygon_m) < 3 or not poly.is_valid or poly.area <= 0.0:
-                raise ValueError(
-                    "polygon_m must be a simple polygon (no self-intersection) with at least 3 vertices and positive area"
-                )
-        outer = self.outer_polygon()
-        for i, h in enumerate(self.holes_m):
-            hole = Polygon(h)
-            if len(h) < 3 or not hole.is_valid or hole.area <= 0.0:
-                raise ValueError(f"holes_m[{i}] must be a simple polygon with at least 3 vertices and positive area")
-            if not outer.intersects(hole):
-                raise ValueError(f"holes_m[{i}] lies outside the field")
-        if self.holes_m and Polygon(outer.exterior).difference(shapely.union_all(self.keep_out())).area <= 0.0:
-            raise ValueError("holes_m cover the whole field")
-        return self
-
-    def outer_polygon(self) -> Polygon:
-        """The field's outer boundary (without the holes)."""
-        if self.polygon_m is not None:
-            return Polygon(self.polygon_m)
-        assert self.x_range_m is not None and self.y_range_m is not None
-        return rectangle(self.x_range_m[0], self.x_range_m[1], self.y_range_m[0], self.y_range_m[1])
-
-    def keep_out(self) -> list[Polygon]:
-        """The keep-out zones, as polygons."""
-        return [shapely.normalize(Polygon(h)) for h in self.holes_m]
-
-    def field_polygon(self) -> Polygon:
-        return self.outer_polygon()
-
-    def needs_cells(self) -> bool:
-        """True when the field is concave or has holes: the route is a cell decomposition."""
-        if self.holes_m:
-            return True
-        poly = self.outer_polygon()
-        return poly.convex_hull.area - poly.area > 1e-9 * max(1.0, poly.area)
-
-
-class GeoSpec(StrictModel):
-    """``[geo]``: where the local ENU frame of an imported field lies on the Earth (``sprayavoid fields import``).
-
-    x is east, y north, in metres, from the origin at ground level; map results back with
-    :func:`sprayavoid.mission.gis.to_lonlat`.
-    """
-
-    source_file: str = Field("", max_length=1000, description="the GIS file the field was imported from")
-    source_crs: str = Field(min_length=1, max_length=2000, description="CRS of the file's coordinates (e.g. EPSG:4326)")
-    origin_lon_deg: float = Field(ge=-180.0, le=180.0, allow_inf_nan=False, description="ENU origin longitude (WGS84), deg")
-    origin_lat_deg: float = Field(ge=-90.0, le=90.0, allow_inf_nan=False, description="ENU origin latitude (WGS84), deg")
-
-
-class MissionSpec(StrictModel):
-    """``[mission]``: explicit waypoints or a boustrophedon route, and how it is flown."""
-
-    waypoints_m: list[Point3] | None = Field(
-        None, description="[[x, y, z], ...] world ENU, m; [0] takeoff point, [1] directly above it"
-    )
-    boustrophedon: BoustrophedonSpec | None = None
-    speed_mps: float = Field(gt=0.0, le=30.0, description="v_D, mission speed along the legs, m/s")
-    takeoff_hold_s: float = Field(5.0, ge=0.0, le=600.0, description="hold after the takeoff climb, s")
-    swath_width_m: float | None = Field(
-        None, gt=0.0, le=100.0, description="L_SP of an explicit-waypoint mission, m (default 3 m)"
-    )
-    patch: Literal["off", "end"] = Field(
-        "off", description="re-spray the missed pieces after the last line (\"end\") or not (\"off\"); docs/patch.md"
-    )
-    patch_min_area_m2: float = Field(
-        0.5, ge=0.0, le=1e6, description="uncovered pieces smaller than this are not patched, m²"
-    )
-
-    @field_validator("waypoints_m")
-    @classmethod
-    def _waypoints(cls, v: list[tuple[float, float, float]] | None) -> list[tuple[float, float, float]] | None:
-        if v is None:
-            return v
-        if len(v) < 2:
-            raise ValueError(f"at least 2 waypoints are needed (the takeoff point and the point above it), got {len(v)}")
-        for i, (_, _, z) in enumerate(v):
-            if not 0.0 <= z <= 1000.0:
-                raise ValueError(f"waypoint [{i}] has z = {z:g} m; allowed range 0 … 1000 m")
-        (x0, y0, z0), (x1, y1, z1) = v[0], v[1]
-        if math.hypot(x1 - x0, y1 - y0) > TAKEOFF_XY_TOLERANCE_M:
-            raise ValueError(
-                f"waypoint [1] ({x1:g}, {y1:g}) must be directly above the takeoff point [0] ({x0:g}, {y0:g}): "
-                "the takeoff climb is vertical"
-            )
-        if not z1 > z0:
-            raise ValueError(f"waypoint [1] must be above the takeoff point [0] (z {z1:g} m <= {z0:g} m)")
-        for i in range(1, len(v) - 1):
-            (xa, ya, _), (xb, yb, _) = v[i], v[i + 1]
-            if math.hypot(xb - xa, yb - ya) < MIN_LEG_HORIZONTAL_M:
-                raise ValueError(
-                    f"waypoints [{i}] and [{i + 1}] are at the same horizontal position; legs after the takeoff "
-                    f"must move at least {MIN_LEG_HORIZONTAL_M * 1000:g} mm horizontally"
-                )
-        return v
-
-    @model_validator(mode="after")
-    def _one_route(self) -> MissionSpec:
-        if (self.waypoints_m is None) == (self.boustrophedon is None):
-            raise ValueError("give either waypoints_m or a [mission.boustrophedon] table (exactly one)")
-        if self.boustrophedon is not None and self.swath_width_m is not None:
-            raise ValueError("swath_width_m is boustrophedon.path_gap_m for a boustrophedon mission; remove it")
-        return self
-
-
-class SimOptions(StrictModel):
-    """``[sim]``: simulation options (all off / paper values by default)."""
-
-    physics_rate_hz: int = Field(1000, ge=100, le=20000, description="physics and low-level control rate, Hz")
-    wind_mps: Point3 = Field((0.0, 0.0, 0.0), description="steady wind velocity in the world frame, m/s")
-    drag: StrictBool = Field(False, description="apply the vehicle file's [drag] coefficients")
-    tank_drain: StrictBool = Field(False, description="drain the tank while spraying (mass, CoM and inertia change)")
-    application_rate_l_per_ha: float = Field(
-        20.0, gt=0.0, le=10000.0, description="spray dose; flow = rate × swath × ground speed (like a real sprayer), L/ha"
-    )
-    flow_lps: float | None = Field(None, gt=0.0, le=100.0, description="constant flow instead of the dose, L/s")
-    liquid_density_kg_per_l: float = Field(1.0, gt=0.0, le=5.0, description="density of the liquid, kg/L")
-
-    @field_validator("wind_mps")
-    @classmethod
-    def _wind(cls, v: tuple[float, float, float]) -> tuple[float, float, float]:
-        if math.hypot(*v) > 50.0:
-            raise ValueError(f"wind speed {math.hypot(*v):.1f} m/s is outside the allowed range 0 … 50 m/s")
-        return v
-
-    @model_validator(mode="after")
-    def _one_flow(self) -> SimOptions:
-        if self.flow_lps is not None and "application_rate_l_per_ha" in self.model_fields_set:
-            raise ValueError("set either application_rate_l_per_ha or flow_lps, not both")
-        return self
-
-    def flow_lps_at(self, ground_speed_mps: float, swath_width_m: float) -> float:
-        """Spray flow while spraying at ``ground_speed_mps``, L/s (used when ``tank_drain``)."""
-        if self.flow_lps is not None:
-            return self.flow_lps
-        return self.application_rate_l_per_ha * swath_width_m * ground_speed_mps / 10_000.0
-
-
-class SprayerSpec(StrictModel):
-    """``[sprayer]``: when the pump runs (:mod:`sprayavoid.sim.sprayer`).
-
-    ``rule = "speed"`` is a real sprayer controller (ArduPilot's ``AC_Sprayer``): on a spray leg the
-    pump runs only while the ground speed is at least ``min_speed_mps``, switching on after
-    ``on_delay_s`` above it and off after ``off_delay_s`` below it. ``rule = "legs"`` is the
-    paper's assumption: the pump runs along the spray legs and their alignments, at any speed.
-    """
-
-    rule: Literal["speed", "legs"] = Field("speed", description="\"speed\" (a real sprayer) or \"legs\" (the paper)")
-    min_speed_mps: float = Field(1.0, ge=0.0, le=30.0, description="pump off below this ground speed, m/s (SPRAY_SPEED_MIN)")
-    on_delay_s: float = Field(0.1, ge=0.0, le=60.0, description="above the minimum speed this long before the pump starts, s")
-    off_delay_s: float = Field(1.0, ge=0.0, le=60.0, description="below the minimum speed this long before the pump stops, s")
-
-
-class ScenarioFile(StrictModel):
-    """A scenario file (top level)."""
-
-    name: str = Field("", max_length=200, description="scenario name (default: the file name)")
-    description: str = Field("", max_length=10_000)
-    vehicle: str | None = Field(None, min_length=1, description="vehicle file, relative to this file (default: shipped)")
-    profile: str | None = Field(None, min_length=1, description="avoidance profile file, relative to this file")
-    liquid_level: float = Field(ge=0.0, le=1.0, allow_inf_nan=False, description="P_LQ, tank level 0 … 1")
-    mission: MissionSpec
-    obstacles: list[ObstacleSpec] = Field(default_factory=list)
-    field: FieldSpec | None = None
-    geo: GeoSpec | None = None
-    avoidance: AvoidanceOptions = AvoidanceOptions()
-    sensor_noise: SensorNoise = SensorNoise()
-    sprayer: SprayerSpec = SprayerSpec()
-    seed: int = Field(0, ge=0, le=2**63 - 1, description="seed of all randomness (sensor noise, faults)")
-    time_limit_s: float | None = Field(None, gt=0.0, le=1e6, description="simulated-time limit, s")
-    sim: SimOptions = SimOptions()
+from .overrides import apply_overrides
+from .scenario_spec import (
+    DEFAULT_SWATH_WIDTH_M,
+    MIN_DEFAULT_TIME_LIMIT_S,
+    BoustrophedonSpec,
+    Finite,
+    GeoSpec,
+    MissionSpec,
+    Point2,
+    Point3,
+    ScenarioFile,
+    SimOptions,
+    SprayerSpec,
+)
+from .shipped import list_shipped_scenarios, shipped_scenario_path, shipped_scenarios_dir
+from .waypoints import Mission
 
 
 # --- footprints (independent of the world model; same geometry) --------------------------
@@ -296,80 +59,6 @@ def _describe(spec: CylinderSpec | BoxSpec | PolygonSpec) -> str:
     if isinstance(spec, PolygonSpec):
         return f"polygon{label}"
     return f"{spec.type}{label} at ({spec.center_m[0]:g}, {spec.center_m[1]:g})"
-
-
-# --- overrides ----------------------------------------------------------------------------
-_KEY_PART = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)((?:\[\d+\])*)$")
-
-
-def _parse_value(text: str) -> Any:
-    """A ``--set`` value as a TOML literal; bare words that are not TOML become strings."""
-    try:
-        return tomllib.loads(f"v = {text}")["v"]
-    except tomllib.TOMLDecodeError:
-        return text.strip()
-
-
-def _parse_key(key: str, item: str, file: str | Path | None = None) -> list[str | int]:
-    parts: list[str | int] = []
-    for chunk in key.split("."):
-        if chunk.isdigit():
-            parts.append(int(chunk))
-            continue
-        m = _KEY_PART.match(chunk)
-        if not m:
-            raise ConfigError(
-                f'--set {item!r}: invalid key {key!r} (expected dotted.key=value, e.g. avoidance.recovery="position")',
-                file=file,
-            )
-        parts.append(m.group(1))
-        parts.extend(int(i) for i in re.findall(r"\[(\d+)\]", m.group(2)))
-    return parts
-
-
-def apply_overrides(
-    raw: dict[str, Any], overrides: list[str] | tuple[str, ...], file: str | Path | None = None
-) -> dict[str, Any]:
-    """Return a copy of the raw scenario table with ``dotted.key=value`` overrides applied.
-
-    Values are TOML literals (``0.5``, ``true``, ``"position"``, ``[1.0, 0.0, 0.0]``); a bare word
-    that is not valid TOML is taken as a string. List items are addressed as ``obstacles[0].x``
-    or ``obstacles.0.x``. Missing tables are created; unknown keys are left for validation to
-    reject, so an override can never add a field the file could not have. Malformed items raise
-    :class:`ConfigError` naming ``file`` (the scenario being overridden), if given.
-    """
-    out = copy.deepcopy(raw)
-    for item in overrides:
-        if "=" not in item:
-            raise ConfigError(f"--set {item!r}: expected dotted.key=value", file=file)
-        key, text = item.split("=", 1)
-        key = key.strip()
-        if not key:
-            raise ConfigError(f"--set {item!r}: empty key", file=file)
-        path = _parse_key(key, item, file)
-        value = _parse_value(text)
-        node: Any = out
-        for i, part in enumerate(path):
-            last = i == len(path) - 1
-            parent = ".".join(str(p) for p in path[:i]) or "the top level"
-            if isinstance(part, int):
-                if not isinstance(node, list):
-                    raise ConfigError(f"--set {item!r}: {parent} is not a list", file=file, field=key)
-                if not 0 <= part < len(node):
-                    raise ConfigError(
-                        f"--set {item!r}: index {part} out of range (the list has {len(node)} items)", file=file, field=key
-                    )
-            elif not isinstance(node, dict):
-                raise ConfigError(f"--set {item!r}: {parent} is a value, not a table", file=file, field=key)
-            if last:
-                node[part] = value
-            else:
-                nxt = node[part] if (isinstance(part, int) or part in node) else None
-                if nxt is None:
-                    nxt = {}
-                    node[part] = nxt
-                node = nxt
-    return out
 
 
 # --- the resolved scenario ----------------------------------------------------------------
@@ -687,22 +376,11 @@ def load_scenario(
                               override_source=override_source)
 
 
-# --- shipped scenarios --------------------------------------------------------------------
-def shipped_scenarios_dir() -> Path:
-    """Folder of the scenarios that ship with the package (``scenarios/`` at the repository top)."""
-    return Path(str(resources.files("sprayavoid") / "data" / "scenarios"))
-
-
-def list_shipped_scenarios() -> list[str]:
-    """Names of the shipped scenarios, e.g. ``"demo"``, ``"paper/segment1"``."""
-    root = shipped_scenarios_dir()
-    return sorted(p.relative_to(root).with_suffix("").as_posix() for p in root.rglob("*.toml"))
-
-
-def shipped_scenario_path(name: str) -> Path:
-    """Path of a shipped scenario by name (``"demo"``, ``"paper/segment3_gap2"``; ``.toml`` optional)."""
-    root = shipped_scenarios_dir()
-    p = root / (name if name.endswith(".toml") else f"{name}.toml")
-    if not p.is_file():
-        raise ConfigError(f"no shipped scenario {name!r}; available: {', '.join(list_shipped_scenarios())}")
-    return p
+#: the names this module has always offered (the file model, the overrides and the shipped
+#: registry now live in their own modules: scenario_spec, overrides, shipped)
+__all__ = [
+    "DEFAULT_SWATH_WIDTH_M", "MIN_DEFAULT_TIME_LIMIT_S", "MAX_ROUTE_LINES", "BoustrophedonSpec", "Finite", "GeoSpec",
+    "MissionSpec", "Point2", "Point3", "Scenario", "ScenarioFile", "SimOptions", "SprayerSpec", "apply_overrides",
+    "list_shipped_scenarios", "load_scenario", "obstacle_footprint", "scenario_from_dict", "shipped_scenario_path",
+    "shipped_scenarios_dir",
+]
