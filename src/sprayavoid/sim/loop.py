@@ -44,7 +44,6 @@ from ..avoidance.config import AvoidanceConfig
 from ..avoidance.machine import initial_memory, step
 from ..avoidance.memory import MemoryConfig, ObstacleMemory
 from ..control.guidance import (
-    GS_DONE_T,
     GS_LEG,
     GS_PHASE,
     GS_SH_EPISODES,
@@ -55,27 +54,20 @@ from ..control.guidance import (
     GS_SH_REQ_Y,
     GS_SH_ROW,
     GS_SH_TIME,
-    GS_TGT_FINAL,
-    GS_TGT_ON,
-    GS_TGT_X,
-    GS_TGT_Y,
     GS_VX_REF,
     GS_VY_REF,
     LT_AX,
     LT_AY,
-    LT_L,
     LT_PSI,
     LT_UX,
     LT_UY,
     MODE_GUIDE,
     MODE_VELOCITY,
     PH_ALIGN,
-    PH_DONE,
     PH_TRACK,
 )
 from ..control.shield import rows_within
 from ..messages import LaserFrame, Perception, RadarFrame
-from ..mission.join import PLAN_MARGIN_M, free_leg_start, plan_join, point_free, segment_clear
 from ..sensors.laser import Lasers
 from ..sensors.radar import Radar
 from ..vehicle.body import body_contact, body_model
@@ -84,6 +76,7 @@ from ..vehicle.quat import euler_scalar, quat_to_matrix
 from ..world.world import World
 from .core import L_LEG, RC_ATTITUDE, RC_DONE, RC_GROUND, RC_NAN, RC_OK
 from .flight import Flight
+from .join_phase import JoinPhase
 from .patch_phase import PatchPhase, PatchSettings, SprayTracker
 from .sprayer import Sprayer
 
@@ -102,8 +95,6 @@ SHIELD_STATES = ("none", "slide", "hover")
 SHIELD_REACH_M = 25.0
 #: the machine is told the remembered extents of obstacles this far ahead and aside, m
 EXTENT_REACH_M = 15.0
-#: a via point of a planned join is reached within this distance, m
-VIA_TOLERANCE_M = 0.5
 #: the vehicle counts as held still by the shield below this horizontal speed, m/s
 HELD_SPEED_MPS = 0.2
 #: the spray tracker is fed at least every this many dense-log rows (and at every phase or leg change)
@@ -191,7 +182,7 @@ def simulate(
     d_shield = avoidance.shield_clearance_fraction * d_s  # the clearance the shield keeps
     arm_m = vehicle.frame.arm_length_m
     prev_laser_hits = (False, False, False, False)
-    join = _Join()
+    join = JoinPhase()
     held_s = 0.0
     level = settings.liquid_level
     rows: list[tuple] = []
@@ -471,84 +462,3 @@ def _goal_note(world: World, goal, nav: np.ndarray, d_s: float) -> str:
     off = math.hypot(float(nav[0]) - float(goal[0]), float(nav[1]) - float(goal[1]))
     where = "inside" if gap[k] <= 0.0 else f"{gap[k]:.2f} m from"
     return f"; the last waypoint lies {where} {name!r} (within d_s = {d_s:g} m): the vehicle ended {off:.2f} m from it"
-
-
-class _Join:
-    """The join to the next leg, planned around remembered obstacles (beyond the paper).
-
-    At a leg's alignment the loop asks for a plan once per leg: the leg start moved along the
-    leg out of every disc (:func:`~sprayavoid.mission.join.free_leg_start`) and, when the
-    straight way there is not clear, via points (:func:`~sprayavoid.mission.join.plan_join`).
-    The guidance flies them as alignment targets (``GS_TGT_*``); a new obstacle across the
-    remaining way triggers a new plan.
-    """
-
-    def __init__(self) -> None:
-        self.leg = -1
-        self.via: list[tuple[float, float]] = []
-        self.goal: tuple[float, float] | None = None
-        self.planned = 0
-        self.moved = 0
-        self.skipped = 0
-        self.no_path_s = 0.0
-        self._last_t = None
-
-    def update(self, flight: Flight, leg: int, nav: np.ndarray, discs: np.ndarray) -> None:
-        gs = flight.gs
-        pos = (float(nav[0]), float(nav[1]))
-        t = flight.t
-        dt = 0.0 if self._last_t is None else max(0.0, t - self._last_t)
-        self._last_t = t
-        if leg != self.leg:
-            self.leg = leg
-            self.via = []
-            self.no_path_s = 0.0
-            self._replan(flight, pos, discs)
-        elif not self.via or not segment_clear(pos, self.via[0], discs) or not self._goal_free(discs):
-            self._replan(flight, pos, discs)
-            if not self.via:
-                self.no_path_s += dt
-        if int(flight.gs[GS_LEG]) != leg:
-            return  # the leg was skipped: the next one is planned at the next tick
-        while len(self.via) > 1 and math.hypot(self.via[0][0] - pos[0], self.via[0][1] - pos[1]) < VIA_TOLERANCE_M:
-            self.via.pop(0)
-        if self.via:
-            gs[GS_TGT_ON] = 1.0
-            gs[GS_TGT_X], gs[GS_TGT_Y] = self.via[0]
-            gs[GS_TGT_FINAL] = 1.0 if len(self.via) == 1 else 0.0
-        elif self.goal is not None:
-            # no way found (yet): hold where the vehicle is rather than fly straight at the goal
-            gs[GS_TGT_ON] = 1.0
-            gs[GS_TGT_X], gs[GS_TGT_Y] = pos
-            gs[GS_TGT_FINAL] = 0.0
-
-    def _goal_free(self, discs: np.ndarray) -> bool:
-        return self.goal is not None and point_free(self.goal, discs, PLAN_MARGIN_M)
-
-    def _replan(self, flight: Flight, pos, discs: np.ndarray) -> None:
-        """Plan from ``pos`` to the leg start, moved along the leg out of every disc; a leg that
-        lies wholly within obstacles' safe distance is skipped (it cannot be sprayed)."""
-        leg = self.leg
-        lg = flight.legs[leg]
-        start = (float(lg[LT_AX]), float(lg[LT_AY]))
-        goal = free_leg_start(start, (lg[LT_UX], lg[LT_UY]), float(lg[LT_L]), discs)
-        if goal is None:
-            self.via = []
-            self.skipped += 1
-            if leg + 2 < len(flight.waypoints):  # not the last leg: go on with the next one
-                flight.gs[GS_LEG] = leg + 1
-            else:  # the last leg: the mission ends here
-                flight.gs[GS_PHASE] = PH_DONE
-                flight.gs[GS_DONE_T] = flight.t
-            self.goal = None
-            return
-        if math.hypot(goal[0] - start[0], goal[1] - start[1]) > 1e-9 and goal != self.goal:
-            self.moved += 1
-        self.goal = goal
-        path = plan_join(pos, goal, discs)
-        if path is None:
-            self.via = []
-            return
-        if len(path) > 1:
-            self.planned += 1
-        self.via = path
