@@ -59,24 +59,33 @@ def _segment_gap2(ax, ay, bx, by, cx, cy):
     return qx * qx + qy * qy
 
 
+@njit(cache=True, inline="always")
+def _corners(px, py, cvx, cvy, vx, vy, t_r, a):
+    """The predicted path's corners after (px, py), in scalars: the end of the response lag, the
+    midpoint and the end of the change to the request, the stop (see :func:`predicted_path`)."""
+    x1, y1 = px + cvx * t_r, py + cvy * t_r
+    dvx, dvy = vx - cvx, vy - cvy
+    T2 = math.sqrt(dvx * dvx + dvy * dvy) / a
+    xm = x1 + T2 * (3.0 * cvx + vx) / 8.0
+    ym = y1 + T2 * (3.0 * cvy + vy) / 8.0
+    x2, y2 = x1 + T2 * (cvx + vx) / 2.0, y1 + T2 * (cvy + vy) / 2.0
+    T3 = math.sqrt(vx * vx + vy * vy) / a
+    return x1, y1, xm, ym, x2, y2, x2 + vx * T3 / 2.0, y2 + vy * T3 / 2.0
+
+
 @njit(cache=True)
 def predicted_path(px, py, cvx, cvy, vx, vy, t_r, a):
     """Corner points (5, 2) of the predicted path when the vehicle, flying at (cvx, cvy), is
     asked for (vx, vy) and then for a stop: the response lag t_r at the current velocity, the
     change to the request at a (its midpoint included, the path is a parabola there), then the
     stop from the request at a."""
+    x1, y1, xm, ym, x2, y2, x3, y3 = _corners(px, py, cvx, cvy, vx, vy, t_r, a)
     out = np.empty((5, 2))
     out[0, 0], out[0, 1] = px, py
-    x1, y1 = px + cvx * t_r, py + cvy * t_r
     out[1, 0], out[1, 1] = x1, y1
-    dvx, dvy = vx - cvx, vy - cvy
-    T2 = math.sqrt(dvx * dvx + dvy * dvy) / a
-    out[2, 0] = x1 + T2 * (3.0 * cvx + vx) / 8.0
-    out[2, 1] = y1 + T2 * (3.0 * cvy + vy) / 8.0
-    x2, y2 = x1 + T2 * (cvx + vx) / 2.0, y1 + T2 * (cvy + vy) / 2.0
+    out[2, 0], out[2, 1] = xm, ym
     out[3, 0], out[3, 1] = x2, y2
-    T3 = math.sqrt(vx * vx + vy * vy) / a
-    out[4, 0], out[4, 1] = x2 + vx * T3 / 2.0, y2 + vy * T3 / 2.0
+    out[4, 0], out[4, 1] = x3, y3
     return out
 
 
@@ -85,8 +94,8 @@ def stop_enters(px, py, cvx, cvy, vx, vy, cx, cy, R, t_r, a):
     """True when the predicted path (:func:`predicted_path`) comes closer to (cx, cy) than R —
     or, already inside R, closer than the vehicle is now (it may slide out, never in).
 
-    The path's corners are computed here as in :func:`predicted_path`, in scalars: this runs for
-    every near row at every guidance step, and an array per call cost most of the flight's time.
+    The corners come from :func:`_corners` as scalars, not an array: this runs for every near row
+    at every guidance step, and an array per call cost most of the flight's time.
     """
     dx, dy = cx - px, cy - py
     d2 = dx * dx + dy * dy
@@ -94,20 +103,13 @@ def stop_enters(px, py, cvx, cvy, vx, vy, cx, cy, R, t_r, a):
     if d2 < lim2:
         d = math.sqrt(d2) - 1e-3
         lim2 = d * d if d > 0.0 else 0.0
-    x1, y1 = px + cvx * t_r, py + cvy * t_r
-    if _segment_gap2(px, py, x1, y1, cx, cy) < lim2:
-        return True
-    dvx, dvy = vx - cvx, vy - cvy
-    T2 = math.sqrt(dvx * dvx + dvy * dvy) / a
-    xm = x1 + T2 * (3.0 * cvx + vx) / 8.0
-    ym = y1 + T2 * (3.0 * cvy + vy) / 8.0
-    if _segment_gap2(x1, y1, xm, ym, cx, cy) < lim2:
-        return True
-    x2, y2 = x1 + T2 * (cvx + vx) / 2.0, y1 + T2 * (cvy + vy) / 2.0
-    if _segment_gap2(xm, ym, x2, y2, cx, cy) < lim2:
-        return True
-    T3 = math.sqrt(vx * vx + vy * vy) / a
-    return _segment_gap2(x2, y2, x2 + vx * T3 / 2.0, y2 + vy * T3 / 2.0, cx, cy) < lim2
+    x1, y1, xm, ym, x2, y2, x3, y3 = _corners(px, py, cvx, cvy, vx, vy, t_r, a)
+    return (
+        _segment_gap2(px, py, x1, y1, cx, cy) < lim2
+        or _segment_gap2(x1, y1, xm, ym, cx, cy) < lim2
+        or _segment_gap2(xm, ym, x2, y2, cx, cy) < lim2
+        or _segment_gap2(x2, y2, x3, y3, cx, cy) < lim2
+    )
 
 
 @njit(cache=True)
