@@ -19,8 +19,8 @@ EXIT_INTERRUPTED = 130
 
 
 def user_errors(func: Callable[..., Any]) -> Callable[..., Any]:
-    """Print a :class:`UserError` as one clear message (no traceback) and exit with its code
-    (2); an interruption (Ctrl-C) prints ``interrupted`` and exits with 130."""
+    """Print a :class:`UserError` as one clear message (no traceback) and exit with its code (2).
+    An interruption (Ctrl-C) is handled once for every command by :class:`~sprayavoid.cli.main.Cli`."""
 
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
@@ -29,10 +29,7 @@ def user_errors(func: Callable[..., Any]) -> Callable[..., Any]:
         except UserError as exc:
             click.echo(f"error: {exc.format()}", err=True)
             sys.exit(exc.exit_code)
-        except KeyboardInterrupt:
-            # Ctrl-C: finished files stay (every file is written atomically); 130 = 128 + SIGINT
-            click.echo("interrupted", err=True)
-            sys.exit(EXIT_INTERRUPTED)
+
 
     return wrapper
 

@@ -37,6 +37,8 @@ class Cli(click.Group):
             click.echo(f"error: {exc.format_message()}", err=True)
             sys.exit(exc.exit_code)
         except click.Abort:
+            # Ctrl-C (click turns KeyboardInterrupt into Abort): finished files stay, each written
+            # atomically; 130 = 128 + SIGINT
             click.echo("interrupted", err=True)
             sys.exit(EXIT_INTERRUPTED)
         finally:

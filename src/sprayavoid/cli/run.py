@@ -11,7 +11,7 @@ import click
 from ..app.run import RUN_FILES, run_scenario, write_outcome
 from ..config import read_toml
 from ..errors import ConfigError
-from ..io.files import OutputLock, check_writable_dir, prepare_output_folder
+from ..io.files import OutputLock, prepare_output_folder
 from ..mission.scenario import list_shipped_scenarios, load_scenario, shipped_scenario_path, shipped_scenarios_dir
 from .common import compile_notice, print_json, print_table, user_errors
 
@@ -72,10 +72,11 @@ def resolve_scenario(arg: str | Path) -> Path:
 def fly_and_report(scenario_path: Path, out: Path, liquid: float | None, sets: tuple[str, ...], csv: bool,
                    figures: bool, quiet: bool, force: bool = False, as_json: bool = False) -> dict:
     scenario = load_scenario(scenario_path, overrides=list(sets), liquid=liquid)
-    check_writable_dir(out)  # before the flight: an unwritable --out would fail only at the end
     if not quiet:
         compile_notice()
-    with OutputLock(out):  # one process per folder; stale temporaries of a killed run removed
+    # before the flight (an unwritable --out would fail only at the end): the lock checks the folder
+    # can be written and keeps a second process out; stale temporaries of a killed run are removed
+    with OutputLock(out):
         prepare_output_folder(out, RUN_FILES, force)
         return _fly_and_report(scenario, scenario_path, out, csv, figures, quiet, as_json)
 

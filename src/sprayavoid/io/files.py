@@ -138,10 +138,11 @@ def prepare_output_folder(folder: str | Path, ours: Sequence[str], force: bool) 
     """Make ``folder`` ready for a fresh result: created if missing; refused when it holds
     anything unless ``force``; with ``force`` the earlier result (the files named in ``ours``
     and stale temporaries) is removed — but a folder holding files sprayavoid did not write is
-    refused even then, so nothing a user made is deleted. Errors are one ConfigError."""
+    refused even then, so nothing a user made is deleted. Errors are one ConfigError. Called
+    under :class:`OutputLock`, which has made sure the folder exists and can be written."""
     from ..errors import ConfigError
 
-    p = check_writable_dir(folder)
+    p = Path(folder)
     present = [q for q in p.iterdir() if q.name != LOCK_NAME]
     if not present:
         return p
