@@ -16,7 +16,6 @@ import typing
 from dataclasses import dataclass
 from pathlib import Path
 
-import annotated_types as at
 import pytest
 from click.testing import CliRunner
 from pydantic import BaseModel
@@ -24,6 +23,7 @@ from pydantic import BaseModel
 from sprayavoid.avoidance.options import AvoidanceOptions
 from sprayavoid.cli.main import cli
 from sprayavoid.mission.scenario import MissionSpec, SimOptions, SprayerSpec, shipped_scenario_path
+from sprayavoid.report.option_tables import field_bounds
 from sprayavoid.sensors.noise import SensorNoise
 from sprayavoid.vehicle.gains import ControlGains
 from sprayavoid.vehicle.params import Drag, Frame, Limits, Rotors, Tank, default_vehicle_path
@@ -47,15 +47,6 @@ class Case:
         return f"{self.kind}:{self.field}={self.value}"
 
 
-def _bounds(info) -> dict[str, float]:
-    out = {}
-    for m in info.metadata:
-        for name in ("gt", "ge", "lt", "le"):
-            if isinstance(m, getattr(at, name.capitalize())):
-                out[name] = float(getattr(m, name))
-    return out
-
-
 def _beyond(name: str, bound: float, is_int: bool) -> str:
     step = 1 if is_int else max(abs(bound) * 0.01, 1e-3)
     v = {"gt": bound, "ge": bound - step, "lt": bound, "le": bound + step}[name]
@@ -73,7 +64,7 @@ def _model_cases(kind: str, table: str, model: type[BaseModel]) -> list[Case]:
         elif origin is typing.Literal:
             cases.append(Case(kind, field, '"no-such-choice"', f"one of {list(typing.get_args(ann))}"))
         elif ann in (float, int):
-            for bname, bound in _bounds(info).items():
+            for bname, bound in field_bounds(info).items():
                 cases.append(Case(kind, field, _beyond(bname, bound, ann is int), f"must be {bname} {bound:g}"))
             if ann is float:
                 cases.append(Case(kind, field, "nan", "not a number"))

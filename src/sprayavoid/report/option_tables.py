@@ -24,15 +24,20 @@ def _num(v: float) -> str:
     return f"{v:g}"
 
 
-def _range(info, is_int: bool) -> str:
-    lo = hi = None
+def field_bounds(info) -> dict[str, float]:
+    """The numeric bounds of a pydantic field, ``{"gt" | "ge" | "lt" | "le": value}``."""
+    out = {}
     for m in info.metadata:
-        for name in ("gt", "ge"):
+        for name in ("gt", "ge", "lt", "le"):
             if isinstance(m, getattr(at, name.capitalize())):
-                lo = (name, getattr(m, name))
-        for name in ("lt", "le"):
-            if isinstance(m, getattr(at, name.capitalize())):
-                hi = (name, getattr(m, name))
+                out[name] = float(getattr(m, name))
+    return out
+
+
+def _range(info, is_int: bool) -> str:
+    bounds = field_bounds(info)
+    lo = next(((n, bounds[n]) for n in ("gt", "ge") if n in bounds), None)
+    hi = next(((n, bounds[n]) for n in ("lt", "le") if n in bounds), None)
     kind = "integer " if is_int else ""
     if lo and hi:
         return f"{kind}{_num(lo[1])} {_SYMBOLS[lo[0]]} x {_SYMBOLS[hi[0]]} {_num(hi[1])}"
@@ -67,7 +72,7 @@ def type_text(info) -> str:
 
 
 def default_text(info) -> str:
-    """The default as it would be written in the TOML file (``—`` when required)."""
+    """The default as it would be written in the TOML file (``required`` when there is none)."""
     if info.is_required():
         return "required"
     v = info.default
