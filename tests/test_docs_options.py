@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from sprayavoid.io.markers import block, splice
+from sprayavoid.io.markers import block, rewrite_blocks
 from sprayavoid.report.option_tables import documented_tables
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -20,11 +20,10 @@ CASES = [(doc, name) for doc, blocks in documented_tables().items() for name in 
 def test_the_option_table_in_the_docs_is_generated(doc, name):
     path = ROOT / doc
     want = documented_tables()[doc][name]
-    text = path.read_text(encoding="utf-8")
     if os.environ.get("SPRAYAVOID_WRITE_DOCS"):
-        text = splice(text, name, want, doc)
-        path.write_text(text, encoding="utf-8")
-    assert block(text, name) == want.strip(), f"{doc} [{name}] is stale: SPRAYAVOID_WRITE_DOCS=1 python -m pytest {__file__}"
+        rewrite_blocks(path, {name: want})
+    text = path.read_text(encoding="utf-8")
+    assert block(text, name) == want.strip(), f"{doc} [{name}] is stale: python tools/regen_docs.py"
 
 
 def test_every_default_of_the_avoidance_options_appears_once():

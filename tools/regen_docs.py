@@ -42,20 +42,10 @@ def regenerate(path: Path) -> bool:
 
 def regenerate_options(root: Path) -> list[Path]:
     """Rewrite the option tables of every document that has them; the documents changed."""
-    from sprayavoid.io.markers import splice
+    from sprayavoid.io.markers import rewrite_blocks
     from sprayavoid.report.option_tables import documented_tables
 
-    changed = []
-    for doc, blocks in documented_tables().items():
-        path = root / doc
-        text = path.read_text(encoding="utf-8")
-        new = text
-        for name, table in blocks.items():
-            new = splice(new, name, table, doc)
-        if new != text:
-            path.write_text(new, encoding="utf-8")
-            changed.append(path)
-    return changed
+    return [root / doc for doc, blocks in documented_tables().items() if rewrite_blocks(root / doc, blocks)]
 
 
 if __name__ == "__main__":

@@ -15,9 +15,7 @@ from __future__ import annotations
 from collections.abc import Iterable
 from pathlib import Path
 
-from ..errors import ConfigError
-from ..io.files import atomic_write
-from ..io.markers import block, markers
+from ..io.markers import block, markers, rewrite_blocks
 from ..io.markers import splice as splice_block
 from .reproduce import summary_markdown
 
@@ -43,14 +41,5 @@ def sync_docs(out_dir: Path, paths: Iterable[Path]) -> list[Path]:
     paths = [Path(p) for p in paths]
     if not paths:
         return []
-    block = summary_markdown(out_dir)
-    changed = []
-    for p in paths:
-        if not p.is_file():
-            raise ConfigError("document not found", file=p)
-        old = p.read_text(encoding="utf-8")
-        new = splice(old, block, str(p))
-        if new != old:
-            atomic_write(p, lambda q, new=new: q.write_text(new, encoding="utf-8"))
-            changed.append(p)
-    return changed
+    tables = summary_markdown(out_dir)
+    return [p for p in paths if rewrite_blocks(p, {BLOCK: tables})]

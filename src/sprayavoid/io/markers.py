@@ -13,6 +13,9 @@ that a document holds exactly the text the code generates.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from pathlib import Path
+
 
 def markers(name: str) -> tuple[str, str]:
     """The begin and end comments of block ``name``."""
@@ -38,3 +41,22 @@ def block(text: str, name: str) -> str:
     if begin not in text or end not in text:
         return ""
     return text.split(begin, 1)[1].split(end, 1)[0].strip()
+
+
+def rewrite_blocks(path: str | Path, blocks: Mapping[str, str]) -> bool:
+    """Replace the named blocks of the document at ``path`` (atomically); True when its text changed.
+    A missing document or bad markers are one :class:`~sprayavoid.errors.ConfigError`."""
+    from ..errors import ConfigError
+    from .files import write_bytes_atomic
+
+    p = Path(path)
+    if not p.is_file():
+        raise ConfigError("document not found", file=p)
+    old = p.read_text(encoding="utf-8")
+    new = old
+    for name, content in blocks.items():
+        new = splice(new, name, content, str(p))
+    if new == old:
+        return False
+    write_bytes_atomic(p, new)
+    return True
