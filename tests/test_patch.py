@@ -18,7 +18,7 @@ from sprayavoid.metrics.missed import SPRAY_KEYS, spray_metrics
 from sprayavoid.metrics.trajectory import Trajectory
 from sprayavoid.mission.patch import TRACK_TOL_M, pass_swath, plan_patch, unreachable_region
 from sprayavoid.mission.scenario import SprayerSpec, scenario_from_dict
-from sprayavoid.sim.sprayer import Sprayer
+from sprayavoid.sim.sprayer import Sprayer, pump_states
 
 
 # --- the sprayer -----------------------------------------------------------------------------
@@ -64,6 +64,28 @@ def test_sprayer_chunks_equal_one_pass_and_legs_rule_follows_command():
     assert np.array_equal(np.concatenate(parts), whole)
     assert whole.any() and not whole.all()
     assert np.array_equal(Sprayer("legs").update(t, speed, cmd), cmd)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.floats(0.0, 0.5), st.floats(0.0, 2.0))
+def test_compiled_pump_rule_equals_its_python_reference(seed, on_delay, off_delay):
+    """The compiled ``pump_states`` against its own Python body (``py_func``), state carried over."""
+    rng = np.random.default_rng(seed)
+    n = 400
+    t = np.cumsum(rng.uniform(0.001, 0.05, n))
+    fast = rng.random(n) < rng.uniform(0.2, 0.9)
+    cmd = rng.random(n) < 0.9
+    outs, states = [], []
+    for kernel in (pump_states, pump_states.py_func):
+        state = np.array([float(rng.integers(2)), np.nan, np.nan]) if not states else states[0][0].copy()
+        start = state.copy()
+        out = np.zeros(n, dtype=np.bool_)
+        kernel(t, fast, cmd, on_delay, off_delay, state, out)
+        outs.append(out)
+        states.append((start, state))
+    assert np.array_equal(outs[0], outs[1])
+    np.testing.assert_array_equal(states[0][1], states[1][1])
+    assert not outs[0][~cmd].any()  # the command stops the pump at once
 
 
 # --- the patch planner -----------------------------------------------------------------------

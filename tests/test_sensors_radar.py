@@ -6,7 +6,10 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
+from sprayavoid.sensors.kernels import radar_kernel
 from sprayavoid.sensors.radar import Radar, fov_grid
 from sprayavoid.vehicle.sensor_specs import RadarConfig
 from sprayavoid.world.obstacles import Box, Cylinder
@@ -260,6 +263,34 @@ def test_scan_matches_python_reference_on_random_poses(radar):
             assert tg.min_abs_lateral_m == pytest.approx(lat, abs=1e-9)
         n_targets += len(frame.targets)
     assert n_targets >= 8
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    st.floats(-30.0, 30.0), st.floats(-30.0, 30.0), st.floats(0.3, 8.0), st.floats(-math.pi, math.pi),
+    st.floats(-0.75, 0.75), st.floats(-0.75, 0.75), st.integers(0, 2**32 - 1),
+)
+def test_in_view_prefilter_never_drops_an_obstacle_a_ray_hits(x, y, z, psi, pitch, roll, seed):
+    """The scan against the obstacles :func:`in_view` keeps equals the scan against all of them,
+    bit for bit, for any pose (tilts up to 43°, past the wedge test's 40° limit) and field."""
+    rng = np.random.default_rng(seed)
+    specs = []
+    for _ in range(int(rng.integers(1, 12))):
+        c = (float(rng.uniform(-35, 35)), float(rng.uniform(-35, 35)))
+        if rng.random() < 0.5:
+            specs.append(CylinderSpec(type="cylinder", center_m=c, diameter_m=float(rng.uniform(0.1, 3.0)),
+                                      height_m=float(rng.uniform(0.5, 12.0))))
+        else:
+            specs.append(BoxSpec(type="box", center_m=c, length_m=float(rng.uniform(0.3, 4.0)),
+                                 width_m=float(rng.uniform(0.3, 4.0)), height_m=float(rng.uniform(0.5, 12.0)),
+                                 yaw_deg=float(rng.uniform(-90, 90))))
+    obs, edges = World.from_specs(specs).packed
+    radar = Radar(RadarConfig())
+    R = rot_z(psi) @ rot_y(pitch) @ rot_x(roll)
+    p = np.array([x, y, z])
+    args = (radar._dirs_b, radar._az_b, R, p, radar._mount, math.cos(psi), math.sin(psi), radar._range, obs, edges,
+            radar._n_el, radar._el_step)
+    assert np.array_equal(radar_kernel(*args, True), radar_kernel(*args, False))
 
 
 def test_bad_pose_shapes_are_rejected(radar):

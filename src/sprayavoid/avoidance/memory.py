@@ -169,12 +169,15 @@ class ObstacleMemory:
         self.provisional: list[tuple[float, float, float]] = []  # unconfirmed returns of the last scan
         self._scan_keys: dict[int, int] = {}  # id(target) → track key, for the last scan
         self._scan_frame: RadarFrame | None = None
-        self.version = 0  # bumped whenever points or threat flags change
+        self.version = 0  # bumped whenever the points' geometry or the threat flags change (not their times)
         self._threat_version = 0  # bumped whenever threat flags change
+        self._touched = 0  # bumped whenever points are inserted or refreshed, or anything changes
         # classify() need not run again while nothing changed and the altitude stays in this band
         self._classify_band = _RECLASSIFY
-        self._rows_cache: tuple | None = None
+        self._rows_cache: dict[tuple[float, float], tuple] = {}  # per (reach, clearance)
+        self._shield_cache: tuple | None = None
         self._blob_cache: tuple | None = None
+        self._discs: tuple = ()  # the last (blobs, blob keys, round circles, round keys) of _track_discs
         self._threat_cache: tuple | None = None
 
     # --- updates ---------------------------------------------------------------------------
@@ -219,11 +222,12 @@ class ObstacleMemory:
                 continue
             # the outline, the chords between its returns and a shadow point behind the nearest one
             self._set_threat(track)
-            self.n = insert_outline(
+            self.n, changed = insert_outline(
                 self.x, self.y, self.r, self.t, self.tix, self.surf, self.n, np.array(outline, dtype=np.float64),
                 px, py, c, s, radius, self._index[track.key], t_s, cfg.merge_m, cfg.shadow_depth_m,
             )
-            self.version += 1
+            self.version += changed
+            self._touched += 1
 
     def update_lasers(
         self, frame: LaserFrame | None, confirmed: tuple[bool, bool, bool, bool], origins_w: np.ndarray,
@@ -317,25 +321,36 @@ class ObstacleMemory:
         keeps off those), and the last scan's unconfirmed returns; and their track keys (K,)
         (``PROVISIONAL_KEY`` for unconfirmed ones).
 
-        The point rows are kept between calls while the memory is unchanged and the vehicle
-        within ``REFILTER_M`` of where they were selected (they are selected within reach +
-        ``REFILTER_M``)."""
+        The point rows (and, without ``blobs``, the round circles) are kept between calls while
+        the memory is unchanged and the vehicle within ``REFILTER_M`` of where they were selected:
+        they are selected within reach + ``REFILTER_M``, so the rows returned may reach a little
+        farther than ``reach_m`` (callers that need an exact reach filter them,
+        :func:`~sprayavoid.control.shield.rows_within`)."""
         px, py = float(position_m[0]), float(position_m[1])
-        cache = self._rows_cache
-        if (
-            cache is None or cache[0] != self.version or cache[1] != (reach_m, clearance_m)
-            or math.hypot(px - cache[2], py - cache[3]) > REFILTER_M
-        ):
+        cache = self._rows_cache.get((reach_m, clearance_m))
+        if cache is None or cache[0] != self.version or math.hypot(px - cache[2], py - cache[3]) > REFILTER_M:
             rows, idx = shield_rows(
                 self.x, self.y, self.r, self.tix, self.n, self._threat, px, py, reach_m + REFILTER_M, clearance_m
             )
-            cache = self._rows_cache = (self.version, (reach_m, clearance_m), px, py, rows, self._keys[idx])
+            cache = self._rows_cache[(reach_m, clearance_m)] = (self.version, None, px, py, rows, self._keys[idx])
         rows, keys = cache[4], cache[5]
-        if self.round_discs:
+        if self.round_discs and blobs:
             c_rows, c_keys = self._round(self.threat_keys(), px, py, reach_m)
             if len(c_rows):
                 rows = np.vstack((rows, c_rows + np.array([0.0, 0.0, clearance_m])))
                 keys = np.concatenate((keys, c_keys))
+        elif self.round_discs:
+            # the shield's rows: the points and the round circles, both selected around where the
+            # point rows were (reach + REFILTER_M), kept while neither changes
+            discs = self._track_discs(self.threat_keys())
+            both = self._shield_cache
+            if both is None or both[0] is not cache or both[1] is not discs:
+                c_rows, c_keys = rows_within(discs[2], discs[3], cache[2], cache[3], reach_m + REFILTER_M)
+                if len(c_rows):
+                    rows = np.ascontiguousarray(np.vstack((rows, c_rows + np.array([0.0, 0.0, clearance_m]))))
+                    keys = np.concatenate((keys, c_keys))
+                both = self._shield_cache = (cache, discs, rows, keys)
+            rows, keys = both[2], both[3]
         if blobs:
             b_rows, b_keys = self._blobs(self.threat_keys(), px, py, reach_m)
             if len(b_rows):
@@ -369,7 +384,8 @@ class ObstacleMemory:
     def _track_discs(self, keys: set[int]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Planning blobs and round circles of the threat tracks with a radar id (cached)."""
         cache = self._blob_cache
-        if cache is None or (cache[0] != self.version and self._scan - cache[5] >= BLOB_REFRESH_SCANS):
+        touched = self.version + self._touched
+        if cache is None or (cache[0] != touched and self._scan - cache[5] >= BLOB_REFRESH_SCANS):
             ids = np.array(sorted(k for k in keys if k >= 0), dtype=np.int64)
             tix = np.array([self._index[int(k)] for k in ids], dtype=np.int64)
             blobs = blob_rows(self.x, self.y, self.r, self.tix, self.surf, self.n, tix, BLOB_FIT_MAX_RADIUS_PER_SPREAD)
@@ -377,8 +393,9 @@ class ObstacleMemory:
             rounds = round_rows(self.x, self.y, self.r, self.tix, self.surf, self.n, tix, ROUND_MAX_RMS_M,
                                 ROUND_MIN_POINTS)
             fit = np.isfinite(rounds[:, 2])
-            self._blob_cache = cache = (self.version, blobs[ok], ids[ok], rounds[fit], ids[fit], self._scan)
-        return cache[1], cache[2], cache[3], cache[4]
+            self._blob_cache = cache = (touched, blobs[ok], ids[ok], rounds[fit], ids[fit], self._scan)
+            self._discs = (cache[1], cache[2], cache[3], cache[4])
+        return self._discs
 
     def _views(self, position_m, heading_rad: float, mount_forward_m: float, half_fov_rad: float, range_m: float,
                behind_m: float, reach_m: float) -> np.ndarray:
@@ -498,8 +515,9 @@ class ObstacleMemory:
         self._set_threat(track)
         if surface is None:
             surface = np.full(len(xs), RETURN, dtype=np.int8)
-        self.n = insert_points(
+        self.n, changed = insert_points(
             self.x, self.y, self.r, self.t, self.tix, self.surf, self.n, np.ascontiguousarray(xs, dtype=np.float64),
             np.ascontiguousarray(ys, dtype=np.float64), r, self._index[track.key], t_s, self.config.merge_m, surface,
         )
-        self.version += 1
+        self.version += changed
+        self._touched += 1

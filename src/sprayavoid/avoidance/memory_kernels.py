@@ -33,9 +33,11 @@ def insert_points(x, y, r, t, tix, surf, n, new_x, new_y, radius, ti, t_s, merge
     the oldest row when the arrays are full. ``surf`` holds each row's kind (``SHADOW``, ``CHORD``,
     ``RETURN``; a shadow point merged with a surface point becomes ``CHORD``: only points placed
     by a return are ``RETURN``), ``surface`` (len(new_x),) the new points' kinds.
-    Returns the new row count."""
+    Returns the new row count and whether any row changed besides its time (0 or 1: a point
+    added, moved or of another kind; refreshing times alone changes no geometry)."""
     cap = x.shape[0]
     m2 = merge_m * merge_m
+    changed = 0
     for j in range(new_x.shape[0]):
         qx, qy, on_surface = new_x[j], new_y[j], surface[j]
         best = -1
@@ -52,10 +54,12 @@ def insert_points(x, y, r, t, tix, surf, n, new_x, new_y, radius, ti, t_s, merge
             if radius < CLOSER_LOOK * r[best]:
                 # a much closer look (half the beam width or less) is much more accurate: it wins
                 x[best], y[best], r[best], surf[best] = qx, qy, radius, on_surface
+                changed = 1
             elif on_surface != SHADOW and surf[best] == SHADOW:
                 # a shadow point met by the surface is on it, but not where a return was: it counts
                 # as surface for the blobs, never as a return for the circle of a round obstacle
                 surf[best] = CHORD
+                changed = 1
             continue
         if n < cap:
             best = n
@@ -66,7 +70,8 @@ def insert_points(x, y, r, t, tix, surf, n, new_x, new_y, radius, ti, t_s, merge
                 if t[i] < t[best]:
                     best = i
         x[best], y[best], r[best], t[best], tix[best], surf[best] = qx, qy, radius, t_s, ti, on_surface
-    return n
+        changed = 1
+    return n, changed
 
 
 @njit(cache=True)
@@ -236,7 +241,7 @@ def insert_outline(x, y, r, t, tix, surf, n, outline, px, py, c, s, radius, ti, 
     face seen only at its corners; kind ``CHORD``); and a shadow point ``shadow_depth_m``
     farther along the nearest return's ray (the obstacle's unseen depth; the leftmost and
     rightmost returns graze the outline, a shadow along their rays would leave it). Returns the
-    new row count."""
+    new row count and the changed flag of :func:`insert_points`."""
     k = outline.shape[0]
     n_chord = 0
     if k >= 3:

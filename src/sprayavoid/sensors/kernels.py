@@ -7,6 +7,8 @@ and do the whole scan in one call: rotate the body-frame rays by R_wb, cast them
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 
@@ -22,8 +24,77 @@ def _body_to_world(R, v):
     return out
 
 
+#: the horizontal wedge of the radar's rays is widened by this much on each side, rad
+VIEW_MARGIN_RAD = math.radians(3.0)
+#: no wedge test when the body's z axis is tilted further than this from vertical (cos), —
+VIEW_MAX_TILT_COS = math.cos(math.radians(40.0))
+
+
 @njit(cache=True, error_model="numpy")
-def radar_kernel(dirs_b, az_b, R, position, mount, cos_psi, sin_psi, max_range, obs, edges, n_el=1, el_step=0.0):
+def in_view(origin, dirs_w, n_el, max_range, cos_tilt, obs):
+    """Indices (ascending) of the obstacles a scan's rays can reach: those whose bounding circle
+    comes within ``max_range`` of the radar and overlaps the horizontal wedge of the rays.
+
+    The wedge is measured on the ray grid's boundary (first and last azimuth columns, bottom
+    and top rows; ``dirs_w`` (K, 3) world directions, azimuth-major with ``n_el`` rays per
+    column) around the horizontal projection of the middle ray, widened by ``VIEW_MARGIN_RAD``:
+    for a vehicle tilted less than 40° the horizontal azimuth grows monotonically across the
+    grid, so its extremes lie on the boundary. Tilted more (``cos_tilt`` = R[2, 2] below
+    ``VIEW_MAX_TILT_COS``), or with a ray nearly vertical, only the range test is applied.
+    An obstacle whose circle contains the radar is always kept.
+    """
+    n_rays = dirs_w.shape[0]
+    n_az = n_rays // n_el
+    ox = origin[0, 0]
+    oy = origin[0, 1]
+    mid = (n_az // 2) * n_el + n_el // 2
+    bx = dirs_w[mid, 0]
+    by = dirs_w[mid, 1]
+    bn = math.sqrt(bx * bx + by * by)
+    wedge = cos_tilt >= VIEW_MAX_TILT_COS and bn > 0.2
+    lo = np.inf
+    hi = -np.inf
+    if wedge:
+        bx /= bn
+        by /= bn
+        for c in range(n_az):
+            for e in range(n_el):
+                if not (c == 0 or c == n_az - 1 or e == 0 or e == n_el - 1):
+                    continue
+                i = c * n_el + e
+                rx = dirs_w[i, 0]
+                ry = dirs_w[i, 1]
+                if rx * rx + ry * ry < 0.04:
+                    wedge = False
+                a = math.atan2(bx * ry - by * rx, bx * rx + by * ry)
+                lo = min(lo, a)
+                hi = max(hi, a)
+        lo -= VIEW_MARGIN_RAD
+        hi += VIEW_MARGIN_RAD
+        wedge = wedge and hi - lo < math.pi
+    keep = np.empty(obs.shape[0], dtype=np.int64)
+    m = 0
+    for k in range(obs.shape[0]):
+        dx = obs[k, 1] - ox
+        dy = obs[k, 2] - oy
+        r = obs[k, 3]
+        dc = math.sqrt(dx * dx + dy * dy)
+        if dc - r > max_range:
+            continue
+        if wedge and dc > r:
+            half = math.asin(r / dc)
+            a = math.atan2(bx * dy - by * dx, bx * dx + by * dy)
+            if a + half < lo or a - half > hi:
+                continue
+        keep[m] = k
+        m += 1
+    return keep[:m]
+
+
+@njit(cache=True, error_model="numpy")
+def radar_kernel(
+    dirs_b, az_b, R, position, mount, cos_psi, sin_psi, max_range, obs, edges, n_el=1, el_step=0.0, prefilter=True
+):
     """One radar scan, reduced per obstacle.
 
     Parameters
@@ -38,6 +109,8 @@ def radar_kernel(dirs_b, az_b, R, position, mount, cos_psi, sin_psi, max_range, 
     obs, edges: packed world
     n_el: rays per azimuth column (the grid is azimuth-major); the last one is the top row
     el_step: elevation spacing of the rows, rad (for the top estimate)
+    prefilter: cast the rays only against the obstacles :func:`in_view` keeps (the same result,
+        faster: most of a field's obstacles are out of range or outside the field of view)
 
     Returns
     -------
@@ -62,7 +135,11 @@ def radar_kernel(dirs_b, az_b, R, position, mount, cos_psi, sin_psi, max_range, 
             dirs_w[i, r] = R[r, 0] * bx + R[r, 1] * by + R[r, 2] * bz
     dist = np.empty(n_rays)
     hit = np.empty(n_rays, dtype=np.int64)
-    cast_rays_kernel(origin, dirs_w, max_range, obs, edges, dist, hit)
+    sel = in_view(origin, dirs_w, n_el, max_range, R[2, 2], obs) if prefilter else np.arange(obs.shape[0])
+    cast_rays_kernel(origin, dirs_w, max_range, obs[sel], edges, dist, hit)
+    for i in range(n_rays):
+        if hit[i] >= 0:
+            hit[i] = sel[hit[i]]
 
     n = obs.shape[0]
     d0 = np.full(n, np.inf)

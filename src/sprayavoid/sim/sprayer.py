@@ -23,6 +23,7 @@ Rule ``"legs"`` is the paper's assumption (docs/method.md §8): the pump follows
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 
 class Sprayer:
@@ -51,28 +52,57 @@ class Sprayer:
         if self.rule == "legs":
             self.on = bool(command[-1]) if len(command) else self.on
             return command.copy()
-        t = np.asarray(t, dtype=float)
-        fast = np.asarray(ground_speed_mps, dtype=float) >= self.min_speed_mps
-        out = np.zeros(len(t), dtype=bool)
-        on, over, under = self.on, self._over_since, self._under_since
-        for i in range(len(t)):
-            if not command[i]:
-                on, over, under = False, None, None
-                continue
-            if fast[i]:
-                under = None
-                if not on:
-                    if over is None:
-                        over = t[i]
-                    elif t[i] - over > self.on_delay_s + 1e-9:
-                        on, over = True, None
-            else:
-                over = None
-                if on:
-                    if under is None:
-                        under = t[i]
-                    elif t[i] - under > self.off_delay_s + 1e-9:
-                        on, under = False, None
-            out[i] = on
-        self.on, self._over_since, self._under_since = on, over, under
+        t = np.ascontiguousarray(t, dtype=np.float64)
+        fast = np.ascontiguousarray(np.asarray(ground_speed_mps, dtype=float) >= self.min_speed_mps)
+        out = np.zeros(len(t), dtype=np.bool_)
+        state = np.array([
+            1.0 if self.on else 0.0,
+            np.nan if self._over_since is None else self._over_since,
+            np.nan if self._under_since is None else self._under_since,
+        ])  # fmt: skip
+        pump_states(t, fast, np.ascontiguousarray(command), self.on_delay_s, self.off_delay_s, state, out)
+        self.on = bool(state[0])
+        self._over_since = None if np.isnan(state[1]) else float(state[1])
+        self._under_since = None if np.isnan(state[2]) else float(state[2])
         return out
+
+
+@njit(cache=True)
+def pump_states(t, fast, command, on_delay_s, off_delay_s, state, out):
+    """The ``"speed"`` rule over samples (compiled; ``pump_states.py_func`` is its Python reference).
+
+    Parameters
+    ----------
+    t : (n,) sample times, s
+    fast : (n,) bool, ground speed at or above the minimum speed
+    command : (n,) bool, the mission asks for spray
+    on_delay_s, off_delay_s : the rule's delays, s
+    state : (3,) in/out: pump on (1.0 / 0.0), first fast sample while off, first slow sample
+        while on (NaN: none)
+    out : (n,) bool, written: the pump per sample
+    """
+    on = state[0] != 0.0
+    over, under = state[1], state[2]
+    for i in range(t.shape[0]):
+        if not command[i]:
+            on, over, under = False, np.nan, np.nan
+            out[i] = False
+            continue
+        if fast[i]:
+            under = np.nan
+            if not on:
+                if np.isnan(over):
+                    over = t[i]
+                elif t[i] - over > on_delay_s + 1e-9:
+                    on, over = True, np.nan
+        else:
+            over = np.nan
+            if on:
+                if np.isnan(under):
+                    under = t[i]
+                elif t[i] - under > off_delay_s + 1e-9:
+                    on, under = False, np.nan
+        out[i] = on
+    state[0] = 1.0 if on else 0.0
+    state[1] = over
+    state[2] = under
