@@ -42,12 +42,16 @@ The rules:
 >>> plan = plan_coverage(field, 3.0, keep_out_buffer_m=1.0)
 >>> len(plan.lines), len(plan.cells), all(field.buffer(1e-9).covers(l) for l in plan.line_strings())
 (14, 4, True)
+
+The planner's parts: :mod:`~sprayavoid.mission.coverage_regions` (keep-out zones, transit and
+line regions), :mod:`~sprayavoid.mission.coverage_slices` (lines, intervals, cells) and
+:mod:`~sprayavoid.mission.coverage_paths` (shortest paths in the transit region); this module
+chooses the direction, orders the cells, joins them into the route and re-exports the parts'
+public names.
 """
 
 from __future__ import annotations
 
-import functools
-import heapq
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -58,18 +62,14 @@ import shapely
 from shapely.geometry import LineString, Polygon
 from shapely.geometry.base import BaseGeometry
 
-LastLine = Literal["far_edge", "within"]
+from .coverage_paths import _path_length, _Visibility, _visibility_of
+from .coverage_regions import QUAD_SEGS, keep_out_zones, plan_regions  # noqa: F401 (QUAD_SEGS re-exported)
+from .coverage_slices import INSIDE_TOL_M, MIN_LINE_M, LastLine, _cells, _slice, _unit  # noqa: F401 (MIN_LINE_M re-exported)
 
-#: Intervals shorter than this are not spray lines, m.
-MIN_LINE_M = 1e-3
-#: Geometric tolerance of the inside tests, m.
-INSIDE_TOL_M = 1e-6
 #: Extra directions tried by ``direction_deg = "auto"``, deg.
 AUTO_STEP_DEG = 5.0
-#: Segments per quarter circle when buffering holes.
-QUAD_SEGS = 4
-#: Relative tolerance deciding whether the width is a whole multiple of the gap.
-_MULTIPLE_TOL = 1e-9
+
+Segment = tuple[tuple[float, float], tuple[float, float]]
 
 
 @dataclass(frozen=True)
@@ -128,267 +128,6 @@ class CoveragePlan:
         """Share of the transit region within half a swath of a line (square caps), 0 … 1."""
         sw = shapely.union_all([ls.buffer(0.5 * self.path_gap_m, cap_style="square") for ls in self.line_strings()])
         return float(sw.intersection(self.transit).area / self.transit.area)
-
-
-# --- geometry helpers ----------------------------------------------------------------------
-def _unit(direction_deg: float) -> tuple[float, float]:
-    a = math.radians(direction_deg)
-    c, s = math.cos(a), math.sin(a)
-    return (0.0 if abs(c) < 1e-15 else c), (0.0 if abs(s) < 1e-15 else s)
-
-
-def _to_uv(geom: BaseGeometry, c: float, s: float) -> BaseGeometry:
-    """World → line frame (u along the lines, v to their left)."""
-    return shapely.affinity.affine_transform(geom, [c, s, -s, c, 0.0, 0.0])
-
-
-def _polys(geom: BaseGeometry) -> list[Polygon]:
-    if geom.is_empty:
-        return []
-    if isinstance(geom, Polygon):
-        return [geom]
-    return [g for g in getattr(geom, "geoms", []) if isinstance(g, Polygon) and g.area > 0.0]
-
-
-def _segments(geom: BaseGeometry) -> list[tuple[float, float]]:
-    """(u_min, u_max) of the line pieces of an intersection with a line v = const."""
-    out = []
-    for g in shapely.get_parts(geom):
-        if isinstance(g, LineString) and g.length >= MIN_LINE_M:
-            xs = np.asarray(g.coords)[:, 0]
-            out.append((float(xs.min()), float(xs.max())))
-    out.sort()
-    # merge touching pieces (a line along a boundary edge can come back in parts)
-    merged: list[tuple[float, float]] = []
-    for a, b in out:
-        if merged and a <= merged[-1][1] + INSIDE_TOL_M:
-            merged[-1] = (merged[-1][0], max(merged[-1][1], b))
-        else:
-            merged.append((a, b))
-    return merged
-
-
-def _line_offsets(width: float, gap: float, last_line: LastLine) -> list[float]:
-    """Line offsets from the low side: half a gap in, then every gap; ``far_edge`` adds one half a
-    gap from the far side when the width is not a whole number of gaps (a strip narrower than a gap
-    gets one line in its middle)."""
-    if width <= gap:
-        return [0.5 * width]
-    span = width - gap  # from the first line to the farthest a line may be
-    n = int(math.floor(span / gap + _MULTIPLE_TOL)) + 1
-    pos = [0.5 * gap + k * gap for k in range(n)]
-    if last_line == "far_edge" and span - (n - 1) * gap > _MULTIPLE_TOL * max(1.0, width):
-        pos.append(width - 0.5 * gap)
-    return pos
-
-
-# --- shortest paths in the transit region ----------------------------------------------------
-class _Visibility:
-    """Shortest paths inside a polygon with holes: a visibility graph over its reflex vertices."""
-
-    def __init__(self, region: Polygon):
-        self.region = region
-        self._test_geom = region.buffer(INSIDE_TOL_M, quad_segs=1, join_style="mitre")
-        shapely.prepare(self._test_geom)
-        # shortest paths bend only at reflex vertices (interior angle > 180°), so only those are nodes
-        pts = []
-        oriented = shapely.geometry.polygon.orient(region, 1.0)  # region on the left of every ring
-        for ring in [oriented.exterior, *oriented.interiors]:
-            xy = np.asarray(ring.coords)[:-1]
-            prev, nxt = np.roll(xy, 1, axis=0), np.roll(xy, -1, axis=0)
-            a, b = xy - prev, nxt - xy
-            cross = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
-            pts.extend(xy[cross < 0.0])
-        self.nodes = np.asarray(pts, dtype=float).reshape(-1, 2)
-        n = len(self.nodes)
-        self.adj: list[list[tuple[int, float]]] = [[] for _ in range(n)]
-        if n:
-            i, j = np.triu_indices(n, 1)
-            ok = self._visible(self.nodes[i], self.nodes[j])
-            for a, b in zip(i[ok], j[ok], strict=True):
-                d = float(math.dist(self.nodes[a], self.nodes[b]))
-                self.adj[a].append((b, d))
-                self.adj[b].append((a, d))
-
-    def _visible(self, p: np.ndarray, q: np.ndarray) -> np.ndarray:
-        p = np.atleast_2d(p)
-        q = np.atleast_2d(q)
-        p, q = np.broadcast_arrays(p, q)
-        lines = shapely.linestrings(np.stack([p, q], axis=1))
-        return np.asarray(shapely.covers(self._test_geom, lines), dtype=bool)
-
-    def path(self, a: Sequence[float], b: Sequence[float]) -> np.ndarray:
-        """The shortest path from ``a`` to ``b`` inside the region, (K ≥ 2, 2)."""
-        a = np.asarray(a, dtype=float)
-        b = np.asarray(b, dtype=float)
-        if bool(self._visible(a, b)[0]):
-            return np.array([a, b])
-        n = len(self.nodes)
-        from_a = self._visible(a, self.nodes) if n else np.zeros(0, dtype=bool)
-        to_b = self._visible(b, self.nodes) if n else np.zeros(0, dtype=bool)
-        # Dijkstra: node n is a, the target is b
-        dist = np.full(n + 1, np.inf)
-        prev = np.full(n + 1, -1)
-        heap: list[tuple[float, int]] = []
-        for k in np.flatnonzero(from_a):
-            dist[k] = math.dist(a, self.nodes[k])
-            prev[k] = n
-            heapq.heappush(heap, (dist[k], int(k)))
-        best, best_k = math.inf, -1
-        done = np.zeros(n, dtype=bool)
-        while heap:
-            d, k = heapq.heappop(heap)
-            if done[k] or d > dist[k]:
-                continue
-            if d >= best:
-                break
-            done[k] = True
-            if to_b[k]:
-                tot = d + math.dist(self.nodes[k], b)
-                if tot < best:
-                    best, best_k = tot, k
-            for m, w in self.adj[k]:
-                if d + w < dist[m]:
-                    dist[m] = d + w
-                    prev[m] = k
-                    heapq.heappush(heap, (dist[m], m))
-        if best_k < 0:
-            raise ValueError(f"no path inside the field from ({a[0]:.3f}, {a[1]:.3f}) to ({b[0]:.3f}, {b[1]:.3f})")
-        chain = [b]
-        k = best_k
-        while k != n:
-            chain.append(self.nodes[k])
-            k = int(prev[k])
-        chain.append(a)
-        return np.array(chain[::-1])
-
-
-@functools.lru_cache(maxsize=8)
-def _visibility_of(region_wkb: bytes) -> _Visibility:
-    """The visibility graph of a region, cached (``"auto"`` plans several directions in one region)."""
-    return _Visibility(shapely.from_wkb(region_wkb))
-
-
-def _path_length(p: np.ndarray) -> float:
-    return float(np.sum(np.hypot(*np.diff(p, axis=0).T)))
-
-
-# --- the planner -----------------------------------------------------------------------------
-def _blocked(holes: list[Polygon], distance_m: float) -> BaseGeometry:
-    """The zones grown by ``distance_m`` with polygonal round corners pushed out (chords, not
-    vertices, at the full distance), so every point outside keeps at least ``distance_m``."""
-    zones = shapely.union_all(holes)
-    grow = distance_m
-    blocked = zones
-    for _ in range(3):
-        blocked = shapely.union_all([h.buffer(grow, quad_segs=QUAD_SEGS) for h in holes])
-        if distance_m <= 0.0:
-            break
-        reach = float(zones.distance(blocked.boundary))
-        if reach >= distance_m * (1.0 - 1e-9):
-            break
-        grow *= (distance_m / reach) * (1.0 + 1e-9)
-    return blocked
-
-
-def keep_out_zones(field: Polygon, keep_out: Sequence[Polygon] = ()) -> list[Polygon]:
-    """The keep-out zones of a field: its interior rings and the extra polygons ``keep_out``."""
-    return [Polygon(r) for r in field.interiors] + [Polygon(k.exterior) for k in keep_out]
-
-
-def plan_regions(
-    field: Polygon, keep_out_buffer_m: float, edge_offset_m: float, keep_out: Sequence[Polygon] = ()
-) -> tuple[Polygon, BaseGeometry]:
-    """(transit region, line region) of a field with keep-out holes; see the module doc."""
-    if field.is_empty or not field.is_valid or field.area <= 0.0:
-        raise ValueError("the field must be a valid polygon with positive area")
-    outer = Polygon(field.exterior)
-    holes = keep_out_zones(field, keep_out)
-    blocked = _blocked(holes, keep_out_buffer_m) if holes else None
-    transit = outer if blocked is None else outer.difference(blocked)
-    parts = _polys(transit)
-    if not parts:
-        raise ValueError("the keep-out zones (buffered by the safe distance) cover the whole field")
-    if len(parts) > 1:
-        raise ValueError(
-            f"the keep-out zones, buffered by the safe distance {keep_out_buffer_m:g} m, split the field into "
-            f"{len(parts)} parts; plan each part as its own field"
-        )
-    transit = shapely.normalize(parts[0])
-    if edge_offset_m > 0.0:
-        inner = outer.buffer(-edge_offset_m, join_style="mitre")
-        line_region = inner if blocked is None else inner.difference(blocked)
-    else:
-        line_region = transit
-    if line_region.is_empty or line_region.area <= 0.0:
-        raise ValueError(f"nothing of the field is left inside the edge offset {edge_offset_m:g} m")
-    return transit, line_region
-
-
-def _slice(line_region: BaseGeometry, c: float, s: float, gap: float, last_line: LastLine):
-    """Line positions v and the intervals [(u0, u1), …] of each, in the line frame."""
-    uv = _to_uv(line_region, c, s)
-    u_lo, v_lo, u_hi, v_hi = uv.bounds
-    vs = [v_lo + off for off in _line_offsets(v_hi - v_lo, gap, last_line)]
-    probes = shapely.linestrings([[(u_lo - 1.0, v), (u_hi + 1.0, v)] for v in vs])
-    cuts = shapely.intersection(uv, probes)
-    return uv, vs, [_segments(g) for g in cuts]
-
-
-def _groups(members: list[set[int]], n_pieces: int) -> list[int]:
-    """Union-find: a group label per item, items joined when they touch a common piece."""
-    parent = list(range(len(members)))
-
-    def find(x: int) -> int:
-        while parent[x] != x:
-            parent[x] = parent[parent[x]]
-            x = parent[x]
-        return x
-
-    for ci in range(n_pieces):
-        touching = [n for n in range(len(members)) if ci in members[n]]
-        for n in touching[1:]:
-            parent[find(n)] = find(touching[0])
-    return [find(n) for n in range(len(members))]
-
-
-def _cells(uv: BaseGeometry, vs: list[float], intervals: list[list[tuple[float, float]]]) -> list[list[int]]:
-    """Cell index of every interval (same shape as ``intervals``): the slice form of the
-    boustrophedon decomposition (see the module doc)."""
-    u_lo, _, u_hi, _ = uv.bounds
-    cell: list[list[int]] = [[-1] * len(iv) for iv in intervals]
-    n_cells = 0
-    prev_k = None
-    for k, iv in enumerate(intervals):
-        if not iv:
-            continue
-        if prev_k is None:
-            for j in range(len(iv)):
-                cell[k][j] = n_cells
-                n_cells += 1
-            prev_k = k
-            continue
-        strip = uv.intersection(shapely.box(u_lo - 1.0, vs[prev_k], u_hi + 1.0, vs[k]))
-        comps = _polys(strip)
-
-        def comps_of(a: float, b: float, v: float, comps=comps) -> set[int]:
-            p = LineString([(a, v), (b, v)])
-            return {ci for ci, cp in enumerate(comps) if cp.distance(p) <= 10 * INSIDE_TOL_M}
-
-        lo = [comps_of(a, b, vs[prev_k]) for a, b in intervals[prev_k]]
-        hi = [comps_of(a, b, vs[k]) for a, b in iv]
-        # groups of intervals joined through strip pieces (an interval may touch several pieces)
-        root = _groups(lo + hi, len(comps))
-        for j in range(len(hi)):
-            below = [i for i in range(len(lo)) if root[i] == root[len(lo) + j]]
-            above = [m for m in range(len(hi)) if root[len(lo) + m] == root[len(lo) + j]]
-            if len(below) == 1 and len(above) == 1:
-                cell[k][j] = cell[prev_k][below[0]]
-            else:
-                cell[k][j] = n_cells
-                n_cells += 1
-        prev_k = k
-    return cell
 
 
 def _direction_candidates(field: Polygon, keep_out: Sequence[Polygon] = ()) -> list[float]:
@@ -475,11 +214,7 @@ def plan_coverage(
     ValueError
         On an invalid field, non-positive gap, keep-out zones splitting the field, or no line fitting.
     """
-    if not (math.isfinite(path_gap_m) and path_gap_m > 0.0):
-        raise ValueError(f"path_gap_m must be > 0, got {path_gap_m}")
-    for name, v in (("keep_out_buffer_m", keep_out_buffer_m), ("edge_offset_m", edge_offset_m)):
-        if not (math.isfinite(v) and v >= 0.0):
-            raise ValueError(f"{name} must be >= 0, got {v}")
+    _check_plan_args(path_gap_m, keep_out_buffer_m, edge_offset_m)
     if direction_deg == "auto":
         direction_deg = best_direction(field, path_gap_m, keep_out_buffer_m=keep_out_buffer_m,
                                        edge_offset_m=edge_offset_m, last_line=last_line, keep_out=keep_out)
@@ -487,6 +222,39 @@ def plan_coverage(
     transit, line_region = plan_regions(field, keep_out_buffer_m, edge_offset_m, keep_out)
     zones = keep_out_zones(field, keep_out)
     field = shapely.normalize(Polygon(field.exterior).difference(shapely.union_all(zones)) if zones else field)
+    by_cell = _lines_by_cell(line_region, direction_deg, path_gap_m, last_line)
+    vis = _visibility_of(shapely.to_wkb(transit))
+    if start_xy is None:
+        x0, _, _, y1 = field.bounds
+        start_xy = (x0, y1)
+    order = _order_cells(by_cell, vis, start_xy)
+    route, spray, flown_lines, line_cell = _join_route(order, vis, line_region)
+    return CoveragePlan(
+        field=field,
+        transit=transit,
+        line_region=line_region,
+        direction_deg=direction_deg,
+        lines=tuple(flown_lines),
+        line_cell=tuple(line_cell),
+        cells=_cell_regions(by_cell, line_region, path_gap_m),
+        route_xy=np.array(route),
+        spray=tuple(spray),
+        path_gap_m=float(path_gap_m),
+    )
+
+
+def _check_plan_args(path_gap_m: float, keep_out_buffer_m: float, edge_offset_m: float) -> None:
+    """Raise ValueError on a non-positive gap or a negative buffer or edge offset."""
+    if not (math.isfinite(path_gap_m) and path_gap_m > 0.0):
+        raise ValueError(f"path_gap_m must be > 0, got {path_gap_m}")
+    for name, v in (("keep_out_buffer_m", keep_out_buffer_m), ("edge_offset_m", edge_offset_m)):
+        if not (math.isfinite(v) and v >= 0.0):
+            raise ValueError(f"{name} must be >= 0, got {v}")
+
+
+def _lines_by_cell(line_region: BaseGeometry, direction_deg: float, path_gap_m: float,
+                   last_line: LastLine) -> dict[int, list[Segment]]:
+    """The spray lines of each cell in sweep order, as world end points (u_min end first)."""
     c, s = _unit(direction_deg)
     uv, vs, intervals = _slice(line_region, c, s, path_gap_m, last_line)
     cell_of = _cells(uv, vs, intervals)
@@ -494,29 +262,30 @@ def plan_coverage(
     def world(u: float, v: float) -> tuple[float, float]:
         return (u * c - v * s + 0.0, u * s + v * c + 0.0)
 
-    # lines of each cell in sweep order, as world end points (u_min end first)
-    by_cell: dict[int, list[tuple[tuple[float, float], tuple[float, float]]]] = {}
+    by_cell: dict[int, list[Segment]] = {}
     for k, iv in enumerate(intervals):
         for j, (a, b) in enumerate(iv):
             by_cell.setdefault(cell_of[k][j], []).append((world(a, vs[k]), world(b, vs[k])))
     if not by_cell:
         raise ValueError("no spray line fits in the field")
+    return by_cell
 
-    vis = _visibility_of(shapely.to_wkb(transit))
-    line_test = line_region.buffer(INSIDE_TOL_M, quad_segs=1, join_style="mitre")
-    shapely.prepare(line_test)
 
-    def cell_route(cid: int, reverse: bool, flip: bool) -> list[tuple[tuple[float, float], tuple[float, float]]]:
-        ls = by_cell[cid][::-1] if reverse else list(by_cell[cid])
-        out = []
-        for i, (p, q) in enumerate(ls):
-            fwd = (i % 2 == 0) != flip
-            out.append((p, q) if fwd else (q, p))
-        return out
+def _cell_route(cell_lines: list[Segment], reverse: bool, flip: bool) -> list[Segment]:
+    """A cell's lines in flight order: from its last line first (``reverse``), the first one flown
+    from its u_max end (``flip``), and alternating directions."""
+    ls = cell_lines[::-1] if reverse else list(cell_lines)
+    out = []
+    for i, (p, q) in enumerate(ls):
+        fwd = (i % 2 == 0) != flip
+        out.append((p, q) if fwd else (q, p))
+    return out
 
-    if start_xy is None:
-        x0, _, _, y1 = field.bounds
-        start_xy = (x0, y1)
+
+def _order_cells(by_cell: dict[int, list[Segment]], vis: _Visibility,
+                 start_xy: Sequence[float]) -> list[tuple[int, list[Segment]]]:
+    """The cells in flight order, each with its lines as flown: greedily the cell and entry with the
+    shortest connection (straight from the start point, then a shortest path in the transit region)."""
     cur = np.asarray(start_xy, dtype=float)
     remaining = set(by_cell)
     order: list[tuple[int, list]] = []
@@ -526,7 +295,7 @@ def plan_coverage(
         for cid in sorted(remaining):
             for reverse in (False, True):
                 for flip in (False, True):
-                    lines = cell_route(cid, reverse, flip)
+                    lines = _cell_route(by_cell[cid], reverse, flip)
                     entry = np.asarray(lines[0][0])
                     d = float(np.hypot(*(entry - cur))) if first else _path_length(vis.path(cur, entry))
                     if best is None or d < best[0] - 1e-9:
@@ -537,10 +306,19 @@ def plan_coverage(
         remaining.discard(cid)
         cur = np.asarray(lines[-1][1])
         first = False
+    return order
 
+
+def _join_route(order: list[tuple[int, list[Segment]]], vis: _Visibility, line_region: BaseGeometry
+                ) -> tuple[list[np.ndarray], list[bool], list[Segment], list[int]]:
+    """(route points, spray flag of each segment, lines as flown, cell of each line): the ordered
+    cells' lines joined by turns (straight and spraying inside the line region, otherwise a
+    shortest path that does not spray) and by connections between cells (not spraying)."""
+    line_test = line_region.buffer(INSIDE_TOL_M, quad_segs=1, join_style="mitre")
+    shapely.prepare(line_test)
     route: list[np.ndarray] = []
     spray: list[bool] = []
-    flown_lines: list[tuple[tuple[float, float], tuple[float, float]]] = []
+    flown_lines: list[Segment] = []
     line_cell: list[int] = []
 
     def extend(path: np.ndarray, on: bool) -> None:
@@ -560,23 +338,18 @@ def plan_coverage(
             extend(np.array([p, q]), True)
             flown_lines.append((p, q))
             line_cell.append(cid)
+    return route, spray, flown_lines, line_cell
+
+
+def _cell_regions(by_cell: dict[int, list[Segment]], line_region: BaseGeometry, path_gap_m: float
+                  ) -> tuple[BaseGeometry, ...]:
+    """Each cell's region: its lines' strips of width ``path_gap_m`` in the line region."""
     h = 0.5 * path_gap_m
     cells = []
     for cid in sorted(by_cell):
         strips = [LineString(pq).buffer(h, cap_style="flat") for pq in by_cell[cid]]
         cells.append(shapely.union_all(strips).intersection(line_region))
-    return CoveragePlan(
-        field=field,
-        transit=transit,
-        line_region=line_region,
-        direction_deg=direction_deg,
-        lines=tuple(flown_lines),
-        line_cell=tuple(line_cell),
-        cells=tuple(cells),
-        route_xy=np.array(route),
-        spray=tuple(spray),
-        path_gap_m=float(path_gap_m),
-    )
+    return tuple(cells)
 
 
 def field_with_holes(outer: Sequence[Sequence[float]], holes: Sequence[Sequence[Sequence[float]]] = ()) -> Polygon:
