@@ -19,25 +19,37 @@ hull becomes the footprint), with a ``height_m``.
 
 Every problem with the input is a :class:`~sprayavoid.errors.ConfigError` naming the file, the
 feature and what is allowed (the CLI prints it in one line and exits with code 2).
+
+Reading the files is :mod:`~sprayavoid.mission.gis_read`, their CRS and the local frame
+:mod:`~sprayavoid.mission.gis_crs`; this module picks the field, checks it, turns the features
+into local metres and writes the scenario table, and re-exports the two modules' names.
 """
 
 from __future__ import annotations
 
-import json
 import math
-import xml.etree.ElementTree as ET
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import shapely
-import shapely.wkt
-from shapely.geometry import MultiPolygon, Point, Polygon, shape
+from shapely.geometry import MultiPolygon, Point, Polygon
 from shapely.geometry.base import BaseGeometry
 
 from ..errors import ConfigError
+from .gis_crs import (  # noqa: F401 (re-exported)
+    WGS84,
+    LocalFrame,
+    _lonlat_bounds,
+    _same_crs,
+    file_crs,
+    resolve_crs,
+    to_lonlat,
+    to_wgs84,
+)
+from .gis_read import FORMATS, Feature, read_features  # noqa: F401 (FORMATS re-exported)
 
 #: The largest field accepted: bounding-box diagonal, m (a sprayer drone field, not a county).
 MAX_FIELD_EXTENT_M = 5000.0
@@ -47,275 +59,7 @@ MIN_FIELD_AREA_M2 = 1.0
 DECIMALS = 4
 #: Vertices closer than this to the simplified boundary are dropped, m.
 DEFAULT_SIMPLIFY_M = 0.01
-#: File suffixes and their formats.
-FORMATS = {".geojson": "geojson", ".json": "geojson", ".kml": "kml", ".wkt": "wkt", ".txt": "wkt"}
 ROLES = ("field", "keep_out", "obstacle")
-WGS84 = "EPSG:4326"
-
-
-@dataclass(frozen=True)
-class Feature:
-    """One geometry of a GIS file, in the file's coordinates, with its properties."""
-
-    geometry: BaseGeometry
-    properties: dict[str, Any] = field(default_factory=dict)
-    label: str = ""
-
-    @property
-    def role(self) -> str | None:
-        r = self.properties.get("role")
-        return None if r is None else str(r)
-
-
-# --- reading -------------------------------------------------------------------------------
-def _geojson_features(obj: Any, path: Path) -> list[Feature]:
-    if not isinstance(obj, dict) or "type" not in obj:
-        raise ConfigError("not a GeoJSON object (no 'type')", file=path)
-    kind = obj["type"]
-    if kind == "FeatureCollection":
-        out = []
-        for i, f in enumerate(obj.get("features") or []):
-            out += [Feature(g.geometry, g.properties, f"features[{i}]") for g in _geojson_features(f, path)]
-        return out
-    if kind == "Feature":
-        geom = obj.get("geometry")
-        if geom is None:
-            return []
-        props = dict(obj.get("properties") or {})
-        return [Feature(g.geometry, props) for g in _geojson_features(geom, path)]
-    try:
-        return [Feature(shape(obj))]
-    except Exception as exc:  # shapely raises several kinds on malformed geometry
-        raise ConfigError(f"malformed GeoJSON geometry of type {kind!r}: {exc}", file=path) from None
-
-
-def _kml_local(tag: str) -> str:
-    return tag.rsplit("}", 1)[-1]
-
-
-def _kml_coords(text: str | None, path: Path) -> list[tuple[float, float]]:
-    pts = []
-    for tok in (text or "").split():
-        parts = tok.split(",")
-        try:
-            pts.append((float(parts[0]), float(parts[1])))
-        except (ValueError, IndexError):
-            raise ConfigError(f"malformed KML coordinate {tok!r} (expected lon,lat[,alt])", file=path) from None
-    return pts
-
-
-def _kml_geometries(el: ET.Element, path: Path) -> list[BaseGeometry]:
-    name = _kml_local(el.tag)
-    if name == "Polygon":
-        outer: list = []
-        inner: list = []
-        for child in el:
-            kind = _kml_local(child.tag)
-            if kind not in ("outerBoundaryIs", "innerBoundaryIs"):
-                continue
-            for ring in child.iter():
-                if _kml_local(ring.tag) == "coordinates":
-                    (outer if kind == "outerBoundaryIs" else inner).append(_kml_coords(ring.text, path))
-        if not outer:
-            return [Polygon()]
-        return [Polygon(outer[0], inner)]
-    if name == "Point":
-        for c in el.iter():
-            if _kml_local(c.tag) == "coordinates":
-                pts = _kml_coords(c.text, path)
-                if pts:
-                    return [Point(pts[0])]
-        return []
-    if name == "MultiGeometry":
-        out: list[BaseGeometry] = []
-        for child in el:
-            out += _kml_geometries(child, path)
-        polys = [g for g in out if isinstance(g, Polygon)]
-        return [MultiPolygon(polys)] if polys and len(polys) == len(out) and len(polys) > 1 else out
-    return []
-
-
-def _kml_features(text: str, path: Path) -> list[Feature]:
-    try:
-        root = ET.fromstring(text)
-    except ET.ParseError as exc:
-        raise ConfigError(f"not a readable KML file ({exc})", file=path) from None
-    out = []
-    for i, pm in enumerate(el for el in root.iter() if _kml_local(el.tag) == "Placemark"):
-        props: dict[str, Any] = {}
-        for el in pm.iter():
-            tag = _kml_local(el.tag)
-            if tag == "name" and el.text:
-                props.setdefault("name", el.text.strip())
-            elif tag == "Data" and el.get("name"):
-                val = next((c.text for c in el if _kml_local(c.tag) == "value"), None)
-                if val is not None:
-                    props[el.get("name")] = _number_or_text(val.strip())
-        for child in pm:
-            for g in _kml_geometries(child, path):
-                out.append(Feature(g, props, f"Placemark[{i}]" + (f" {props['name']!r}" if "name" in props else "")))
-    return out
-
-
-def _number_or_text(v: str) -> Any:
-    try:
-        return float(v)
-    except ValueError:
-        return v
-
-
-def _wkt_features(text: str, path: Path) -> list[Feature]:
-    try:
-        geoms = [shapely.wkt.loads(text)]
-    except Exception:
-        geoms = []
-        for i, line in enumerate(ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")):
-            try:
-                geoms.append(shapely.wkt.loads(line))
-            except Exception:
-                raise ConfigError(f"line {i + 1} is not WKT: {line.strip()[:60]!r}", file=path) from None
-    out = []
-    for g in geoms:
-        parts = list(g.geoms) if g.geom_type == "GeometryCollection" else [g]
-        out += [Feature(p, {}, f"geometry[{len(out) + k}]") for k, p in enumerate(parts)]
-    return out
-
-
-def file_crs(path: str | Path) -> str | None:
-    """The CRS a file names itself: a GeoJSON ``crs`` member (the 2008 format), WGS84 for KML
-    (its coordinates always are), else None."""
-    p = Path(path)
-    fmt = FORMATS.get(p.suffix.lower())
-    if fmt == "kml":
-        return WGS84
-    if fmt != "geojson":
-        return None
-    try:
-        obj = json.loads(p.read_text(encoding="utf-8"))
-    except (OSError, json.JSONDecodeError):
-        return None  # read_features reports it
-    name = ((obj.get("crs") or {}).get("properties") or {}).get("name") if isinstance(obj, dict) else None
-    return str(name) if name else None
-
-
-def _same_crs(a: str, b: str) -> bool:
-    from pyproj import CRS
-    from pyproj.exceptions import CRSError
-
-    try:
-        return CRS.from_user_input(a) == CRS.from_user_input(b)
-    except CRSError:
-        return False
-
-
-def resolve_crs(path: str | Path, crs: str | None) -> str:
-    """The CRS of a file's coordinates: ``crs`` if given (it must agree with what the file says),
-    else the file's own, else WGS84."""
-    own = file_crs(path)
-    if crs is None:
-        return own or WGS84
-    if own is not None and not _same_crs(crs, own):
-        raise ConfigError(f"--crs {crs} disagrees with the file's own CRS {own}", file=path, field="--crs")
-    return crs
-
-
-def read_features(path: str | Path) -> list[Feature]:
-    """The geometries of a GeoJSON (``.geojson``, ``.json``), KML (``.kml``) or WKT (``.wkt``,
-    ``.txt``) file, in the file's own coordinates."""
-    p = Path(path)
-    fmt = FORMATS.get(p.suffix.lower())
-    if fmt is None:
-        raise ConfigError(f"unknown file type {p.suffix!r}; allowed: {', '.join(sorted(FORMATS))}", file=p)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ConfigError(f"cannot read the file ({exc.strerror})", file=p) from None
-    if fmt == "geojson":
-        try:
-            obj = json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise ConfigError(f"not valid JSON (line {exc.lineno}: {exc.msg})", file=p) from None
-        feats = _geojson_features(obj, p)
-    elif fmt == "kml":
-        feats = _kml_features(text, p)
-    else:
-        feats = _wkt_features(text, p)
-    return [Feature(f.geometry, f.properties, f.label or f"geometry[{i}]") for i, f in enumerate(feats)]
-
-
-# --- projection ----------------------------------------------------------------------------
-@dataclass(frozen=True)
-class LocalFrame:
-    """The local ENU frame of an imported field: source CRS ↔ metres east/north of the origin."""
-
-    source_crs: str
-    origin_lon_deg: float
-    origin_lat_deg: float
-
-    def _pipeline(self):
-        from pyproj import Transformer
-
-        enu = Transformer.from_pipeline(
-            "+proj=pipeline +step +proj=unitconvert +xy_in=deg +xy_out=rad +step +proj=cart +ellps=WGS84 "
-            f"+step +proj=topocentric +ellps=WGS84 +lon_0={self.origin_lon_deg!r} +lat_0={self.origin_lat_deg!r} +h_0=0"
-        )
-        return to_wgs84(self.source_crs), enu
-
-    def to_local(self, xy: np.ndarray) -> np.ndarray:
-        """(N, 2) source coordinates → (N, 2) local east/north, m."""
-        to_ll, enu = self._pipeline()
-        xy = np.asarray(xy, dtype=float).reshape(-1, 2)
-        lon, lat = to_ll.transform(xy[:, 0], xy[:, 1])
-        e, n, _ = enu.transform(lon, lat, np.zeros(len(xy)))
-        return np.column_stack((e, n))
-
-    def to_lonlat(self, xy: np.ndarray) -> np.ndarray:
-        """(N, 2) local east/north (m, on the ground) → (N, 2) WGS84 longitude, latitude, deg."""
-        _, enu = self._pipeline()
-        xy = np.asarray(xy, dtype=float).reshape(-1, 2)
-        # the ground point below (e, n): iterate the up coordinate to the ellipsoid
-        up = np.zeros(len(xy))
-        for _ in range(3):
-            lon, lat, h = enu.transform(xy[:, 0], xy[:, 1], up, direction="INVERSE")
-            _, _, up_h = enu.transform(lon, lat, np.zeros(len(xy)))
-            up = up_h
-        return np.column_stack((lon, lat))
-
-
-def to_wgs84(crs: str):
-    """A pyproj transformer from ``crs`` to WGS84 longitude/latitude (x = lon)."""
-    from pyproj import CRS, Transformer
-    from pyproj.exceptions import CRSError
-
-    try:
-        src = CRS.from_user_input(crs)
-    except CRSError:
-        raise ConfigError(f"unknown CRS {crs!r} (give e.g. EPSG:4326 or EPSG:32632)", field="--crs") from None
-    return Transformer.from_crs(src, WGS84, always_xy=True)
-
-
-def to_lonlat(xy: np.ndarray, geo: Any) -> np.ndarray:
-    """Local ENU points (N, 2), m, of a scenario with a ``[geo]`` table → WGS84 lon/lat, deg."""
-    return LocalFrame(geo.source_crs, geo.origin_lon_deg, geo.origin_lat_deg).to_lonlat(xy)
-
-
-def _lonlat_bounds(features: Sequence[Feature], crs: str, path: Path) -> tuple[float, float, float, float]:
-    to_ll = to_wgs84(crs)
-    xy = np.vstack([shapely.get_coordinates(f.geometry) for f in features])
-    lon, lat = to_ll.transform(xy[:, 0], xy[:, 1])
-    lon = np.asarray(lon)
-    lat = np.asarray(lat)
-    if not (np.all(np.isfinite(lon)) and np.all(np.isfinite(lat))):
-        raise ConfigError(f"coordinates cannot be transformed from {crs} (wrong --crs?)", file=path)
-    if np.any(np.abs(lon) > 180.0) or np.any(np.abs(lat) > 90.0):
-        bad = xy[int(np.argmax((np.abs(lon) > 180.0) | (np.abs(lat) > 90.0)))]
-        hint = "; give the file's projected CRS with --crs (e.g. EPSG:32632)" if crs == WGS84 else ""
-        raise ConfigError(
-            f"coordinate ({bad[0]:g}, {bad[1]:g}) is not a longitude/latitude in {crs} "
-            f"(allowed: lon −180 … 180, lat −90 … 90){hint}",
-            file=path,
-        )
-    return float(lon.min()), float(lat.min()), float(lon.max()), float(lat.max())
 
 
 # --- the imported field --------------------------------------------------------------------
