@@ -35,10 +35,14 @@ if TYPE_CHECKING:
 
     from .app.run import RunOutcome
     from .mission.scenario import Scenario
+    from .sim.loop import Simulator
+    from .sim.policy import AvoidancePolicy
     from .sysid.profile import Profile
     from .vehicle.params import Vehicle
 
-__all__ = ["Result", "identify", "load_scenario", "load_vehicle", "run", "shipped_scenarios", "sweep"]
+__all__ = [
+    "Result", "identify", "load_scenario", "load_vehicle", "result_of", "run", "shipped_scenarios", "simulator", "sweep",
+]
 
 
 def _toml_literal(value: Any, key: str) -> str:
@@ -151,15 +155,50 @@ class Result:
         return write_outcome(self.outcome, Path(out_dir), csv=csv, figures=figures)
 
 
-def run(scenario: Scenario | str | Path, progress: Callable[[float, float, str], None] | None = None) -> Result:
+def run(
+    scenario: Scenario | str | Path,
+    progress: Callable[[float, float, str], None] | None = None,
+    policy: AvoidancePolicy | None = None,
+) -> Result:
     """Fly a scenario (a loaded one, or a file / shipped name to load) in closed loop and compute
     its metrics; nothing is written (:meth:`Result.save` writes). ``progress(t, t_max, state)`` is
-    called once per 10 Hz tick."""
+    called once per 10 Hz tick. ``policy``: an avoidance policy of your own
+    (:class:`~sprayavoid.sim.policy.AvoidancePolicy`; default: the paper's machine)."""
     from .app.run import run_scenario
+
+    sc = _scenario(scenario)
+    return Result(sc, run_scenario(sc, progress=progress, policy=policy))
+
+
+def simulator(scenario: Scenario | str | Path, policy: AvoidancePolicy | None = None) -> Simulator:
+    """The step-wise closed loop of a scenario (:class:`~sprayavoid.sim.loop.Simulator`):
+    ``step()`` flies one 10 Hz tick and returns False once the flight stopped; ``observation``
+    (navigation estimate, phase, leg and what the policy was shown) and ``action`` (what the
+    policy answered) are the last tick's; :func:`result_of` computes the metrics of what it flew.
+
+    >>> import sprayavoid as sa
+    >>> sim = sa.simulator("paper/segment1", policy=sa.ShieldOnly())
+    >>> while sim.step() and sim.t < 12.0:
+    ...     pass
+    >>> round(sim.t, 1), sim.observation.phase >= 0, sim.status
+    (12.0, True, 'timeout')
+    """
+    from .app.run import simulator as make
+
+    return make(_scenario(scenario), policy)
+
+
+def result_of(sim: Simulator) -> Result:
+    """The :class:`Result` (summary, logs, figures) of what a :func:`simulator` has flown so far."""
+    from .app.run import outcome
+
+    return Result(sim.scenario, outcome(sim.scenario, sim))
+
+
+def _scenario(scenario: Scenario | str | Path) -> Scenario:
     from .mission.scenario import Scenario as ScenarioType
 
-    sc = scenario if isinstance(scenario, ScenarioType) else load_scenario(scenario)
-    return Result(sc, run_scenario(sc, progress=progress))
+    return scenario if isinstance(scenario, ScenarioType) else load_scenario(scenario)
 
 
 def load_vehicle(path: str | Path | None = None) -> Vehicle:

@@ -86,6 +86,13 @@ class LaserFrame:
     def reading(self, index: int) -> float:
         return (self.d1_m, self.d2_m, self.d3_m, self.d4_m)[index - 1]
 
+    def hits(self) -> tuple[bool, bool, bool, bool]:
+        """Which of S1..S4 returned (a finite reading in [0, max)); none when the frame is invalid."""
+        mx = self.max_range_m
+        if not self.valid:
+            return (False, False, False, False)
+        return tuple(math.isfinite(d) and 0.0 <= d < mx for d in (self.d1_m, self.d2_m, self.d3_m, self.d4_m))  # type: ignore[return-value]
+
 
 @dataclass(frozen=True)
 class RememberedObstacle:

@@ -20,8 +20,9 @@ from ..metrics.trajectory import Trajectory
 from ..mission.scenario import Scenario
 from ..mission.waypoints import Mission
 from ..sim.core import L_LEG, L_PHASE, L_POS, L_QUAT, L_T
-from ..sim.loop import LoopSettings, RunResult, simulate
+from ..sim.loop import LoopSettings, RunResult, Simulator
 from ..sim.patch_phase import PatchSettings
+from ..sim.policy import AvoidancePolicy
 from ..sim.sprayer import Sprayer
 from ..sysid.profile import Profile, default_profile, load_profile
 from ..vehicle.params import Vehicle
@@ -158,16 +159,34 @@ def trajectory_of(result: RunResult, mission: Mission) -> Trajectory:
     return Trajectory(t=d[:, L_T], pos=d[:, L_POS], euler=euler_from_quat(d[:, L_QUAT]), spraying=spraying, leg=leg)
 
 
-def run_scenario(scenario: Scenario, progress=None) -> RunOutcome:
-    """Fly ``scenario`` and compute its summary (nothing is written)."""
+def simulator(scenario: Scenario, policy: AvoidancePolicy | None = None) -> Simulator:
+    """The step-wise closed loop of ``scenario`` (:class:`~sprayavoid.sim.loop.Simulator`), with
+    an avoidance ``policy`` of your own (default: the paper's machine). Fly it with ``step()``;
+    :func:`outcome` computes the summary of what it flew."""
     vehicle = flight_vehicle(scenario)
     profile = resolve_profile(scenario)
     log.info("flying %s: vehicle %s, liquid %.2f, %d obstacles, v_A from %s", scenario.name, vehicle.name,
              scenario.liquid_level, len(scenario.obstacles), profile.velocity().source)
     world = World.from_specs(scenario.obstacles, scenario.field)
     avoidance = AvoidanceConfig.from_vehicle(vehicle, scenario.avoidance, profile.velocity())
-    settings = loop_settings(scenario)
-    result = simulate(vehicle, world, avoidance, settings, noise=scenario.sensor_noise, progress=progress)
+    sim = Simulator(vehicle, world, avoidance, loop_settings(scenario), noise=scenario.sensor_noise, policy=policy)
+    sim.scenario = scenario
+    return sim
+
+
+def run_scenario(scenario: Scenario, progress=None, policy: AvoidancePolicy | None = None) -> RunOutcome:
+    """Fly ``scenario`` to the end and compute its summary (nothing is written)."""
+    sim = simulator(scenario, policy)
+    while sim.step():
+        if progress is not None:
+            progress(sim.t, sim.settings.time_limit_s, sim.policy.state)
+    return outcome(scenario, sim)
+
+
+def outcome(scenario: Scenario, sim: Simulator) -> RunOutcome:
+    """The logs and the summary of what ``sim`` (:func:`simulator` of ``scenario``) has flown."""
+    result, vehicle, world = sim.result(), sim.vehicle, sim.world
+    profile = resolve_profile(scenario)
     traj = trajectory_of(result, scenario.mission())
     end = result.mission_time_s if math.isfinite(result.mission_time_s) else None
     # avoidances are counted from the machine's state per tick (the tick log)

@@ -357,10 +357,11 @@ def safety_metrics(
     starts, _ = _runs(anyc)
     hit_obstacles = tuple(int(j) for j in np.flatnonzero(touching.any(axis=0)))
     first = float(t[starts[0]]) if starts.size else None
-    by_part = {}
-    for code, name in enumerate(PART_NAMES):
-        part_starts, _ = _runs(np.any(masks & (1 << code), axis=1))
-        by_part[name] = int(part_starts.size)
+    by_part = dict.fromkeys(PART_NAMES, 0)
+    if starts.size:  # (no contact at all: every part's count is 0)
+        for code, name in enumerate(PART_NAMES):
+            part_starts, _ = _runs(np.any(masks & (1 << code), axis=1))
+            by_part[name] = int(part_starts.size)
     first_part, first_obstacle = None, -1
     if starts.size:
         row = masks[starts[0]]

@@ -381,13 +381,27 @@ def _missing(path: Path) -> ConfigError:
     return ConfigError(f"avoidance profile not found; run `{SYSID_HINT.format(path=path)}` to create it", file=path)
 
 
+#: profiles read, by (path, modification time, size): a campaign reads one file thousands of times
+_READ: dict[tuple[str, int, int], Profile] = {}
+
+
 def read_profile(path: str | Path) -> Profile:
-    """Read and validate a profile file, without checking which vehicle it belongs to."""
+    """Read and validate a profile file, without checking which vehicle it belongs to.
+
+    A file read before and unchanged since (same modification time and size) is not parsed
+    again: profiles are frozen, the same object is returned."""
     p = Path(path)
     if not p.is_file():
         raise _missing(p)
-    prof = validate(Profile, read_toml(p), file=p)
-    prof._path = p
+    st = p.stat()
+    key = (str(p.resolve()), st.st_mtime_ns, st.st_size)
+    prof = _READ.get(key)
+    if prof is None or prof._path != p:
+        prof = validate(Profile, read_toml(p), file=p)
+        prof._path = p
+        if len(_READ) > 64:
+            _READ.clear()
+        _READ[key] = prof
     return prof
 
 
