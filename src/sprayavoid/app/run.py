@@ -174,17 +174,21 @@ def simulator(scenario: Scenario, policy: AvoidancePolicy | None = None) -> Simu
     return sim
 
 
-def run_scenario(scenario: Scenario, progress=None, policy: AvoidancePolicy | None = None) -> RunOutcome:
-    """Fly ``scenario`` to the end and compute its summary (nothing is written)."""
+def run_scenario(
+    scenario: Scenario, progress=None, policy: AvoidancePolicy | None = None, overlap: bool = True
+) -> RunOutcome:
+    """Fly ``scenario`` to the end and compute its summary (nothing is written; ``overlap``:
+    compute ``overlap_m2``, else it is None)."""
     sim = simulator(scenario, policy)
     while sim.step():
         if progress is not None:
             progress(sim.t, sim.settings.time_limit_s, sim.policy.state)
-    return outcome(scenario, sim)
+    return outcome(scenario, sim, overlap=overlap)
 
 
-def outcome(scenario: Scenario, sim: Simulator) -> RunOutcome:
-    """The logs and the summary of what ``sim`` (:func:`simulator` of ``scenario``) has flown."""
+def outcome(scenario: Scenario, sim: Simulator, overlap: bool = True) -> RunOutcome:
+    """The logs and the summary of what ``sim`` (:func:`simulator` of ``scenario``) has flown
+    (``overlap``: compute ``overlap_m2``, else it is None)."""
     result, vehicle, world = sim.result(), sim.vehicle, sim.world
     profile = resolve_profile(scenario)
     traj = trajectory_of(result, scenario.mission())
@@ -193,7 +197,7 @@ def outcome(scenario: Scenario, sim: Simulator) -> RunOutcome:
     metrics = scenario_metrics(traj, scenario, states=result.ticks["state"], end_time_s=end)
     # the mission time is the flight's own completion instant (exact, not the decimated log's)
     metrics["mission_time_s"] = result.mission_time_s if result.status == "completed" else None
-    metrics.update(spray_summary(traj, scenario, result, end))
+    metrics.update(spray_summary(traj, scenario, result, end, overlap=overlap))
     summary: dict[str, Any] = {
         "status": result.status,
         "reason": result.reason,
@@ -217,8 +221,10 @@ def outcome(scenario: Scenario, sim: Simulator) -> RunOutcome:
     return RunOutcome(scenario, result, traj, summary)
 
 
-def spray_summary(traj: Trajectory, scenario: Scenario, result: RunResult, end: float | None) -> dict[str, Any]:
-    """Sprayable coverage, missed pieces, overlap and the patch figures (issue 11)."""
+def spray_summary(
+    traj: Trajectory, scenario: Scenario, result: RunResult, end: float | None, overlap: bool = True
+) -> dict[str, Any]:
+    """Sprayable coverage, missed pieces, overlap (unless ``overlap`` is off) and the patch figures (issue 11)."""
     from ..metrics.coverage import ideal_region
     from ..metrics.missed import spray_metrics
 
@@ -226,6 +232,7 @@ def spray_summary(traj: Trajectory, scenario: Scenario, result: RunResult, end: 
     return spray_metrics(
         traj.until(end) if end is not None else traj, ideal_region(m), [fp for fp, _ in scenario.obstacle_footprints()],
         safe_distance_m=scenario.safe_distance_m, width_m=m.path_gap_m, patch=result.spray.get("patch"),
+        overlap=overlap,
     )
 
 

@@ -175,7 +175,7 @@ class ObstacleMemory:
         # classify() need not run again while nothing changed and the altitude stays in this band
         self._classify_band = _RECLASSIFY
         self._rows_cache: dict[tuple[float, float], tuple] = {}  # per (reach, clearance)
-        self._shield_cache: tuple | None = None
+        self._combined: dict[bool, tuple] = {}  # shield_obstacles' rows, without and with blobs
         self._blob_cache: tuple | None = None
         self._discs: tuple = ()  # the last (blobs, blob keys, round circles, round keys) of _track_discs
         self._threat_cache: tuple | None = None
@@ -315,17 +315,21 @@ class ObstacleMemory:
         self, position_m, reach_m: float, clearance_m: float, blobs: bool = False
     ) -> tuple[np.ndarray, np.ndarray]:
         """The discs the shield must keep ``clearance_m`` from: (K, 3) rows (x, y, radius +
-        clearance) within ``reach_m`` of the vehicle, threats only — every remembered point, the
-        circle of each round obstacle (:meth:`_round`, unless ``round_discs`` is off), with
-        ``blobs`` also one disc per obstacle over its points (:meth:`_blobs`; the join planner
-        keeps off those), and the last scan's unconfirmed returns; and their track keys (K,)
-        (``PROVISIONAL_KEY`` for unconfirmed ones).
+        clearance) within ``reach_m`` of the vehicle, threats only — every remembered point; the
+        circle of each round obstacle (unless ``round_discs`` is off): a pole or tree seen from one
+        side, whose radar returns lie on one (:func:`~.memory_kernels.round_rows`), stands for
+        the whole obstacle, its unseen side included; with ``blobs`` also one disc per obstacle
+        over its points (:func:`~.memory_kernels.blob_rows`: centred on their centroid, reaching
+        the farthest of them, or the circle fitted to them when they lie on an arc — for a round
+        or squat obstacle it covers the side not yet seen, a tree seen from one line and passed on
+        the next; the join planner keeps off those); and the last scan's unconfirmed returns. And
+        their track keys (K,) (``PROVISIONAL_KEY`` for unconfirmed ones). Circles and blobs are
+        recomputed when the memory changed, at most every ``BLOB_REFRESH_SCANS`` radar scans.
 
-        The point rows (and, without ``blobs``, the round circles) are kept between calls while
-        the memory is unchanged and the vehicle within ``REFILTER_M`` of where they were selected:
-        they are selected within reach + ``REFILTER_M``, so the rows returned may reach a little
-        farther than ``reach_m`` (callers that need an exact reach filter them,
-        :func:`~sprayavoid.control.shield.rows_within`)."""
+        The rows are kept between calls while the memory is unchanged and the vehicle within
+        ``REFILTER_M`` of where they were selected: they are selected within reach +
+        ``REFILTER_M``, so the rows returned may reach a little farther than ``reach_m`` (callers
+        that need an exact reach filter them, :func:`~sprayavoid.control.shield.rows_within`)."""
         px, py = float(position_m[0]), float(position_m[1])
         cache = self._rows_cache.get((reach_m, clearance_m))
         if cache is None or cache[0] != self.version or math.hypot(px - cache[2], py - cache[3]) > REFILTER_M:
@@ -334,52 +338,26 @@ class ObstacleMemory:
             )
             cache = self._rows_cache[(reach_m, clearance_m)] = (self.version, None, px, py, rows, self._keys[idx])
         rows, keys = cache[4], cache[5]
-        if self.round_discs and blobs:
-            c_rows, c_keys = self._round(self.threat_keys(), px, py, reach_m)
-            if len(c_rows):
-                rows = np.vstack((rows, c_rows + np.array([0.0, 0.0, clearance_m])))
-                keys = np.concatenate((keys, c_keys))
-        elif self.round_discs:
-            # the shield's rows: the points and the round circles, both selected around where the
-            # point rows were (reach + REFILTER_M), kept while neither changes
-            discs = self._track_discs(self.threat_keys())
-            both = self._shield_cache
-            if both is None or both[0] is not cache or both[1] is not discs:
-                c_rows, c_keys = rows_within(discs[2], discs[3], cache[2], cache[3], reach_m + REFILTER_M)
-                if len(c_rows):
-                    rows = np.ascontiguousarray(np.vstack((rows, c_rows + np.array([0.0, 0.0, clearance_m]))))
-                    keys = np.concatenate((keys, c_keys))
-                both = self._shield_cache = (cache, discs, rows, keys)
-            rows, keys = both[2], both[3]
-        if blobs:
-            b_rows, b_keys = self._blobs(self.threat_keys(), px, py, reach_m)
-            if len(b_rows):
-                rows = np.vstack((rows, b_rows + np.array([0.0, 0.0, clearance_m])))
-                keys = np.concatenate((keys, b_keys))
+        # the points, the round circles (and with ``blobs`` the blobs), all selected around where
+        # the point rows were (reach + REFILTER_M), kept while none of them changes
+        discs = self._track_discs(self.threat_keys()) if (self.round_discs or blobs) else None
+        both = self._combined.get(blobs)
+        if both is None or both[0] is not cache or both[1] is not discs:
+            extra = [(discs[2], discs[3])] if self.round_discs else []
+            if blobs:
+                extra.append((discs[0], discs[1]))
+            for e_rows, e_keys in extra:
+                e_rows, e_keys = rows_within(e_rows, e_keys, cache[2], cache[3], reach_m + REFILTER_M)
+                if len(e_rows):
+                    rows = np.vstack((rows, e_rows + np.array([0.0, 0.0, clearance_m])))
+                    keys = np.concatenate((keys, e_keys))
+            both = self._combined[blobs] = (cache, discs, np.ascontiguousarray(rows, dtype=np.float64), keys)
+        rows, keys = both[2], both[3]
         if self.provisional:
             prov = np.array([(x, y, r + clearance_m) for x, y, r in self.provisional])
-            rows = np.vstack((rows, prov))
+            rows = np.ascontiguousarray(np.vstack((rows, prov)))
             keys = np.concatenate((keys, np.full(len(prov), PROVISIONAL_KEY, dtype=np.int64)))
-        return np.ascontiguousarray(rows, dtype=np.float64), keys
-
-    def _blobs(self, keys: set[int], px: float, py: float, reach_m: float) -> tuple[np.ndarray, np.ndarray]:
-        """One disc per remembered obstacle over its points (:func:`~.memory_kernels.blob_rows`):
-        centred on their centroid, reaching the farthest of them (plus its radius), or the circle
-        fitted to them when they lie on an arc. The sensors see an obstacle's near side only; for
-        a round or squat obstacle this disc also covers the side not yet seen (a tree seen from
-        one line and passed on the next). Recomputed when the memory changed, at most every
-        ``BLOB_REFRESH_SCANS`` radar scans (the join planner needs no faster update); filtered by
-        ``reach_m`` around (px, py). Returns rows (B, 3) x, y, radius and their track keys (B,)."""
-        rows, ids = self._track_discs(keys)[:2]
-        return rows_within(rows, ids, px, py, reach_m)
-
-    def _round(self, keys: set[int], px: float, py: float, reach_m: float) -> tuple[np.ndarray, np.ndarray]:
-        """The circle of each remembered obstacle whose radar returns lie on one (a pole or tree
-        seen from one side, :func:`~.memory_kernels.round_rows`): it stands for the whole
-        obstacle, its unseen side included, for the shield. Same refresh and filter as
-        :meth:`_blobs`."""
-        rows, ids = self._track_discs(keys)[2:]
-        return rows_within(rows, ids, px, py, reach_m)
+        return rows, keys
 
     def _track_discs(self, keys: set[int]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Planning blobs and round circles of the threat tracks with a radar id (cached)."""

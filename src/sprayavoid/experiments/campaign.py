@@ -111,7 +111,7 @@ def _field_specs(group: str, files: Sequence[Path], levels: Sequence[float], ove
     for i, f in enumerate(files):
         level = levels[i % len(levels)]
         g.specs.append(RunSpec(segment=0, run_id=f.stem, scenario=str(f), liquid_level=level, overrides=overrides,
-                               save_ticks=False, save_trajectory=False, folder=group, cost=1.0))
+                               save_ticks=False, save_trajectory=False, folder=group, cost=1.0, overlap=False))
         g.labels.append({"field": f"{f.parent.name}/{f.name}", "index": i, "liquid_level": level})
     return g
 
@@ -141,7 +141,7 @@ def plan(out_dir: str | Path, seed: int = 0, quick: bool = False) -> list[Group]
         noise.specs.append(RunSpec(
             segment=0, run_id=f"seed{s}", scenario=str(seg3), liquid_level=level,
             overrides=(*(f"sensor_noise.{key}={val!r}" for key, val in NOISE.items()), f"seed={s}"),
-            save_ticks=False, save_trajectory=False, folder=noise.name, cost=0.6,
+            save_ticks=False, save_trajectory=False, folder=noise.name, cost=0.6, overlap=False,
         ))
         noise.labels.append({"seed": s, "liquid_level": level})
     groups.append(noise)

@@ -76,6 +76,8 @@ class RunSpec:
     save_coverage: write the coverage geometry
     save_trajectory: write the 20 Hz trajectory (large campaigns keep only the records)
     cost: relative run time estimate (longest runs are started first)
+    overlap: compute ``overlap_m2`` (the area sprayed twice); the safety campaign, which reports
+        no dose figure, skips it (``None`` in its records) — it is the costliest coverage figure
     """
 
     segment: int
@@ -89,13 +91,15 @@ class RunSpec:
     save_trajectory: bool = True
     cost: float = 1.0
     folder: str = ""  # the runs' sub-folder (default ``segment<N>``)
+    overlap: bool = True
 
     def key(self) -> str:
         """Fingerprint of everything that determines the run's result (for ``resume``)."""
         path = self.scenario_path()
         fields = asdict(self)
-        if fields["save_trajectory"]:  # the default: keys of runs stored before the option existed stay valid
-            del fields["save_trajectory"]
+        for name in ("save_trajectory", "overlap"):
+            if fields[name]:  # the default: keys of runs stored before the option existed stay valid
+                del fields[name]
         text = json.dumps(
             {**fields, "cost": None, "version": __version__, "record": RECORD_VERSION, "file": path.read_text()},
             sort_keys=True,
@@ -155,7 +159,7 @@ def _main_flight_start(outcome: RunOutcome) -> float | None:
 def execute(spec: RunSpec, out_dir: Path) -> dict[str, Any]:
     """Fly one run, write its files into its folder and return its record."""
     scenario = load_scenario(spec.scenario_path(), overrides=list(spec.overrides), liquid=spec.liquid_level)
-    outcome = run_scenario(scenario)
+    outcome = run_scenario(scenario, overlap=spec.overlap)
     run_dir = spec.run_dir(out_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
     files: dict[str, str] = {}

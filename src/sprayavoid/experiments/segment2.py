@@ -128,47 +128,45 @@ def _ours(rec: dict[str, Any]) -> dict[str, Any]:
     }
 
 
-def document(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
-    approaches, sweep = [], []
-    for rec in records:
-        ours = _ours(rec)
-        p = rec["params"]
-        if "approach" in p:
-            exp = paper.SEGMENT2_EXPECTED_SIDE[p["approach"]]
-            approaches.append(
-                {
-                    "run_id": rec["run_id"],
-                    "params": {
-                        "approach": p["approach"],
-                        "line_y_m": rec["waypoints_m"][1][1],
-                        "liquid_level": rec["liquid_level"],
-                        "safe_distance_m": rec["safe_distance_m"],
-                    },
-                    "ours": ours,
-                    "paper": {"side": {"left": "right", "centre": "left", "right": "left"}[p["approach"]]},
-                    "expected_side": exp,
-                    "diff": {
-                        "side_matches_paper": ours["side"] == {"left": "right", "centre": "left", "right": "left"}[p["approach"]]
-                    },
-                }
-            )
-        else:
-            sweep.append(
-                {
-                    "run_id": rec["run_id"],
-                    "params": {
-                        "obstacle": p["sweep"],
-                        "line_y_m": p["line_y_m"],
-                        "obstacle_lateral_m": p["obstacle_lateral_m"],
-                        "liquid_level": rec["liquid_level"],
-                        "safe_distance_m": rec["safe_distance_m"],
-                    },
-                    "ours": ours,
-                }
-            )
-    order = {"left": 0, "centre": 1, "right": 2}
-    approaches.sort(key=lambda r: order[r["params"]["approach"]])
-    sweep.sort(key=lambda r: (r["params"]["obstacle"], r["params"]["obstacle_lateral_m"]))
+def _approach_row(rec: dict[str, Any], ours: dict[str, Any]) -> dict[str, Any]:
+    """The document row of an approach run (Fig. 13)."""
+    p = rec["params"]
+    exp = paper.SEGMENT2_EXPECTED_SIDE[p["approach"]]
+    return {
+        "run_id": rec["run_id"],
+        "params": {
+            "approach": p["approach"],
+            "line_y_m": rec["waypoints_m"][1][1],
+            "liquid_level": rec["liquid_level"],
+            "safe_distance_m": rec["safe_distance_m"],
+        },
+        "ours": ours,
+        "paper": {"side": {"left": "right", "centre": "left", "right": "left"}[p["approach"]]},
+        "expected_side": exp,
+        "diff": {
+            "side_matches_paper": ours["side"] == {"left": "right", "centre": "left", "right": "left"}[p["approach"]]
+        },
+    }
+
+
+def _sweep_row(rec: dict[str, Any], ours: dict[str, Any]) -> dict[str, Any]:
+    """The document row of a lateral-offset sweep run."""
+    p = rec["params"]
+    return {
+        "run_id": rec["run_id"],
+        "params": {
+            "obstacle": p["sweep"],
+            "line_y_m": p["line_y_m"],
+            "obstacle_lateral_m": p["obstacle_lateral_m"],
+            "liquid_level": rec["liquid_level"],
+            "safe_distance_m": rec["safe_distance_m"],
+        },
+        "ours": ours,
+    }
+
+
+def _sweep_summary(sweep: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Per sweep obstacle: runs, completions, collisions, clearance, sides and shorter-side choices."""
     summary = []
     for name in SWEEP_SCENARIOS:
         rs = [r for r in sweep if r["params"]["obstacle"] == name]
@@ -195,6 +193,21 @@ def document(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
                 ],
             }
         )
+    return summary
+
+
+def document(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    approaches, sweep = [], []
+    for rec in records:
+        ours = _ours(rec)
+        if "approach" in rec["params"]:
+            approaches.append(_approach_row(rec, ours))
+        else:
+            sweep.append(_sweep_row(rec, ours))
+    order = {"left": 0, "centre": 1, "right": 2}
+    approaches.sort(key=lambda r: order[r["params"]["approach"]])
+    sweep.sort(key=lambda r: (r["params"]["obstacle"], r["params"]["obstacle_lateral_m"]))
+    summary = _sweep_summary(sweep)
     doc = {
         "segment": SEGMENT,
         "title": TITLE,
@@ -251,8 +264,8 @@ def checks(doc: dict[str, Any]) -> list[dict[str, Any]]:
     return out
 
 
-def markdown(doc: dict[str, Any], details: bool = True) -> str:
-    """The approaches and sweep tables; ``details`` adds every sweep run (collapsed)."""
+def _approaches_table(doc: dict[str, Any]) -> str:
+    """The approaches (Fig. 13) as a Markdown table."""
     rows = []
     for r in doc["approaches"]:
         o = r["ours"]
@@ -269,16 +282,15 @@ def markdown(doc: dict[str, Any], details: bool = True) -> str:
                 " ".join(o["state_sequence"]),
             ]
         )
-    parts = [
-        f"## {doc['title']}\n\n",
-        "Approaches (Fig. 13), box at 10 %: the flight line y, the side taken by us and by the paper, the side "
-        "docs/method.md §10 expects, the geometrically shorter side.\n\n",
-        md_table(
-            ["approach", "line y m", "ours", "paper", "expected", "shorter", "min clearance m", "y max move cm", "states"],
-            rows,
-            align="lrlllllrl",
-        ),
-    ]
+    return md_table(
+        ["approach", "line y m", "ours", "paper", "expected", "shorter", "min clearance m", "y max move cm", "states"],
+        rows,
+        align="lrlllllrl",
+    )
+
+
+def _sweep_summary_table(doc: dict[str, Any]) -> str:
+    """The sweep summary (one row per obstacle) as a Markdown table."""
     srows = []
     for s in doc["sweep_summary"]:
         srows.append(
@@ -294,23 +306,24 @@ def markdown(doc: dict[str, Any], details: bool = True) -> str:
                 f"{s['shorter_chosen']} of {s['shorter_decidable']}",
             ]
         )
-    parts += [
-        "\nSweep: lateral offsets across the whole avoid region in 0.05 m steps.\n\n",
-        md_table(
-            [
-                "obstacle",
-                "runs",
-                "obstacle lateral m (+ left)",
-                "completed",
-                "collisions",
-                "min clearance m",
-                "< 0.9 d_s",
-                "right / left / none",
-                "shorter side chosen",
-            ],
-            srows,
-        ),
-    ]
+    return md_table(
+        [
+            "obstacle",
+            "runs",
+            "obstacle lateral m (+ left)",
+            "completed",
+            "collisions",
+            "min clearance m",
+            "< 0.9 d_s",
+            "right / left / none",
+            "shorter side chosen",
+        ],
+        srows,
+    )
+
+
+def _sweep_runs_table(doc: dict[str, Any]) -> str:
+    """Every sweep run as a Markdown table."""
     drows = []
     for r in doc["sweep"]:
         o = r["ours"]
@@ -325,14 +338,29 @@ def markdown(doc: dict[str, Any], details: bool = True) -> str:
                 o["collisions"],
             ]
         )
+    return md_table(
+        ["obstacle", "obstacle lateral m (+ left)", "side", "shorter", "shorter chosen", "min clearance m", "collisions"],
+        drows,
+        align="lrllrrr",
+    )
+
+
+def markdown(doc: dict[str, Any], details: bool = True) -> str:
+    """The approaches and sweep tables; ``details`` adds every sweep run (collapsed)."""
+    parts = [
+        f"## {doc['title']}\n\n",
+        "Approaches (Fig. 13), box at 10 %: the flight line y, the side taken by us and by the paper, the side "
+        "docs/method.md §10 expects, the geometrically shorter side.\n\n",
+        _approaches_table(doc),
+    ]
+    parts += [
+        "\nSweep: lateral offsets across the whole avoid region in 0.05 m steps.\n\n",
+        _sweep_summary_table(doc),
+    ]
     if details:
         parts += [
             "\n<details><summary>Every sweep run</summary>\n\n",
-            md_table(
-                ["obstacle", "obstacle lateral m (+ left)", "side", "shorter", "shorter chosen", "min clearance m", "collisions"],
-                drows,
-                align="lrllrrr",
-            ),
+            _sweep_runs_table(doc),
             "\n</details>\n",
         ]
     parts += ["\n", checks_markdown(doc["checks"])]

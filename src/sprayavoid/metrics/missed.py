@@ -111,24 +111,24 @@ def _f(v) -> float | None:
 
 
 def spray_metrics(traj, ideal: BaseGeometry, footprints, *, safe_distance_m: float, width_m: float,
-                  patch: dict | None = None, tolerance_m: float = DEFAULT_TOLERANCE_M) -> dict:
+                  patch: dict | None = None, tolerance_m: float = DEFAULT_TOLERANCE_M, overlap: bool = True) -> dict:
     """The ``summary.json`` keys :data:`SPRAY_KEYS` of a flight (``traj`` cut at its end).
 
     ``patch`` is the run's patch report (:meth:`~sprayavoid.sim.patch_phase.PatchPhase.report`),
     None when the patch is off; the "before" figures are those of the samples up to the end of
-    the lines (``lines_time_s``)."""
+    the lines (``lines_time_s``). ``overlap`` off: ``overlap_m2`` is None (not computed)."""
     from .coverage import sprayed_region
 
     footprints = list(footprints)
     sprayed = sprayed_region(traj.xy, traj.spraying, width_m, tolerance_m)
     after = missed_area(ideal, sprayed, footprints, safe_distance_m, width_m)
-    overlap = overlap_area(pass_swaths(traj.xy, traj.spraying, traj.leg, width_m, tolerance_m), ideal)
+    twice = overlap_area(pass_swaths(traj.xy, traj.spraying, traj.leg, width_m, tolerance_m), ideal) if overlap else None
     out: dict = {
         "sprayable_coverage_pct": _f(after.sprayable_coverage_pct),
         "sprayable_area_m2": _f(after.sprayable_area_m2),
         "missed_near_obstacles_m2": after.missed_near_obstacles_m2,
         "missed_slivers_m2": after.missed_slivers_m2,
-        "overlap_m2": overlap,
+        "overlap_m2": twice,
         "patch": "off",
     }
     out.update(dict.fromkeys(SPRAY_KEYS[6:], None))

@@ -91,7 +91,8 @@ def gather(sim, tick_columns: tuple[str, ...]) -> RunResult:
     """The :class:`RunResult` of a :class:`~sprayavoid.sim.loop.Simulator`'s flight so far: its
     tick rows as named columns, the dense log, the transitions, timings and the reports."""
     flight, join = sim.flight, sim.join
-    ticks = {name: np.array([r[i] for r in sim.rows]) for i, name in enumerate(tick_columns)}
+    columns = list(zip(*sim.rows, strict=True)) if sim.rows else [()] * len(tick_columns)
+    ticks = {name: np.array(col) for name, col in zip(tick_columns, columns, strict=True)}
     mission_time = flight.t if sim.status == "completed" else float("nan")
     sensing, avoiding, physics = sim.timing
     return RunResult(
