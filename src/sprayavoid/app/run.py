@@ -22,7 +22,7 @@ from ..mission.waypoints import Mission
 from ..sim.core import L_LEG, L_PHASE, L_POS, L_QUAT, L_T
 from ..sim.loop import LoopSettings, RunResult, Simulator
 from ..sim.patch_phase import PatchSettings
-from ..sim.policy import AvoidancePolicy
+from ..sim.policy import AvoidancePolicy, PaperMachine
 from ..sim.sprayer import Sprayer
 from ..sysid.profile import Profile, default_profile, load_profile
 from ..vehicle.params import Vehicle
@@ -193,8 +193,10 @@ def outcome(scenario: Scenario, sim: Simulator, overlap: bool = True) -> RunOutc
     profile = resolve_profile(scenario)
     traj = trajectory_of(result, scenario.mission())
     end = result.mission_time_s if math.isfinite(result.mission_time_s) else None
-    # avoidances are counted from the machine's state per tick (the tick log)
-    metrics = scenario_metrics(traj, scenario, states=result.ticks["state"], end_time_s=end)
+    # avoidances are counted from the paper machine's state per tick (the tick log); another
+    # policy's states mean nothing to that count (it reports 0)
+    states = result.ticks["state"] if isinstance(sim.policy, PaperMachine) else None
+    metrics = scenario_metrics(traj, scenario, states=states, end_time_s=end)
     # the mission time is the flight's own completion instant (exact, not the decimated log's)
     metrics["mission_time_s"] = result.mission_time_s if result.status == "completed" else None
     metrics.update(spray_summary(traj, scenario, result, end, overlap=overlap))

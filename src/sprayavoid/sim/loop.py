@@ -146,6 +146,7 @@ class Simulator:
         self._radar_range = float(vehicle.sensors.radar.range_m)
         self.d_s = avoidance.safe_distance_m
         self._d_shield = avoidance.shield_clearance_fraction * self.d_s  # the clearance the shield keeps
+        self._margin = avoidance.shield_margin_fraction * self.d_s  # and more, from all but the avoided obstacle
         self._prev_laser_hits = (False, False, False, False)
         self.join = JoinPhase()
         self.held_s = 0.0
@@ -236,11 +237,22 @@ class Simulator:
         if self.avoidance.shield:
             # only the rows that can matter before the next tick (the shield skips the others)
             discs, self._disc_keys = rows_within(discs, self._disc_keys, nav[0], nav[1],
-                                                 flight.shield_reach_m(self.tick_dt))
-            flight.shield_obstacles = discs
+                                                 flight.shield_reach_m(self.tick_dt) + self._margin)
+            flight.shield_obstacles = self._with_margin(discs, self._disc_keys)
         if self.avoidance.plan_joins and phase == PH_ALIGN and leg >= 1:
-            self.join.update(flight, leg, nav, omem.shield_obstacles(nav[:3], SHIELD_REACH_M, self.d_s, blobs=True)[0])
+            rows = omem.shield_obstacles(nav[:3], SHIELD_REACH_M, self.d_s + self._margin, blobs=True)[0]
+            self.join.update(flight, leg, nav, rows)
         return nav, R, leg, phase, machine_radar
+
+    def _with_margin(self, discs: np.ndarray, keys: np.ndarray) -> np.ndarray:
+        """The shield's rows with the margin (``shield_margin_fraction`` d_s) added to every obstacle
+        but the one the policy is passing (beyond the paper)."""
+        if not self._margin > 0.0 or len(discs) == 0:
+            return discs
+        out = discs.copy()
+        av = self.policy.avoided() if self.policy.engaged else None
+        out[:, 2] += self._margin if av is None or av[3] < 0 else np.where(keys == av[3], 0.0, self._margin)
+        return out
 
     def _act(self, nav: np.ndarray, leg: int, phase: int, machine_radar: RadarFrame | None) -> tuple[float, float]:
         """Step 4: the policy on spray legs (and while engaged) selects who commands the vehicle.
