@@ -1,0 +1,187 @@
+"""Read side of the obstacle memory (:mod:`sprayavoid.avoidance.memory`): what its consumers see.
+
+:class:`MemoryViews` is a mixin of :class:`~sprayavoid.avoidance.memory.ObstacleMemory`: the
+threat tracks, the radar frame the avoidance machine sees (:meth:`~MemoryViews.machine_frame`),
+the remembered extents (:meth:`~MemoryViews.extents`) and the shield's discs
+(:meth:`~MemoryViews.shield_obstacles`: remembered points, round-obstacle circles, planning blobs,
+the last scan's unconfirmed returns), with their caches. It only reads the memory's arrays and
+tracks; every update is :class:`~sprayavoid.avoidance.memory.ObstacleMemory`'s.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..control.shield import rows_within
+from ..messages import RadarFrame, RadarTarget, RememberedObstacle
+from .memory_config import (
+    BLOB_FIT_MAX_RADIUS_PER_SPREAD,
+    BLOB_REFRESH_SCANS,
+    NEARER_M,
+    PROVISIONAL_KEY,
+    REFILTER_M,
+    ROUND_MAX_RMS_M,
+    ROUND_MIN_POINTS,
+    Track,
+)
+from .memory_kernels import blob_rows, round_rows, shield_rows, track_views
+
+
+class MemoryViews:
+    """The views of :class:`~sprayavoid.avoidance.memory.ObstacleMemory` (see the module docstring).
+
+    Reads the memory's point arrays (``x``, ``y``, ``r``, ``tix``, ``surf``, ``n``), its tracks
+    (``tracks``, ``_index``, ``_keys``, ``_threat``), its counters (``version``,
+    ``_threat_version``, ``_touched``, ``_scan``), the last scan (``provisional``,
+    ``_scan_keys``), ``round_discs``, and the caches it keeps (``_rows_cache``, ``_combined``,
+    ``_blob_cache``, ``_discs``, ``_threat_cache``; set up by the memory's ``__init__``).
+    """
+
+    def threat_keys(self) -> set[int]:
+        """Keys of the confirmed threat tracks (cached per memory version)."""
+        cache = self._threat_cache
+        if cache is None or cache[0] != self._threat_version:
+            keys = {int(self._keys[i]) for i in np.flatnonzero(self._threat[: len(self._index)])}
+            self._threat_cache = cache = (self._threat_version, keys)
+        return cache[1]
+
+    def flown_over(self) -> list[Track]:
+        """Confirmed tracks judged lower than the body (flown over on purpose)."""
+        return [tr for tr in self.tracks.values() if tr.confirmed and not tr.threat]
+
+    def shield_obstacles(
+        self, position_m, reach_m: float, clearance_m: float, blobs: bool = False
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The discs the shield must keep ``clearance_m`` from: (K, 3) rows (x, y, radius +
+        clearance) within ``reach_m`` of the vehicle, threats only — every remembered point; the
+        circle of each round obstacle (unless ``round_discs`` is off): a pole or tree seen from one
+        side, whose radar returns lie on one (:func:`~.memory_kernels.round_rows`), stands for
+        the whole obstacle, its unseen side included; with ``blobs`` also one disc per obstacle
+        over its points (:func:`~.memory_kernels.blob_rows`: centred on their centroid, reaching
+        the farthest of them, or the circle fitted to them when they lie on an arc — for a round
+        or squat obstacle it covers the side not yet seen, a tree seen from one line and passed on
+        the next; the join planner keeps off those); and the last scan's unconfirmed returns. And
+        their track keys (K,) (``PROVISIONAL_KEY`` for unconfirmed ones). Circles and blobs are
+        recomputed when the memory changed, at most every ``BLOB_REFRESH_SCANS`` radar scans.
+
+        The rows are kept between calls while the memory is unchanged and the vehicle within
+        ``REFILTER_M`` of where they were selected: they are selected within reach +
+        ``REFILTER_M``, so the rows returned may reach a little farther than ``reach_m`` (callers
+        that need an exact reach filter them, :func:`~sprayavoid.control.shield.rows_within`)."""
+        px, py = float(position_m[0]), float(position_m[1])
+        cache = self._rows_cache.get((reach_m, clearance_m))
+        if cache is None or cache[0] != self.version or math.hypot(px - cache[2], py - cache[3]) > REFILTER_M:
+            rows, idx = shield_rows(
+                self.x, self.y, self.r, self.tix, self.n, self._threat, px, py, reach_m + REFILTER_M, clearance_m
+            )
+            cache = self._rows_cache[(reach_m, clearance_m)] = (self.version, None, px, py, rows, self._keys[idx])
+        rows, keys = cache[4], cache[5]
+        # the points, the round circles (and with ``blobs`` the blobs), all selected around where
+        # the point rows were (reach + REFILTER_M), kept while none of them changes
+        discs = self._track_discs(self.threat_keys()) if (self.round_discs or blobs) else None
+        both = self._combined.get(blobs)
+        if both is None or both[0] is not cache or both[1] is not discs:
+            extra = [(discs[2], discs[3])] if self.round_discs else []
+            if blobs:
+                extra.append((discs[0], discs[1]))
+            for e_rows, e_keys in extra:
+                e_rows, e_keys = rows_within(e_rows, e_keys, cache[2], cache[3], reach_m + REFILTER_M)
+                if len(e_rows):
+                    rows = np.vstack((rows, e_rows + np.array([0.0, 0.0, clearance_m])))
+                    keys = np.concatenate((keys, e_keys))
+            both = self._combined[blobs] = (cache, discs, np.ascontiguousarray(rows, dtype=np.float64), keys)
+        rows, keys = both[2], both[3]
+        if self.provisional:
+            prov = np.array([(x, y, r + clearance_m) for x, y, r in self.provisional])
+            rows = np.ascontiguousarray(np.vstack((rows, prov)))
+            keys = np.concatenate((keys, np.full(len(prov), PROVISIONAL_KEY, dtype=np.int64)))
+        return rows, keys
+
+    def _track_discs(self, keys: set[int]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Planning blobs and round circles of the threat tracks with a radar id (cached)."""
+        cache = self._blob_cache
+        touched = self.version + self._touched
+        if cache is None or (cache[0] != touched and self._scan - cache[5] >= BLOB_REFRESH_SCANS):
+            ids = np.array(sorted(k for k in keys if k >= 0), dtype=np.int64)
+            tix = np.array([self._index[int(k)] for k in ids], dtype=np.int64)
+            blobs = blob_rows(self.x, self.y, self.r, self.tix, self.surf, self.n, tix, BLOB_FIT_MAX_RADIUS_PER_SPREAD)
+            ok = np.isfinite(blobs[:, 2])
+            rounds = round_rows(self.x, self.y, self.r, self.tix, self.surf, self.n, tix, ROUND_MAX_RMS_M,
+                                ROUND_MIN_POINTS)
+            fit = np.isfinite(rounds[:, 2])
+            self._blob_cache = cache = (touched, blobs[ok], ids[ok], rounds[fit], ids[fit], self._scan)
+            self._discs = (cache[1], cache[2], cache[3], cache[4])
+        return self._discs
+
+    def _views(self, position_m, heading_rad: float, mount_forward_m: float, half_fov_rad: float, range_m: float,
+               behind_m: float, reach_m: float) -> np.ndarray:
+        return track_views(
+            self.x, self.y, self.tix, self.n, len(self._index), float(position_m[0]), float(position_m[1]),
+            math.cos(heading_rad), math.sin(heading_rad), mount_forward_m, half_fov_rad, range_m, behind_m, reach_m,
+        )
+
+    def machine_frame(
+        self, frame: RadarFrame | None, position_m, heading_rad: float, mount_forward_m: float,
+        half_fov_rad: float, range_m: float,
+    ) -> RadarFrame | None:
+        """The radar frame the avoidance machine sees: this scan's confirmed threat targets (with
+        the remembered extent as ``far_forward_m``), plus remembered threats this scan does not
+        contain whose points lie in the radar's horizontal field of view (a low obstacle below
+        the vertical field of view, a thin pole between two rays, a dropout of one target)."""
+        if frame is None or not frame.valid:
+            return frame
+        threat = self.threat_keys()
+        if not threat:
+            return RadarFrame(frame.t_s, (), frame.valid)
+        views = self._views(position_m, heading_rad, mount_forward_m, half_fov_rad, range_m, 0.0, 0.0)
+        out: list[RadarTarget] = []
+        seen: set[int] = set()
+        for tg in frame.targets:
+            key = self._key_of(tg)
+            if key is None or key not in threat:
+                continue
+            seen.add(key)
+            v = views[self._index[key]]
+            far = v[0]
+            ff = tg.far_forward_m if math.isfinite(tg.far_forward_m) else tg.forward_m
+            ff = max(ff, far) if math.isfinite(far) else ff
+            d0, phi, f, lat, lat_min = tg.range_m, tg.azimuth_rad, tg.forward_m, tg.lateral_m, tg.min_abs_lateral_m
+            if math.isfinite(v[5]) and v[5] < d0 - NEARER_M:
+                # the memory knows a nearer part than this scan's nearest return (a low canopy whose
+                # near face is below the field of view while the rays still hit its top farther on)
+                d0, phi = float(v[5]), float(v[6])
+                lat, f, lat_min = d0 * math.sin(phi), d0 * math.cos(phi), min(lat_min, float(v[7]))
+            out.append(RadarTarget(d0, phi, lat, f, lat_min, tg.track_id, tg.outline_m, tg.top_m, ff))
+        for key in threat - seen:
+            v = views[self._index[key]]
+            if not math.isfinite(v[5]):
+                continue
+            d0, phi = float(v[5]), float(v[6])
+            out.append(RadarTarget(
+                d0, phi, d0 * math.sin(phi), d0 * math.cos(phi), float(v[7]),
+                key if key >= 0 else -1, (), self.tracks[key].top_hi_m, float(v[0]),
+            ))  # fmt: skip
+        out.sort(key=lambda tg: tg.range_m)
+        return RadarFrame(frame.t_s, tuple(out), frame.valid)
+
+    def extents(self, position_m, heading_rad: float, behind_m: float, reach_m: float) -> tuple[RememberedObstacle, ...]:
+        """Heading-frame extents of the remembered threat tracks with a radar id, over their
+        points from ``behind_m`` behind the drone centre to ``reach_m`` ahead (and within
+        ``reach_m`` sideways); the points lie on the surface, so their centres are the extent."""
+        if self.n == 0:
+            return ()
+        views = self._views(position_m, heading_rad, 0.0, 0.0, 0.0, behind_m, reach_m)
+        out = []
+        for key in sorted(self.threat_keys()):
+            if key < 0:
+                continue
+            v = views[self._index[key]]
+            if math.isfinite(v[1]):
+                out.append(RememberedObstacle(key, float(v[1]), float(v[2]), float(v[3]), float(v[4])))
+        return tuple(out)
+
+    def _key_of(self, tg: RadarTarget) -> int | None:
+        """The track a target of the last scan was filed under (None: not from that scan)."""
+        return self._scan_keys.get(id(tg))
