@@ -56,7 +56,7 @@ class AvoidanceConfig:
         (not a scenario option yet; change with ``dataclasses.replace``)
     association_gate_m: gate for re-identifying the avoided obstacle in a radar scan when the
         radar gives no track ids, m
-    shield, shield_lag_s, shield_accel_fraction, shield_clearance_fraction, shield_margin_fraction: the collision shield
+    shield, shield_lag_s, shield_accel_fraction, shield_clearance_fraction: the collision shield
         (beyond the paper), its stop model (response lag, s; braking as a fraction of
         g tan θ_max) and the clearance it keeps, as a fraction of d_s
     obstacle_memory, confirm_m, confirm_n, memory_expiry_s, vertical_margin_m: the obstacle
@@ -110,7 +110,6 @@ class AvoidanceConfig:
     shield_lag_s: float = 0.5
     shield_accel_fraction: float = 1.0
     shield_clearance_fraction: float = 1.0
-    shield_margin_fraction: float = 0.0
     obstacle_memory: bool = False
     confirm_m: int = 2
     confirm_n: int = 3
@@ -194,7 +193,6 @@ class AvoidanceConfig:
             shield_lag_s=opts.shield_lag_s,
             shield_accel_fraction=opts.shield_accel_fraction,
             shield_clearance_fraction=opts.shield_clearance_fraction,
-            shield_margin_fraction=opts.shield_margin_fraction,
             obstacle_memory=opts.obstacle_memory,
             confirm_m=opts.confirm_m,
             confirm_n=opts.confirm_n,

@@ -58,12 +58,6 @@ class AvoidanceOptions(StrictModel):
     shield_accel_fraction: float = Field(
         1.0, gt=0.0, le=1.0, description="the shield's braking acceleration as a fraction of g tan θ_max(P_LQ)"
     )
-    shield_margin_fraction: float = Field(
-        0.0, ge=0.0, le=1.0,
-        description="extra clearance, as a fraction of d_s, that the shield and the join planner keep from every "
-        "obstacle except the one the avoidance machine is passing (its own distance rules plan that one): "
-        "the sensors see an obstacle only in part",
-    )
     obstacle_memory: StrictBool = Field(
         True,
         description="remember confirmed radar and laser returns in the world frame, confirm radar targets M of N, "

@@ -27,14 +27,13 @@ the sprayed region grows; when the mission's last leg is done and ``mission.patc
 patch route over the missed pieces is appended to the flight and flown on (a patch leg the vehicle
 is held on is given up, not the mission). The tick log's ``pump`` and ``patch`` columns record it.
 
-The loop is bounded by the scenario's time limit (no ``while True``). Controllers only see the
-navigation estimate and the sensor frames, never the world's truth.
+Bounded by the time limit; controllers see the navigation estimate and sensors, never the truth.
 
 :class:`Simulator` is the loop step by step (``reset()``, ``step()``, the tick's
 ``observation`` and the policy's ``action``), with a pluggable avoidance policy
 (:mod:`sprayavoid.sim.policy`; the paper's machine by default); :func:`simulate` flies it to the
-end. Per tick, :meth:`Simulator.step` runs ``_sense`` (1–3), ``_act`` (4), ``_log`` and
-``_fly`` (5) and ``_check`` (6).
+end. Per tick, :meth:`Simulator.step` runs ``_sense`` (1–3), ``_act`` (4), ``_log`` and the
+flight (5) and ``_check`` (6).
 """
 
 from __future__ import annotations
@@ -146,7 +145,6 @@ class Simulator:
         self._radar_range = float(vehicle.sensors.radar.range_m)
         self.d_s = avoidance.safe_distance_m
         self._d_shield = avoidance.shield_clearance_fraction * self.d_s  # the clearance the shield keeps
-        self._margin = avoidance.shield_margin_fraction * self.d_s  # and more, from all but the avoided obstacle
         self._prev_laser_hits = (False, False, False, False)
         self.join = JoinPhase()
         self.held_s = 0.0
@@ -233,26 +231,18 @@ class Simulator:
         omem.classify(min(float(nav[2]), float(flight.waypoints[min(leg + 1, len(flight.waypoints) - 1), 2])))
         machine_radar = omem.machine_frame(self.radar_frame, nav[:3], heading, self._mount_f, self._half_fov,
                                            self._radar_range)
-        discs, self._disc_keys = omem.shield_obstacles(nav[:3], SHIELD_REACH_M, self._d_shield)
+        av = self.policy.avoided() if self.policy.engaged else None  # the machine plans that one's distance
+        discs, self._disc_keys = omem.shield_obstacles(nav[:3], SHIELD_REACH_M, self._d_shield,
+                                                       thin_exempt=-1 if av is None else av[3])
         if self.avoidance.shield:
             # only the rows that can matter before the next tick (the shield skips the others)
             discs, self._disc_keys = rows_within(discs, self._disc_keys, nav[0], nav[1],
-                                                 flight.shield_reach_m(self.tick_dt) + self._margin)
-            flight.shield_obstacles = self._with_margin(discs, self._disc_keys)
+                                                 flight.shield_reach_m(self.tick_dt))
+            flight.shield_obstacles = discs
         if self.avoidance.plan_joins and phase == PH_ALIGN and leg >= 1:
-            rows = omem.shield_obstacles(nav[:3], SHIELD_REACH_M, self.d_s + self._margin, blobs=True)[0]
+            rows = omem.shield_obstacles(nav[:3], SHIELD_REACH_M, self.d_s, blobs=True)[0]
             self.join.update(flight, leg, nav, rows)
         return nav, R, leg, phase, machine_radar
-
-    def _with_margin(self, discs: np.ndarray, keys: np.ndarray) -> np.ndarray:
-        """The shield's rows with the margin (``shield_margin_fraction`` d_s) added to every obstacle
-        but the one the policy is passing (beyond the paper)."""
-        if not self._margin > 0.0 or len(discs) == 0:
-            return discs
-        out = discs.copy()
-        av = self.policy.avoided() if self.policy.engaged else None
-        out[:, 2] += self._margin if av is None or av[3] < 0 else np.where(keys == av[3], 0.0, self._margin)
-        return out
 
     def _act(self, nav: np.ndarray, leg: int, phase: int, machine_radar: RadarFrame | None) -> tuple[float, float]:
         """Step 4: the policy on spray legs (and while engaged) selects who commands the vehicle.
