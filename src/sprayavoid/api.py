@@ -16,8 +16,6 @@ errors in a user's input are :class:`~sprayavoid.errors.ConfigError` naming the 
 
 from __future__ import annotations
 
-import json
-import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -47,19 +45,14 @@ __all__ = [
 
 def _toml_literal(value: Any, key: str) -> str:
     """A Python value as the TOML literal of a ``--set`` override."""
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, int | float):
-        if not math.isfinite(value):
-            raise ConfigError(f"override {key}: not a finite number ({value!r})", field=key)
-        return repr(value)
-    if isinstance(value, str | Path):
-        return json.dumps(str(value), ensure_ascii=False)
-    if isinstance(value, Sequence):
-        return "[" + ", ".join(_toml_literal(v, key) for v in value) + "]"
-    if isinstance(value, Mapping):
-        return "{" + ", ".join(f"{k} = {_toml_literal(v, key)}" for k, v in value.items()) + "}"
-    raise ConfigError(f"override {key}: cannot use a {type(value).__name__} value", field=key)
+    from .io.toml_text import toml_value
+
+    try:
+        return toml_value(value)
+    except ValueError:
+        raise ConfigError(f"override {key}: not a finite number ({value!r})", field=key) from None
+    except TypeError:
+        raise ConfigError(f"override {key}: cannot use a {type(value).__name__} value", field=key) from None
 
 
 def shipped_scenarios() -> list[str]:

@@ -45,6 +45,7 @@ from shapely.geometry import Point
 
 from ..config import StrictModel, validate
 from ..io.files import write_bytes_atomic
+from ..io.toml_text import toml_value
 from ..world.specs import BoxSpec, CylinderSpec
 from .boustrophedon import boustrophedon_waypoints, rectangle
 from .scenario import obstacle_footprint, scenario_from_dict
@@ -312,24 +313,8 @@ def generate_field(rng: np.random.Generator, options: FieldOptions, name: str = 
 
 
 # --- TOML ----------------------------------------------------------------------------------
-def _toml_value(v: Any) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, int):
-        return str(v)
-    if isinstance(v, float):
-        if not math.isfinite(v):
-            raise ValueError(f"not a finite number: {v!r}")
-        return repr(v)
-    if isinstance(v, str):
-        return json.dumps(v, ensure_ascii=False)
-    if isinstance(v, list | tuple):
-        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
-    raise TypeError(f"cannot write {type(v).__name__} as a TOML value")
-
-
 def _table_lines(table: dict[str, Any]) -> list[str]:
-    return [f"{k} = {_toml_value(v)}" for k, v in table.items() if not isinstance(v, dict) and not _is_table_list(v)]
+    return [f"{k} = {toml_value(v)}" for k, v in table.items() if not isinstance(v, dict) and not _is_table_list(v)]
 
 
 def _is_table_list(v: Any) -> bool:

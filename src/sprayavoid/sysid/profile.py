@@ -49,7 +49,6 @@ from .profile_model import (  # noqa: F401 (re-exported: the file model)
 )
 from .profile_toml import (  # noqa: F401 (re-exported: writing)
     _toml_table,
-    _toml_value,
     drift_csv,
     drift_table_lines,
     to_toml,

@@ -7,36 +7,17 @@ so that it reads back identical; :func:`drift_table_lines` (the paper's Table 3 
 
 from __future__ import annotations
 
-import json
-import math
 from pathlib import Path
 from typing import Any
 
 from ..io.files import write_bytes_atomic
+from ..io.toml_text import toml_value
 from .profile_model import Profile
 
 
 # --- writing ------------------------------------------------------------------------------------
-def _toml_value(v: Any) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, int):
-        return str(v)
-    if isinstance(v, float):
-        if math.isnan(v):
-            return "nan"
-        if math.isinf(v):
-            return "inf" if v > 0 else "-inf"
-        return repr(v)
-    if isinstance(v, str):
-        return json.dumps(v, ensure_ascii=False)
-    if isinstance(v, list | tuple):
-        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
-    raise TypeError(f"cannot write {type(v).__name__} to TOML")
-
-
 def _toml_table(d: dict[str, Any]) -> list[str]:
-    return [f"{k} = {_toml_value(v)}" for k, v in d.items()]
+    return [f"{k} = {toml_value(v, non_finite=True)}" for k, v in d.items()]
 
 
 def to_toml(profile: Profile) -> str:
@@ -55,7 +36,7 @@ def to_toml(profile: Profile) -> str:
         elif isinstance(v, list) and v and isinstance(v[0], dict):
             arrays.append((k, v))
         else:
-            lines.append(f"{k} = {_toml_value(v)}")
+            lines.append(f"{k} = {toml_value(v, non_finite=True)}")
     for k, v in tables:
         lines += ["", f"[{k}]", *_toml_table(v)]
     for k, rows in arrays:
