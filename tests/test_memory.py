@@ -7,11 +7,8 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
 
 from sprayavoid.avoidance.memory import PROVISIONAL_KEY, MemoryConfig, ObstacleMemory
-from sprayavoid.avoidance.memory_kernels import thin_rows
 from sprayavoid.messages import LaserFrame, RadarFrame, RadarTarget
 from sprayavoid.mission.scenario import load_scenario
 from sprayavoid.sensors.radar import Radar
@@ -164,54 +161,8 @@ def test_extents_and_blobs_of_a_seen_tree():
     assert np.all(d <= 1.0 + 1e-6) and np.all(d > 0.5)
 
 
-@pytest.mark.parametrize("thin_blob_m, covered", [(MemoryConfig().thin_blob_m, True), (0.0, False)])
-def test_a_thin_pole_is_kept_off_as_a_whole_disc(thin_blob_m, covered):
-    """A 0.3 m pole seen head-on from 20 m to 6 m: its few returns merge into one or two points on
-    the near side. With the thin-obstacle rule the shield's rows cover the pole's whole footprint
-    (flanks and far side); without it, part of the footprint is outside every row (what the
-    vehicle passing beside it on the next line would come closest to)."""
-    sc = load_scenario("scenarios/paper/segment1.toml")
-    from sprayavoid.world.specs import CylinderSpec
-
-    world = World.from_specs([CylinderSpec(type="cylinder", center_m=(0.0, 0.0), diameter_m=0.3, height_m=6.0)])
-    radar = Radar(sc.vehicle.sensors.radar)
-    mem = ObstacleMemory(MemoryConfig(thin_blob_m=thin_blob_m))
-    for i in range(50):
-        p = np.array([-20.0 + 0.28 * i, 0.05, 3.0])
-        f = radar.scan(world, p, np.eye(3), 0.1 * i)
-        mem.update_radar(f, p, 0.0, 0.1 * i)
-        mem.classify(3.0)
-    assert mem.threat_keys() == {0}
-    rows, _ = mem.shield_obstacles(np.array([0.0, 3.0, 3.0]), 25.0, 1.0)
-    ang = np.linspace(0.0, 2.0 * math.pi, 72, endpoint=False)
-    rim = np.column_stack((0.15 * np.cos(ang), 0.15 * np.sin(ang)))
-    d = np.hypot(rim[:, None, 0] - rows[None, :, 0], rim[:, None, 1] - rows[None, :, 1]) - (rows[None, :, 2] - 1.0)
-    assert bool(np.all(d.min(axis=1) <= 1e-9)) is covered
-    # and never much more than the pole: every row's disc stays within 0.4 m of its centre
-    assert np.all(np.hypot(rows[:, 0], rows[:, 1]) + rows[:, 2] - 1.0 <= 0.15 + 0.4)
-
-
 def test_shadow_points_lie_behind_the_returns_along_the_ray():
     mem = ObstacleMemory(MemoryConfig(shadow_depth_m=0.5))
     for i in range(2):
         scan(mem, 0.1 * i, [target(4.0, 0.0)])
     assert sorted(np.round(mem.x[: mem.n], 6)) == [4.0, 4.5] and np.allclose(mem.y[: mem.n], 0.0)
-
-
-@settings(max_examples=50, deadline=None)
-@given(st.integers(0, 2**32 - 1), st.floats(0.05, 2.0))
-def test_thin_discs_compiled_equal_python_and_cover_their_points(seed, max_radius):
-    rng = np.random.default_rng(seed)
-    n = int(rng.integers(0, 40))
-    x, y = rng.normal(0.0, 0.5, n), rng.normal(0.0, 0.5, n)
-    r = rng.uniform(0.05, 0.2, n)
-    tix = rng.integers(0, 4, n)
-    tracks = np.arange(4, dtype=np.int64)
-    a = thin_rows(x, y, r, tix, n, tracks, max_radius)
-    b = thin_rows.py_func(x, y, r, tix, n, tracks, max_radius)
-    np.testing.assert_allclose(a, b, rtol=0, atol=1e-12)
-    for q in range(4):
-        pts = tix == q
-        if np.isfinite(a[q, 2]):
-            assert a[q, 2] <= max_radius and pts.sum() >= 2
-            assert np.all(np.hypot(x[pts] - a[q, 0], y[pts] - a[q, 1]) + r[pts] <= a[q, 2] + 1e-9)

@@ -20,11 +20,6 @@ return, a beam-width radius, merging of nearby points, expiry after a timeout):
   ``merge_m`` of a point of the same track refreshes it without moving it.
   Points carry a radius (half the radar beam width at their range, at least ``min_radius_m``) and
   the time last seen; they expire ``expiry_s`` after that.
-- **Obstacles seen in part**: a pole's few returns merge into one or two points on its near
-  side, a small box's into a face; for the shield such an obstacle also stands as the disc over
-  its points (radius ≤ ``thin_blob_m``) or its blob (radius ≤ ``small_blob_m``), which covers
-  the flanks and far side the rays did not resolve — except the obstacle the machine is
-  passing, whose distances its own rules plan.
 - **3-D threat rule**: the radar's elevation grid bounds each obstacle's top from above (its
   highest return plus one row spacing). An obstacle is a threat when that bound reaches above
   the vehicle body's lowest point minus ``vertical_margin_m``; below, it is flown over on

@@ -30,13 +30,6 @@ class MemoryConfig:
     shadow_depth_m: the nearest return also remembers a point this far behind it along its ray
         (the obstacle's unseen depth), m
     capacity: most points remembered (the oldest are dropped first)
-    thin_blob_m: an obstacle whose points (returns, chords and shadows) fit in a disc of at most
-        this radius is thin — a pole: the shield also keeps off that disc, which covers the flanks
-        and far side the radar's rays did not resolve (its few returns merge into one or two
-        points); 0: off, m
-    small_blob_m: an obstacle whose blob (the disc over its surface points,
-        :func:`~.memory_kernels.blob_rows`) has at most this radius is small — a pole or a small
-        box seen in part: the shield also keeps off its blob; 0: off, m
     """
 
     confirm_m: int = 2
@@ -51,8 +44,6 @@ class MemoryConfig:
     hysteresis_m: float = 0.1
     shadow_depth_m: float = 0.3
     capacity: int = 4096
-    thin_blob_m: float = 0.4
-    small_blob_m: float = 0.6
 
     def __post_init__(self) -> None:
         if not (1 <= self.confirm_m <= self.confirm_n):

@@ -196,34 +196,6 @@ def circle_fit(x, y):
 
 
 @njit(cache=True)
-def thin_rows(x, y, r, tix, n, track_ix, max_radius_m):
-    """The disc (cx, cy, radius) over all the points of each track of ``track_ix`` — returns,
-    chords and shadow points alike — centred on their centroid and reaching the farthest of them
-    (plus its radius), when that radius is at most ``max_radius_m`` (a thin obstacle, a pole);
-    NaN otherwise or with fewer than 2 points. Returns (T, 3)."""
-    out = np.full((track_ix.shape[0], 3), np.nan)
-    for q in range(track_ix.shape[0]):
-        ti = track_ix[q]
-        m = 0
-        sx = sy = 0.0
-        for i in range(n):
-            if tix[i] == ti:
-                m += 1
-                sx += x[i]
-                sy += y[i]
-        if m < 2:
-            continue
-        cx, cy = sx / m, sy / m
-        rad = 0.0
-        for i in range(n):
-            if tix[i] == ti:
-                rad = max(rad, math.hypot(x[i] - cx, y[i] - cy) + r[i])
-        if rad <= max_radius_m:
-            out[q, 0], out[q, 1], out[q, 2] = cx, cy, rad
-    return out
-
-
-@njit(cache=True)
 def blob_rows(x, y, r, tix, surf, n, track_ix, fit_max_per_spread):
     """One disc (cx, cy, radius) per track of ``track_ix`` (NaN radius: fewer than 2 surface
     points) over its surface points: centred on their centroid and reaching the farthest of them

@@ -26,7 +26,7 @@ from .memory_config import (
     ROUND_MIN_POINTS,
     Track,
 )
-from .memory_kernels import blob_rows, round_rows, shield_rows, thin_rows, track_views
+from .memory_kernels import blob_rows, round_rows, shield_rows, track_views
 
 
 class MemoryViews:
@@ -52,17 +52,13 @@ class MemoryViews:
         return [tr for tr in self.tracks.values() if tr.confirmed and not tr.threat]
 
     def shield_obstacles(
-        self, position_m, reach_m: float, clearance_m: float, blobs: bool = False, thin_exempt: int = -1
+        self, position_m, reach_m: float, clearance_m: float, blobs: bool = False
     ) -> tuple[np.ndarray, np.ndarray]:
         """The discs the shield must keep ``clearance_m`` from: (K, 3) rows (x, y, radius +
         clearance) within ``reach_m`` of the vehicle, threats only — every remembered point; the
         circle of each round obstacle (unless ``round_discs`` is off): a pole or tree seen from one
         side, whose radar returns lie on one (:func:`~.memory_kernels.round_rows`), stands for
-        the whole obstacle, its unseen side included; the disc over all the points of each thin
-        obstacle (:func:`~.memory_kernels.thin_rows`, radius ≤ ``thin_blob_m``: a pole, whose few
-        returns merge into one or two points) and the blob of each small one (radius ≤
-        ``small_blob_m``), except for track ``thin_exempt`` (the obstacle the
-        avoidance machine is passing: its distance rules plan that one); with ``blobs`` also one disc per obstacle
+        the whole obstacle, its unseen side included; with ``blobs`` also one disc per obstacle
         over its points (:func:`~.memory_kernels.blob_rows`: centred on their centroid, reaching
         the farthest of them, or the circle fitted to them when they lie on an arc — for a round
         or squat obstacle it covers the side not yet seen, a tree seen from one line and passed on
@@ -84,26 +80,18 @@ class MemoryViews:
         rows, keys = cache[4], cache[5]
         # the points, the round circles (and with ``blobs`` the blobs), all selected around where
         # the point rows were (reach + REFILTER_M), kept while none of them changes
-        partial = self.config.thin_blob_m > 0.0 or self.config.small_blob_m > 0.0  # obstacles seen in part
-        discs = self._track_discs(self.threat_keys()) if (self.round_discs or blobs or partial) else None
+        discs = self._track_discs(self.threat_keys()) if (self.round_discs or blobs) else None
         both = self._combined.get(blobs)
-        if both is None or both[0] is not cache or both[1] is not discs or both[4] != thin_exempt:
+        if both is None or both[0] is not cache or both[1] is not discs:
             extra = [(discs[2], discs[3])] if self.round_discs else []
             if blobs:
                 extra.append((discs[0], discs[1]))
-            elif discs is not None:
-                # small and thin obstacles (poles, small boxes): the blob or the disc over their
-                # points, but for the one being passed
-                keep = discs[5] != thin_exempt
-                extra.append((discs[4][keep], discs[5][keep]))
-                small = (discs[0][:, 2] <= self.config.small_blob_m) & (discs[1] != thin_exempt)
-                extra.append((discs[0][small], discs[1][small]))
             for e_rows, e_keys in extra:
                 e_rows, e_keys = rows_within(e_rows, e_keys, cache[2], cache[3], reach_m + REFILTER_M)
                 if len(e_rows):
                     rows = np.vstack((rows, e_rows + np.array([0.0, 0.0, clearance_m])))
                     keys = np.concatenate((keys, e_keys))
-            both = self._combined[blobs] = (cache, discs, np.ascontiguousarray(rows, dtype=np.float64), keys, thin_exempt)
+            both = self._combined[blobs] = (cache, discs, np.ascontiguousarray(rows, dtype=np.float64), keys)
         rows, keys = both[2], both[3]
         if self.provisional:
             prov = np.array([(x, y, r + clearance_m) for x, y, r in self.provisional])
@@ -111,9 +99,8 @@ class MemoryViews:
             keys = np.concatenate((keys, np.full(len(prov), PROVISIONAL_KEY, dtype=np.int64)))
         return rows, keys
 
-    def _track_discs(self, keys: set[int]) -> tuple[np.ndarray, ...]:
-        """Planning blobs, round circles and thin discs of the threat tracks with a radar id, each
-        with its keys: (blobs, keys, circles, keys, thin, keys) (cached)."""
+    def _track_discs(self, keys: set[int]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Planning blobs and round circles of the threat tracks with a radar id (cached)."""
         cache = self._blob_cache
         touched = self.version + self._touched
         if cache is None or (cache[0] != touched and self._scan - cache[5] >= BLOB_REFRESH_SCANS):
@@ -124,10 +111,8 @@ class MemoryViews:
             rounds = round_rows(self.x, self.y, self.r, self.tix, self.surf, self.n, tix, ROUND_MAX_RMS_M,
                                 ROUND_MIN_POINTS)
             fit = np.isfinite(rounds[:, 2])
-            thin = thin_rows(self.x, self.y, self.r, self.tix, self.n, tix, self.config.thin_blob_m)
-            small = np.isfinite(thin[:, 2])
             self._blob_cache = cache = (touched, blobs[ok], ids[ok], rounds[fit], ids[fit], self._scan)
-            self._discs = (cache[1], cache[2], cache[3], cache[4], thin[small], ids[small])
+            self._discs = (cache[1], cache[2], cache[3], cache[4])
         return self._discs
 
     def _views(self, position_m, heading_rad: float, mount_forward_m: float, half_fov_rad: float, range_m: float,

@@ -231,9 +231,7 @@ class Simulator:
         omem.classify(min(float(nav[2]), float(flight.waypoints[min(leg + 1, len(flight.waypoints) - 1), 2])))
         machine_radar = omem.machine_frame(self.radar_frame, nav[:3], heading, self._mount_f, self._half_fov,
                                            self._radar_range)
-        av = self.policy.avoided() if self.policy.engaged else None  # the machine plans that one's distance
-        discs, self._disc_keys = omem.shield_obstacles(nav[:3], SHIELD_REACH_M, self._d_shield,
-                                                       thin_exempt=-1 if av is None else av[3])
+        discs, self._disc_keys = omem.shield_obstacles(nav[:3], SHIELD_REACH_M, self._d_shield)
         if self.avoidance.shield:
             # only the rows that can matter before the next tick (the shield skips the others)
             discs, self._disc_keys = rows_within(discs, self._disc_keys, nav[0], nav[1],
