@@ -164,11 +164,11 @@ def simulator(scenario: Scenario, policy: AvoidancePolicy | None = None) -> Simu
     an avoidance ``policy`` of your own (default: the paper's machine). Fly it with ``step()``;
     :func:`outcome` computes the summary of what it flew."""
     vehicle = flight_vehicle(scenario)
-    profile = resolve_profile(scenario)
+    velocity = resolve_profile(scenario).velocity()
     log.info("flying %s: vehicle %s, liquid %.2f, %d obstacles, v_A from %s", scenario.name, vehicle.name,
-             scenario.liquid_level, len(scenario.obstacles), profile.velocity().source)
+             scenario.liquid_level, len(scenario.obstacles), velocity.source)
     world = World.from_specs(scenario.obstacles, scenario.field)
-    avoidance = AvoidanceConfig.from_vehicle(vehicle, scenario.avoidance, profile.velocity())
+    avoidance = AvoidanceConfig.from_vehicle(vehicle, scenario.avoidance, velocity)
     sim = Simulator(vehicle, world, avoidance, loop_settings(scenario), noise=scenario.sensor_noise, policy=policy)
     sim.scenario = scenario
     return sim
@@ -180,9 +180,7 @@ def run_scenario(
     """Fly ``scenario`` to the end and compute its summary (nothing is written; ``overlap``:
     compute ``overlap_m2``, else it is None)."""
     sim = simulator(scenario, policy)
-    while sim.step():
-        if progress is not None:
-            progress(sim.t, sim.settings.time_limit_s, sim.policy.state)
+    sim.fly(progress)
     return outcome(scenario, sim, overlap=overlap)
 
 
@@ -190,7 +188,6 @@ def outcome(scenario: Scenario, sim: Simulator, overlap: bool = True) -> RunOutc
     """The logs and the summary of what ``sim`` (:func:`simulator` of ``scenario``) has flown
     (``overlap``: compute ``overlap_m2``, else it is None)."""
     result, vehicle, world = sim.result(), sim.vehicle, sim.world
-    profile = resolve_profile(scenario)
     traj = trajectory_of(result, scenario.mission())
     end = result.mission_time_s if math.isfinite(result.mission_time_s) else None
     # avoidances are counted from the paper machine's state per tick (the tick log); another
@@ -214,7 +211,7 @@ def outcome(scenario: Scenario, sim: Simulator, overlap: bool = True) -> RunOutc
         "wall_time_s": result.wall_time_s,
         "rtf": result.sim_time_s / result.wall_time_s if result.wall_time_s > 0 else None,
         "timing_s": result.timing_s,
-        "v_a_source": profile.velocity().source,
+        "v_a_source": sim.avoidance.velocity.source,
         "transitions": result.transitions,
         "scenario": scenario.resolved_dict(),
     }

@@ -72,12 +72,12 @@ class MemoryViews:
         that need an exact reach filter them, :func:`~sprayavoid.control.shield.rows_within`)."""
         px, py = float(position_m[0]), float(position_m[1])
         cache = self._rows_cache.get((reach_m, clearance_m))
-        if cache is None or cache[0] != self.version or math.hypot(px - cache[2], py - cache[3]) > REFILTER_M:
+        if cache is None or cache[0] != self.version or math.hypot(px - cache[1], py - cache[2]) > REFILTER_M:
             rows, idx = shield_rows(
                 self.x, self.y, self.r, self.tix, self.n, self._threat, px, py, reach_m + REFILTER_M, clearance_m
             )
-            cache = self._rows_cache[(reach_m, clearance_m)] = (self.version, None, px, py, rows, self._keys[idx])
-        rows, keys = cache[4], cache[5]
+            cache = self._rows_cache[(reach_m, clearance_m)] = (self.version, px, py, rows, self._keys[idx])
+        rows, keys = cache[3], cache[4]
         # the points, the round circles (and with ``blobs`` the blobs), all selected around where
         # the point rows were (reach + REFILTER_M), kept while none of them changes
         discs = self._track_discs(self.threat_keys()) if (self.round_discs or blobs) else None
@@ -87,7 +87,7 @@ class MemoryViews:
             if blobs:
                 extra.append((discs[0], discs[1]))
             for e_rows, e_keys in extra:
-                e_rows, e_keys = rows_within(e_rows, e_keys, cache[2], cache[3], reach_m + REFILTER_M)
+                e_rows, e_keys = rows_within(e_rows, e_keys, cache[1], cache[2], reach_m + REFILTER_M)
                 if len(e_rows):
                     rows = np.vstack((rows, e_rows + np.array([0.0, 0.0, clearance_m])))
                     keys = np.concatenate((keys, e_keys))

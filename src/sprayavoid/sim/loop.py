@@ -373,6 +373,12 @@ class Simulator:
             return True
         return False
 
+    def fly(self, progress: Callable[[float, float, str], None] | None = None) -> None:
+        """Step until the flight stops; ``progress(t, t_max, state)`` after every tick that goes on."""
+        while self.step():
+            if progress is not None:
+                progress(self.t, self.settings.time_limit_s, self.policy.state)
+
     # --- the end -------------------------------------------------------------------------
     def result(self) -> RunResult:
         """The logs of the flight so far (metrics are computed separately)."""
@@ -390,7 +396,5 @@ def simulate(
 ) -> RunResult:
     """Fly one mission in closed loop and return its logs (metrics are computed separately)."""
     sim = Simulator(vehicle, world, avoidance, settings, noise=noise, policy=policy)
-    while sim.step():
-        if progress is not None:
-            progress(sim.t, settings.time_limit_s, sim.policy.state)
+    sim.fly(progress)
     return sim.result()
