@@ -57,6 +57,13 @@ def pass_swath(passes, width_m: float) -> BaseGeometry:
     return shapely.union_all(shapely.buffer(lines, 0.5 * width_m, cap_style="square", join_style="mitre"))
 
 
+def _rotated(geom: BaseGeometry, angle: float, origin) -> BaseGeometry:
+    """``geom`` rotated by ``angle`` (rad) about ``origin``, repaired when the rounding of the
+    rotation made a valid polygon self-intersect (GEOS refuses set operations on it)."""
+    out = affinity.rotate(geom, angle, origin=origin, use_radians=True)
+    return out if out.is_valid else shapely.make_valid(out)
+
+
 def _direction_passes(piece: Polygon, theta: float, width_m: float, forbidden: BaseGeometry,
                       run_up: float = RUN_UP_M, min_pass: float = MIN_PASS_M) -> list:
     """Passes along direction ``theta`` covering ``piece`` band by band, clipped by ``forbidden``.
@@ -65,8 +72,8 @@ def _direction_passes(piece: Polygon, theta: float, width_m: float, forbidden: B
     piece; the offset whose clipped passes cover most of the slice is taken (beside an obstacle
     that is the one riding along the forbidden region's edge)."""
     c = piece.centroid
-    rot = affinity.rotate(piece, -theta, origin=c, use_radians=True)
-    forb = affinity.rotate(forbidden, -theta, origin=c, use_radians=True) if not forbidden.is_empty else forbidden
+    rot = _rotated(piece, -theta, c)
+    forb = _rotated(forbidden, -theta, c) if not forbidden.is_empty else forbidden
     x0, y0, x1, y1 = rot.bounds
     w_eff = width_m - 2.0 * BAND_MARGIN_M
     w_cov = width_m - 2.0 * TRACK_TOL_M
