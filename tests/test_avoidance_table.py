@@ -6,6 +6,7 @@ one fails ``test_every_row_has_a_scenario`` and its own parametrised case.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable
 
@@ -344,3 +345,24 @@ def test_sidestep_waits_for_the_remembered_extent(state, right, lateral, fires):
     mem, p, cfg = case(state, {"avoided_lateral_m": db, "right": right}, targets=(tgt(db),), remembered=ext)
     _, dec = step(mem, p, cfg)
     assert (f"{state}_corner_clear" in dec.events) is fires
+
+
+@pytest.mark.parametrize(
+    "state, cross, safety, fires",
+    [
+        ("q9", 0.6, True, True),  # 0.6 m past the line to the left (> 0.5 d_s): the return ends
+        ("q9", 0.4, True, False),  # within 0.5 d_s: the timer decides
+        ("q9", 0.6, False, False),  # strict paper (no safety layer): only the timer
+        ("q10", -0.6, True, True),
+        ("q10", -0.4, True, False),
+        ("q10", 0.6, True, False),  # still left of the line: going right is the way back
+    ],
+)
+def test_a_timer_return_ends_once_well_past_the_line(state, cross, safety, fires):
+    """[safety] The lateral timer counts the commanded sidestep; when the shield held or slowed it
+    the count runs long, and a return that has passed the line by half d_s (1 m here) ends."""
+    cfg = dataclasses.replace(CFG, safety_layer=safety)
+    offset = -2.0 if state == "q9" else 2.0  # the timer is far from done
+    mem, p, _ = case(state, {"offset_s": offset}, cfg=cfg, cross_track=cross)
+    _, dec = step(mem, p, cfg)
+    assert (f"{state}_timer_done" in dec.events) is fires

@@ -154,11 +154,13 @@ def test_extents_and_blobs_of_a_seen_tree():
     # much more
     radius = blob[2] - 1.0
     assert math.hypot(blob[0], blob[1]) + 1.0 <= radius + 0.1 and radius < 2.0
-    # the shield's own rows are the seen returns, the chords between them and the shadows 0.3 m
-    # behind the nearest returns: on or inside the surface, never in free space
+    # the shield's own rows are the seen returns, the chords between them and the shadow of the
+    # unseen depth (a footprint as deep as the tree is seen wide): never in the free space the
+    # radar looked through — not before the near face, not beside the silhouette — and the far
+    # side is covered
     pts, _ = mem.shield_obstacles(p, 25.0, 1.0)
-    d = np.hypot(pts[:, 0], pts[:, 1])
-    assert np.all(d <= 1.0 + 1e-6) and np.all(d > 0.5)
+    assert np.all(pts[:, 0] >= -1.0 - 0.02) and np.all(np.abs(pts[:, 1]) <= 1.0 + 0.05)
+    assert np.all(pts[:, 0] <= 1.0 + 0.05) and pts[:, 0].max() > 0.6
 
 
 def test_shadow_points_lie_behind_the_returns_along_the_ray():
@@ -166,3 +168,57 @@ def test_shadow_points_lie_behind_the_returns_along_the_ray():
     for i in range(2):
         scan(mem, 0.1 * i, [target(4.0, 0.0)])
     assert sorted(np.round(mem.x[: mem.n], 6)) == [4.0, 4.5] and np.allclose(mem.y[: mem.n], 0.0)
+
+
+def face(fwd: float, left: float, right: float, tid: int = 0) -> RadarTarget:
+    """A flat face across the view at ``fwd``, from lateral ``right`` to ``left`` (outline:
+    nearest, leftmost, rightmost, farthest forward)."""
+    near = (fwd, 0.0) if right < 0.0 < left else (fwd, min((left, right), key=abs))
+    outline = (near, (fwd, left), (fwd, right), (fwd, left))
+    rng = math.hypot(*near)
+    return RadarTarget(rng, math.atan2(near[1], near[0]), near[1], near[0], abs(near[1]), tid, outline, math.inf, fwd)
+
+
+def test_a_face_is_remembered_as_deep_as_it_is_wide():
+    """A 1.6 m box face seen head-on: the shadow of its unseen depth fills a 1.6 m deep
+    footprint behind it (a square prior), so its far corners — met later from a side not seen —
+    are covered by the shield's rows; nothing lies before the face or beside the silhouette."""
+    mem = ObstacleMemory()
+    for i in range(2):
+        scan(mem, 0.1 * i, [face(5.0, 0.8, -0.8)])
+    rows, _ = mem.shield_obstacles(np.zeros(3), 25.0, 0.0)
+    assert rows[:, 0].min() >= 5.0 - 1e-9 and np.abs(rows[:, 1]).max() <= 0.8 + 1e-9
+    assert rows[:, 0].max() == pytest.approx(6.6, abs=1e-6)
+    for corner in ((6.6, 0.8), (6.6, -0.8), (5.8, 0.8), (6.6, 0.0)):  # far corners, side, back
+        assert np.hypot(rows[:, 0] - corner[0], rows[:, 1] - corner[1]).min() <= 0.3
+    # a narrow pole keeps at most the single shadow point shadow_depth_m behind its nearest return
+    thin = ObstacleMemory()
+    for i in range(2):
+        scan(thin, 0.1 * i, [face(5.0, 0.1, -0.1)])
+    assert thin.x[: thin.n].max() <= 5.3 + 1e-9
+    # and the prior can be turned off (prior_depth_max_m ≤ shadow_depth_m)
+    off = ObstacleMemory(MemoryConfig(prior_depth_max_m=0.0))
+    for i in range(2):
+        scan(off, 0.1 * i, [face(5.0, 0.8, -0.8)])
+    assert off.x[: off.n].max() <= 5.3 + 1e-9
+
+
+def test_a_later_look_through_the_shadow_drops_it():
+    """A thin board seen face-on is guessed as deep as it is wide; seen later from the other side,
+    the shadow points in front of the new nearest return (inside its azimuth span) are dropped."""
+    mem = ObstacleMemory()
+    for i in range(2):
+        scan(mem, 0.1 * i, [face(5.0, 1.0, -1.0)])  # from the origin, heading east: x = 5, |y| ≤ 1
+    assert mem.x[: mem.n].max() == pytest.approx(7.0)
+    # from (12, 0) heading west the board's back face (x = 5.1) is 6.9 m ahead, across |y| ≤ 1
+    for i in range(2, 4):
+        scan(mem, 0.1 * i, [face(6.9, 1.0, -1.0)], pos=(12.0, 0.0, 3.0), heading=math.pi)
+    mem.expire(0.4)
+    x, y = mem.x[: mem.n], mem.y[: mem.n]
+    # nothing remembered in the free space seen through: inside the wedge of the new look's rays
+    # (from (12, 0) to the face, |azimuth| ≤ atan(1 / 6.9)) and nearer than the face; the shadow's
+    # sides outside that wedge stay
+    f, lat = 12.0 - x, -y
+    seen_through = (np.abs(np.arctan2(lat, f)) <= math.atan2(1.0, 6.9) - 1e-9) & (f < 6.9 - 0.1)
+    assert not np.any(seen_through)
+    assert np.any(x > 5.5) and np.any(x <= 5.0 + 1e-6)

@@ -317,9 +317,22 @@ def _use_timer(obs: Observation, cfg: AvoidanceConfig) -> bool:
     return cfg.recovery == "timer" or ct != ct
 
 
+#: [safety] a timer return that has carried the vehicle this far (as a fraction of d_s) past the
+#: leg line ends there: the timer counts the commanded sidestep, and when the shield held or slowed
+#: that sidestep the count runs long (a return flying on past the line moves sideways into what
+#: only a single-point side laser watches)
+OVERSHOOT_FRACTION = 0.5
+
+
+def _overshot(obs: Observation, cfg: AvoidanceConfig, sign: float) -> bool:
+    ct = obs.cross_track_m
+    return cfg.safety_layer and ct == ct and sign * ct > OVERSHOOT_FRACTION * cfg.safe_distance_m
+
+
 def q9_timer_done(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
-    """recovery timer: lateral timer ≤ 0 (also the fallback without cross-track data)"""
-    return _use_timer(obs, cfg) and mem.offset_s >= 0.0
+    """recovery timer: lateral timer ≤ 0 (also the fallback without cross-track data) [or, safety,
+    the return is 0.5 d_s past the line to the left]"""
+    return _use_timer(obs, cfg) and (mem.offset_s >= 0.0 or _overshot(obs, cfg, 1.0))
 
 
 def q9_on_line(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
@@ -328,8 +341,9 @@ def q9_on_line(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
 
 
 def q10_timer_done(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
-    """recovery timer: lateral timer ≤ 0 (also the fallback without cross-track data)"""
-    return _use_timer(obs, cfg) and mem.offset_s <= 0.0
+    """recovery timer: lateral timer ≤ 0 (also the fallback without cross-track data) [or, safety,
+    the return is 0.5 d_s past the line to the right]"""
+    return _use_timer(obs, cfg) and (mem.offset_s <= 0.0 or _overshot(obs, cfg, -1.0))
 
 
 def q10_on_line(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:

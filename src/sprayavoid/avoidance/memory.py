@@ -15,8 +15,11 @@ return, a beam-width radius, merging of nearby points, expiry after a timeout):
   (it may slow or stop the vehicle if it is inside the stopping distance, never steer it).
 - **Points**: each confirmed target adds its outline (nearest, leftmost, rightmost and
   farthest-forward returns, and the chords between them) placed in the world with the
-  navigation estimate, plus a shadow point ``shadow_depth_m`` behind the nearest return along
-  its ray (the obstacle's unseen depth); a confirmed laser return adds its hit point. A point within
+  navigation estimate, plus shadow points for the obstacle's unseen depth: a footprint as deep as
+  the target is seen wide (a square prior, at least ``shadow_depth_m``, at most
+  ``prior_depth_max_m``) behind it, so a box met later from a side not seen is not closer than
+  remembered; shadow points that a later look sees through (inside the target's azimuth span,
+  nearer than its nearest return) are dropped. A confirmed laser return adds its hit point. A point within
   ``merge_m`` of a point of the same track refreshes it without moving it.
   Points carry a radius (half the radar beam width at their range, at least ``min_radius_m``) and
   the time last seen; they expire ``expiry_s`` after that.
@@ -140,11 +143,12 @@ class ObstacleMemory(MemoryViews):
             if not track.confirmed:
                 self.provisional.append((wx, wy, radius))
                 continue
-            # the outline, the chords between its returns and a shadow point behind the nearest one
+            # the outline, the chords between its returns and the shadow of its unseen depth
             self._set_threat(track)
             self.n, changed = insert_outline(
                 self.x, self.y, self.r, self.t, self.tix, self.surf, self.n, np.array(outline, dtype=np.float64),
                 px, py, c, s, radius, self._index[track.key], t_s, cfg.merge_m, cfg.shadow_depth_m,
+                cfg.prior_depth_max_m,
             )
             self.version += changed
             self._touched += 1

@@ -28,7 +28,11 @@ class MemoryConfig:
     hysteresis_m: a threat stops being one only below the threshold by this much, m (a non-threat
         becomes one as soon as its bound reaches the threshold)
     shadow_depth_m: the nearest return also remembers a point this far behind it along its ray
-        (the obstacle's unseen depth), m
+        (the obstacle's unseen depth) — the least depth assumed, m
+    prior_depth_max_m: a target is assumed as deep as it is seen wide, up to this depth: shadow
+        points fill that footprint behind it (a box met later from its unseen side is not closer
+        than remembered) until a later look sees through them; ≤ ``shadow_depth_m``: the single
+        shadow point only, m
     capacity: most points remembered (the oldest are dropped first)
     """
 
@@ -43,6 +47,7 @@ class MemoryConfig:
     vertical_margin_m: float = 0.25
     hysteresis_m: float = 0.1
     shadow_depth_m: float = 0.3
+    prior_depth_max_m: float = 2.0
     capacity: int = 4096
 
     def __post_init__(self) -> None:

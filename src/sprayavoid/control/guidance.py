@@ -30,7 +30,7 @@ from .phases import (  # noqa: F401 (re-exported: guidance.PH_* is their usual n
     PH_TRACK,
     PHASE_NAMES,
 )
-from .shield import SH_NONE, shield_velocity
+from .shield import SH_HOVER, SH_NONE, shield_velocity
 
 # guidance parameters
 GP_SPEED = 0  # v_D, m/s
@@ -120,6 +120,10 @@ def new_guidance_state() -> np.ndarray:
     return s
 
 
+#: above this reference speed a shield hover brakes along the velocity itself, m/s
+HOVER_BRAKE_MPS = 1.0
+
+
 @njit(cache=True)
 def leg_frame(wp, k):
     """Leg k geometry: start (ax, ay, az), unit direction (ux, uy), length L, heading ψ."""
@@ -194,6 +198,7 @@ def guidance_step(t, nav, wp, legs, gp, gs, mode, cmd, g, tan_tilt, dt, sh_obs):
     """
     vx, vy, z_ref, yaw_ref, event = _raw_reference(t, nav, wp, legs, gp, gs, mode, cmd, g, tan_tilt, dt)
     limited = False
+    kind = SH_NONE
     snx = sny = 0.0
     if gp[GP_SH_ON] > 0.0:
         gs[GS_SH_REQ_X], gs[GS_SH_REQ_Y] = vx, vy
@@ -212,7 +217,13 @@ def guidance_step(t, nav, wp, legs, gp, gs, mode, cmd, g, tan_tilt, dt, sh_obs):
     ox, oy = gs[GS_VX_REF], gs[GS_VY_REF]
     dx, dy = vx - ox, vy - oy
     hover = cmd[0] == 0.0 and cmd[1] == 0.0
-    if limited and (snx != 0.0 or sny != 0.0):
+    # no safe motion (shield hover) at speed: the reference changes along the straight line to the
+    # hover, forward and lateral together, as the shield's stop model assumes (the last branch) —
+    # braking along the last limiting row first would keep the velocity across that row and
+    # swerve toward whatever lies beside the path. At a creep (below HOVER_BRAKE_MPS) the row's
+    # direction keeps its priority: the slide along it is how a held vehicle works its way out
+    sh_hover = kind == SH_HOVER and ox * ox + oy * oy > HOVER_BRAKE_MPS * HOVER_BRAKE_MPS
+    if limited and not sh_hover and (snx != 0.0 or sny != 0.0):
         # the shield limited the request: braking toward the obstacle has priority over the
         # change along it, so the approach speed falls at the full a_max its stop model assumes
         dn = dx * snx + dy * sny
@@ -221,7 +232,7 @@ def guidance_step(t, nav, wp, legs, gp, gs, mode, cmd, g, tan_tilt, dt, sh_obs):
         rest = math.sqrt(max(lim * lim - dn * dn, 0.0))
         dt_ = -rest if dt_ < -rest else (rest if dt_ > rest else dt_)
         dx, dy = dn * snx - dt_ * sny, dn * sny + dt_ * snx
-    elif mode == MODE_VELOCITY and not hover:
+    elif mode == MODE_VELOCITY and not hover and not sh_hover:
         # heading frame, braking first: a component that slows down has priority over one that
         # speeds up — stopping a sidestep over speeding up along the leg (so a lateral stop
         # drifts as far as the identified, pure lateral, drift test), and stopping the forward

@@ -18,16 +18,14 @@ Per outer tick (default 10 Hz, the sensors' rate):
 5. log one row (the run log) and fly the compiled 1 kHz core (physics + guidance + shield +
    cascade) until the next tick;
 6. check the body of the dense trajectory flown since the last tick against the obstacles;
-   stop with a status: ``completed``, ``collision``, ``diverged``, ``blocked`` (the shield
-   found no safe motion for ``blocked_after_s``, a clean stop with a reason) or ``timeout``.
+   stop with a status: ``completed``, ``collision``, ``diverged``, ``blocked`` (a clean stop
+   with a reason: no safe motion or no join for ``blocked_after_s``, or no progress along the
+   leg, :mod:`sprayavoid.sim.watchdog`) or ``timeout``. Controllers never see the truth.
 
-Beyond the paper (issue 11, :mod:`sprayavoid.sim.patch_phase`): after each tick the sprayer's
-pump is stepped along the new dense-log rows (pump off below its minimum speed, with delays) and
-the sprayed region grows; when the mission's last leg is done and ``mission.patch = "end"``, the
-patch route over the missed pieces is appended to the flight and flown on (a patch leg the vehicle
-is held on is given up, not the mission). The tick log's ``pump`` and ``patch`` columns record it.
-
-Bounded by the time limit; controllers see the navigation estimate and sensors, never the truth.
+Beyond the paper (issue 11, :mod:`sprayavoid.sim.patch_phase`): the sprayer's pump is stepped
+along the new dense-log rows (off below its minimum speed, with delays) and the sprayed region
+grows; after the last leg, with ``mission.patch = "end"``, the patch route over the missed
+pieces is appended and flown on (a patch leg the vehicle is held on is given up).
 
 :class:`Simulator` is the loop step by step (``reset()``, ``step()``, the tick's
 ``observation`` and the policy's ``action``), with a pluggable avoidance policy
@@ -93,6 +91,7 @@ from .patch_phase import PatchPhase, SprayTracker
 from .policy import AvoidancePolicy, Observation, PaperMachine, PolicyStep
 from .result import RunResult, gather, goal_note, nearest_name
 from .sprayer import Sprayer
+from .watchdog import STALL_AFTER_S, ProgressWatchdog
 
 __all__ = ["TICK_COLUMNS", "LoopSettings", "Observation", "RunResult", "Simulator", "body_bottom_m", "simulate"]
 
@@ -148,6 +147,7 @@ class Simulator:
         self._prev_laser_hits = (False, False, False, False)
         self.join = JoinPhase()
         self.held_s = 0.0
+        self.watchdog = ProgressWatchdog()
         self.level = settings.liquid_level
         self.rows: list[tuple] = []
         self.transitions: list[dict] = []
@@ -364,12 +364,12 @@ class Simulator:
             self.held_s = 0.0  # a patch leg the vehicle cannot fly is given up, not the mission (issue 11)
             self.join.no_path_s = 0.0
             return False
-        if stuck:
+        if stuck or self.watchdog.stalled(flight.t, leg, flight.legs[leg], nav):
             why = "no obstacle-free join to the next leg" if self.join.no_path_s >= avoidance.blocked_after_s else (
                 "the collision shield found no safe motion")
+            why, wait = (why, avoidance.blocked_after_s) if stuck else ("no progress along the leg", STALL_AFTER_S)
             self.status = "blocked"
-            self.reason = (f"{why} for {avoidance.blocked_after_s:g} s at t = {flight.t:.1f} s, leg {leg}, "
-                           f"near {nearest_name(world, nav[:3])}")
+            self.reason = f"{why} for {wait:g} s at t = {flight.t:.1f} s, leg {leg}, near {nearest_name(world, nav[:3])}"
             return True
         return False
 
