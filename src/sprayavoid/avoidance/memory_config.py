@@ -30,8 +30,9 @@ class MemoryConfig:
     shadow_depth_m: the nearest return also remembers a point this far behind it along its ray
         (the obstacle's unseen depth) — the least depth assumed, m
     prior_depth_max_m: a target is assumed as deep as it is seen wide, up to this depth: shadow
-        points fill that footprint behind it (a box met later from its unseen side is not closer
-        than remembered) until a later look sees through them; ≤ ``shadow_depth_m``: the single
+        points fill that footprint behind it for the shield (a box met later from its unseen side
+        is not closer than remembered) until a later look sees through them; the machine's
+        extents and the planning blobs keep to what was seen; ≤ ``shadow_depth_m``: the single
         shadow point only, m
     capacity: most points remembered (the oldest are dropped first)
     """

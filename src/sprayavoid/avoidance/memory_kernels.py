@@ -14,8 +14,12 @@ import numpy as np
 from numba import njit
 
 #: kinds of remembered points (``surf``): a shadow point behind a return, a point on a chord
-#: between returns (inside a convex obstacle), a return on the obstacle's surface
-SHADOW, CHORD, RETURN = 0, 1, 2
+#: between returns (inside a convex obstacle), a return on the obstacle's surface, and a point of
+#: the depth prior (:func:`_shadow_prior`: a guess of the unseen footprint, read by the shield
+#: only — the machine's extents and the planning blobs stay with what was seen)
+SHADOW, CHORD, RETURN, PRIOR = 0, 1, 2, 3
+#: ``spare_ti`` of :func:`shield_rows` that leaves out the depth prior of every track
+SPARE_ALL = -2
 
 #: a merged return replaces a remembered point when its radius (half the beam width at its range)
 #: is below this fraction of the point's: seen from less than half as far
@@ -31,8 +35,10 @@ def insert_points(x, y, r, t, tix, surf, n, new_x, new_y, radius, ti, t_s, merge
     from a much closer look (radius below ``CLOSER_LOOK`` times the old one: a point first seen
     from far, with the far look's angular error, is replaced); others are appended, or replace
     the oldest row when the arrays are full. ``surf`` holds each row's kind (``SHADOW``, ``CHORD``,
-    ``RETURN``; a surface point merged with a shadow point replaces it), ``surface``
-    (len(new_x),) the new points' kinds.
+    ``RETURN``; a shadow point merged with a surface point becomes ``CHORD``: only points placed
+    by a return are ``RETURN``), ``surface`` (len(new_x),) the new points' kinds. Points of the
+    depth prior (``PRIOR``) take no part in the merging: a surface point drops those of its track
+    within ``merge_m`` (the surface has been seen there).
     Returns the new row count and whether any row changed besides its time (0 or 1: a point
     added, moved or of another kind; refreshing times alone changes no geometry)."""
     cap = x.shape[0]
@@ -47,6 +53,11 @@ def insert_points(x, y, r, t, tix, surf, n, new_x, new_y, radius, ti, t_s, merge
                 continue
             dx, dy = x[i] - qx, y[i] - qy
             d = dx * dx + dy * dy
+            if surf[i] == PRIOR:
+                if d <= m2 and on_surface != SHADOW and t[i] > -math.inf:
+                    t[i] = -math.inf  # the guess gives way to what was seen (dropped at the next expiry)
+                    changed = 1
+                continue
             if d <= best_d:
                 best, best_d = i, d
         if best >= 0:
@@ -56,9 +67,9 @@ def insert_points(x, y, r, t, tix, surf, n, new_x, new_y, radius, ti, t_s, merge
                 x[best], y[best], r[best], surf[best] = qx, qy, radius, on_surface
                 changed = 1
             elif on_surface != SHADOW and surf[best] == SHADOW:
-                # a shadow point met by the surface: the surface has been seen there, it takes the
-                # point's place (a guess of the unseen depth gives way to what was seen)
-                x[best], y[best], r[best], surf[best] = qx, qy, radius, on_surface
+                # a shadow point met by the surface is on it, but not where a return was: it counts
+                # as surface for the blobs, never as a return for the circle of a round obstacle
+                surf[best] = CHORD
                 changed = 1
             continue
         if n < cap:
@@ -87,13 +98,15 @@ def expire_points(x, y, r, t, tix, surf, n, t_min):
 
 
 @njit(cache=True)
-def shield_rows(x, y, r, tix, n, threat, px, py, reach_m, clearance_m):
+def shield_rows(x, y, r, tix, surf, n, threat, px, py, reach_m, clearance_m, spare_ti):
     """Rows (K, 3) x, y, radius + clearance of the threat tracks' points within ``reach_m``
-    (plus their radius) of (px, py), and their track indices (K,)."""
+    (plus their radius) of (px, py), and their track indices (K,) — but the depth-prior points
+    (``PRIOR``) of track ``spare_ti`` (−1: none; ``SPARE_ALL``: of every track), the obstacle the
+    machine is passing by what it saw."""
     keep = np.zeros(n, dtype=np.bool_)
     k = 0
     for i in range(n):
-        if threat[tix[i]]:
+        if threat[tix[i]] and not (surf[i] == PRIOR and (tix[i] == spare_ti or spare_ti == SPARE_ALL)):
             dx, dy = x[i] - px, y[i] - py
             lim = reach_m + r[i]
             if dx * dx + dy * dy <= lim * lim:
@@ -111,9 +124,10 @@ def shield_rows(x, y, r, tix, n, threat, px, py, reach_m, clearance_m):
 
 
 @njit(cache=True)
-def track_views(x, y, tix, n, n_tracks, px, py, c, s, mount_f, half_fov, max_range, behind_m, reach_m):
+def track_views(x, y, tix, surf, n, n_tracks, px, py, c, s, mount_f, half_fov, max_range, behind_m, reach_m):
     """Per-track reductions of the points in the heading frame (forward f, lateral l from the
-    drone centre) — one row per track index:
+    drone centre) — one row per track index (points of the depth prior, kind ``PRIOR``, left out:
+    the machine plans with what was seen):
 
     0 farthest forward f of all its points (−inf: none)
     1–4 extent over the points with −behind ≤ f ≤ reach and |l| ≤ reach: f min, f max, l min,
@@ -133,6 +147,8 @@ def track_views(x, y, tix, n, n_tracks, px, py, c, s, mount_f, half_fov, max_ran
         out[k, 6] = np.nan
         out[k, 7] = np.inf
     for i in range(n):
+        if surf[i] == PRIOR:
+            continue
         k = tix[i]
         dx, dy = x[i] - px, y[i] - py
         f = dx * c + dy * s
@@ -207,14 +223,14 @@ def blob_rows(x, y, r, tix, surf, n, track_ix, fit_max_per_spread):
         ti = track_ix[q]
         m = 0
         for i in range(n):
-            if tix[i] == ti and surf[i]:
+            if tix[i] == ti and (surf[i] == CHORD or surf[i] == RETURN):
                 m += 1
         if m < 2:
             continue
         px, py, pr = np.empty(m), np.empty(m), np.empty(m)
         k = 0
         for i in range(n):
-            if tix[i] == ti and surf[i]:
+            if tix[i] == ti and (surf[i] == CHORD or surf[i] == RETURN):
                 px[k], py[k], pr[k] = x[i], y[i], r[i]
                 k += 1
         cx, cy = px.mean(), py.mean()
@@ -236,11 +252,13 @@ CARVE_MARGIN_M = 0.1
 #: largest spacing of the prior's shadow points, m; a shadow point this close to one the track
 #: already has only refreshes it
 PRIOR_SPACING_M = 0.5
+#: a shadow point this close to a surface point of its track adds nothing, m
+SHADOW_ON_SURFACE_M = 0.15
 
 
 @njit(cache=True)
 def carve_shadows(x, y, t, tix, surf, n, outline, px, py, c, s, ti):
-    """Free space seen through: a ``SHADOW`` point of track ``ti`` inside the azimuth span of the
+    """Free space seen through: a ``PRIOR`` point of track ``ti`` inside the azimuth span of the
     target's outline (heading frame, from the drone centre at (px, py)) and nearer than its
     nearest return by ``CARVE_MARGIN_M`` lies where the radar's rays passed on to the target — it
     is dropped (its time set to −inf, so the next :func:`expire_points` removes it). Returns 1 if
@@ -254,7 +272,7 @@ def carve_shadows(x, y, t, tix, surf, n, outline, px, py, c, s, ti):
     r0 = math.hypot(outline[0, 0], outline[0, 1]) - CARVE_MARGIN_M
     dropped = 0
     for i in range(n):
-        if tix[i] != ti or surf[i] != SHADOW:
+        if tix[i] != ti or surf[i] != PRIOR:
             continue
         dx, dy = x[i] - px, y[i] - py
         f, lat = dx * c + dy * s, -dx * s + dy * c
@@ -266,25 +284,20 @@ def carve_shadows(x, y, t, tix, surf, n, outline, px, py, c, s, ti):
 
 @njit(cache=True)
 def _shadow_prior(outline, depth_max_m, shadow_depth_m):
-    """Shadow points (m, 2) (heading frame) of the obstacle's unseen depth: the back of a
-    footprint as deep as the target is wide (a square prior, at most ``depth_max_m``), placed on
-    the plane that far behind the nearest return across the view, behind each outline point along
-    the nearest return's ray, and along the two sides of the shadow (behind the leftmost and
-    rightmost returns) at most ``PRIOR_SPACING_M`` apart. For a target narrower than
-    ``shadow_depth_m`` (or without left and right returns) one point ``shadow_depth_m`` behind the
-    nearest return."""
+    """Points (m, 2) (heading frame) of the depth prior, the obstacle's unseen footprint: the back
+    of a footprint as deep as the target is wide (a square prior, at most ``depth_max_m``), placed
+    on the plane that far behind the nearest return across the view, behind each outline point
+    along the nearest return's ray, and along the two sides of the shadow (behind the leftmost and
+    rightmost returns) at most ``PRIOR_SPACING_M`` apart. None (0 rows) for a target not wider
+    than ``shadow_depth_m`` (or without left and right returns): its single shadow point covers it."""
     k = outline.shape[0]
     f0, l0 = outline[0, 0], outline[0, 1]
     d0 = math.hypot(f0, l0)
-    if d0 < 1e-6:
-        return np.empty((0, 2))
-    ux, uy = f0 / d0, l0 / d0
     width = math.hypot(outline[1, 0] - outline[2, 0], outline[1, 1] - outline[2, 1]) if k >= 3 else 0.0
     depth = min(width, depth_max_m)
-    if depth <= shadow_depth_m:
-        out = np.empty((1, 2))
-        out[0, 0], out[0, 1] = f0 + shadow_depth_m * ux, l0 + shadow_depth_m * uy
-        return out
+    if d0 < 1e-6 or depth <= shadow_depth_m:
+        return np.empty((0, 2))
+    ux, uy = f0 / d0, l0 / d0
     back = d0 + depth  # the back plane, along u
     # the back edge from leftmost over nearest to rightmost, and the two sides
     nb = int(math.ceil(width / PRIOR_SPACING_M)) + 1
@@ -323,11 +336,13 @@ def insert_outline(x, y, r, t, tix, surf, n, outline, px, py, c, s, radius, ti, 
     lateral) from the drone centre at (px, py), heading (cos, sin) = (c, s) — plus points on the
     chords leftmost → nearest → rightmost at most ``merge_m`` apart (for a convex obstacle a chord
     between two of its surface points lies inside it: they close the gaps between returns, a box
-    face seen only at its corners; kind ``CHORD``); and the shadow of its unseen depth
-    (:func:`_shadow_prior`, kind ``SHADOW``: a footprint as deep as it is wide, at most
-    ``prior_depth_max_m``). Shadow points of earlier looks that this look sees through are
-    dropped first (:func:`carve_shadows`). Returns the new row count and the changed flag of
-    :func:`insert_points`."""
+    face seen only at its corners; kind ``CHORD``); a shadow point ``shadow_depth_m`` farther
+    along the nearest return's ray (the obstacle's unseen depth; the leftmost and rightmost
+    returns graze the outline, a shadow along their rays would leave it); and, for a target wider
+    than that, the depth prior (:func:`_shadow_prior`, kind ``PRIOR``, :func:`insert_shadows`: a
+    footprint as deep as it is wide, at most ``prior_depth_max_m``, for the shield). Prior points
+    of earlier looks that this look sees through are dropped first (:func:`carve_shadows`).
+    Returns the new row count and the changed flag of :func:`insert_points`."""
     k = outline.shape[0]
     carved = carve_shadows(x, y, t, tix, surf, n, outline, px, py, c, s, ti)
     n_chord = 0
@@ -335,8 +350,8 @@ def insert_outline(x, y, r, t, tix, surf, n, outline, px, py, c, s, radius, ti, 
         for a, b in ((1, 0), (0, 2)):
             d = math.hypot(outline[b, 0] - outline[a, 0], outline[b, 1] - outline[a, 1])
             n_chord += int(d / merge_m)
-    shadow = _shadow_prior(outline, prior_depth_max_m, shadow_depth_m) if shadow_depth_m > 0.0 else np.empty((0, 2))
-    m = k + n_chord + shadow.shape[0]
+    prior = _shadow_prior(outline, prior_depth_max_m, shadow_depth_m)
+    m = k + n_chord + 1 + prior.shape[0]
     pf = np.empty(m)
     pl = np.empty(m)
     on = np.full(m, RETURN, dtype=np.int8)
@@ -353,44 +368,53 @@ def insert_outline(x, y, r, t, tix, surf, n, outline, px, py, c, s, radius, ti, 
                 pl[j] = outline[a, 1] + u * (outline[b, 1] - outline[a, 1])
                 on[j] = CHORD
                 j += 1
-    n_surface = j
-    for i in range(shadow.shape[0]):
-        pf[j], pl[j] = shadow[i, 0], shadow[i, 1]
+    f, lat = outline[0, 0], outline[0, 1]
+    d = math.hypot(f, lat)
+    if shadow_depth_m > 0.0 and d > 1e-6:
+        pf[j] = f + shadow_depth_m * f / d
+        pl[j] = lat + shadow_depth_m * lat / d
         on[j] = SHADOW
+        j += 1
+    n_seen = j
+    for i in range(prior.shape[0]):
+        pf[j], pl[j] = prior[i, 0], prior[i, 1]
+        on[j] = PRIOR
         j += 1
     wx = np.empty(j)
     wy = np.empty(j)
     for i in range(j):
         wx[i] = px + pf[i] * c - pl[i] * s
         wy[i] = py + pf[i] * s + pl[i] * c
-    n, changed = insert_points(x, y, r, t, tix, surf, n, wx[:n_surface], wy[:n_surface], radius, ti, t_s, merge_m,
-                               on[:n_surface])
-    n, changed_shadow = insert_shadows(x, y, r, t, tix, surf, n, wx[n_surface:], wy[n_surface:], radius, ti, t_s)
-    return n, max(changed, changed_shadow, carved)
+    n, changed = insert_points(x, y, r, t, tix, surf, n, wx[:n_seen], wy[:n_seen], radius, ti, t_s, merge_m,
+                               on[:n_seen])
+    n, changed_prior = insert_shadows(x, y, r, t, tix, surf, n, wx[n_seen:], wy[n_seen:], radius, ti, t_s, PRIOR)
+    return n, max(changed, changed_prior, carved)
 
 
 @njit(cache=True)
-def insert_shadows(x, y, r, t, tix, surf, n, new_x, new_y, radius, ti, t_s):
+def insert_shadows(x, y, r, t, tix, surf, n, new_x, new_y, radius, ti, t_s, kind):
     """Merge the shadow points (new_x, new_y) of one look at track ``ti``: the shadow is a guess
     that moves a little with every look, so a new shadow point within ``PRIOR_SPACING_M`` of a
-    point the track already had (of any kind) only refreshes that point's time; the others are
-    appended (or replace the oldest row when the arrays are full), kind ``SHADOW``. The points of
+    shadow point the track already had (or within ``SHADOW_ON_SURFACE_M`` of a surface point)
+    only refreshes that point's time; the others are
+    appended (or replace the oldest row when the arrays are full), of ``kind``. The points of
     one look never merge with each other (they are spaced by :func:`_shadow_prior`). So the shadow
     neither piles up points nor changes the geometry at every scan. Returns the new row count and
     the changed flag (a point added)."""
     cap = x.shape[0]
     n0 = n
     m2 = PRIOR_SPACING_M * PRIOR_SPACING_M
+    s2 = SHADOW_ON_SURFACE_M * SHADOW_ON_SURFACE_M
     changed = 0
     for j in range(new_x.shape[0]):
         qx, qy = new_x[j], new_y[j]
         best = -1
-        best_d = m2
+        best_d = math.inf
         for i in range(n0):
             if tix[i] == ti:
                 dx, dy = x[i] - qx, y[i] - qy
                 d = dx * dx + dy * dy
-                if d < best_d:
+                if d < (m2 if surf[i] == PRIOR else s2) and d < best_d:
                     best, best_d = i, d
         if best >= 0:
             if t[best] > -math.inf:  # a point seen through (carved) stays carved
@@ -404,7 +428,7 @@ def insert_shadows(x, y, r, t, tix, surf, n, new_x, new_y, radius, ti, t_s):
             for i in range(1, n):
                 if t[i] < t[best]:
                     best = i
-        x[best], y[best], r[best], t[best], tix[best], surf[best] = qx, qy, radius, t_s, ti, SHADOW
+        x[best], y[best], r[best], t[best], tix[best], surf[best] = qx, qy, radius, t_s, ti, kind
         changed = 1
     return n, changed
 

@@ -120,8 +120,9 @@ def new_guidance_state() -> np.ndarray:
     return s
 
 
-#: above this reference speed a shield hover brakes along the velocity itself, m/s
-HOVER_BRAKE_MPS = 1.0
+#: above this reference speed (mission speeds; avoidance speeds v_A stay below it) a shield hover
+#: brakes along the velocity itself, m/s
+HOVER_BRAKE_MPS = 2.0
 
 
 @njit(cache=True)
@@ -220,7 +221,7 @@ def guidance_step(t, nav, wp, legs, gp, gs, mode, cmd, g, tan_tilt, dt, sh_obs):
     # no safe motion (shield hover) at speed: the reference changes along the straight line to the
     # hover, forward and lateral together, as the shield's stop model assumes (the last branch) —
     # braking along the last limiting row first would keep the velocity across that row and
-    # swerve toward whatever lies beside the path. At a creep (below HOVER_BRAKE_MPS) the row's
+    # swerve toward whatever lies beside the path. Slower (below HOVER_BRAKE_MPS) the row's
     # direction keeps its priority: the slide along it is how a held vehicle works its way out
     sh_hover = kind == SH_HOVER and ox * ox + oy * oy > HOVER_BRAKE_MPS * HOVER_BRAKE_MPS
     if limited and not sh_hover and (snx != 0.0 or sny != 0.0):

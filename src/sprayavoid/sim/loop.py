@@ -43,6 +43,7 @@ from collections.abc import Callable
 import numpy as np
 
 from ..avoidance.config import AvoidanceConfig
+from ..avoidance.memory_kernels import SPARE_ALL
 from ..control.guidance import (
     GS_LEG,
     GS_PHASE,
@@ -187,9 +188,7 @@ class Simulator:
         rc = self.flight.advance(self.tick_dt)
         c3 = time.perf_counter()
         t = self.timing
-        t[0] += c1 - c0
-        t[1] += c2 - c1
-        t[2] += c3 - c2
+        t[0], t[1], t[2] = t[0] + c1 - c0, t[1] + c2 - c1, t[2] + c3 - c2
         self.stopped = self._check(rc, nav, leg)
         if self.ticks_done >= self.n_ticks:
             self.stopped = True
@@ -231,7 +230,8 @@ class Simulator:
         omem.classify(min(float(nav[2]), float(flight.waypoints[min(leg + 1, len(flight.waypoints) - 1), 2])))
         machine_radar = omem.machine_frame(self.radar_frame, nav[:3], heading, self._mount_f, self._half_fov,
                                            self._radar_range)
-        discs, self._disc_keys = omem.shield_obstacles(nav[:3], SHIELD_REACH_M, self._d_shield)
+        spare = SPARE_ALL if self.policy.engaged else None  # a manoeuvre plans with what was seen
+        discs, self._disc_keys = omem.shield_obstacles(nav[:3], SHIELD_REACH_M, self._d_shield, spare_key=spare)
         if self.avoidance.shield:
             # only the rows that can matter before the next tick (the shield skips the others)
             discs, self._disc_keys = rows_within(discs, self._disc_keys, nav[0], nav[1],
