@@ -330,8 +330,7 @@ def _overshot(obs: Observation, cfg: AvoidanceConfig, sign: float) -> bool:
 
 
 def q9_timer_done(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
-    """recovery timer: lateral timer ≤ 0 (also the fallback without cross-track data) [or, safety,
-    the return is 0.5 d_s past the line to the left]"""
+    """recovery timer: lateral timer ≤ 0 (fallback without cross-track data) [safety: or 0.5 d_s past the line]"""
     return _use_timer(obs, cfg) and (mem.offset_s >= 0.0 or _overshot(obs, cfg, 1.0))
 
 
@@ -341,8 +340,7 @@ def q9_on_line(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
 
 
 def q10_timer_done(mem: Memory, obs: Observation, cfg: AvoidanceConfig) -> bool:
-    """recovery timer: lateral timer ≤ 0 (also the fallback without cross-track data) [or, safety,
-    the return is 0.5 d_s past the line to the right]"""
+    """recovery timer: lateral timer ≤ 0 (fallback without cross-track data) [safety: or 0.5 d_s past the line]"""
     return _use_timer(obs, cfg) and (mem.offset_s <= 0.0 or _overshot(obs, cfg, -1.0))
 
 

@@ -15,12 +15,16 @@ return, a beam-width radius, merging of nearby points, expiry after a timeout):
   (it may slow or stop the vehicle if it is inside the stopping distance, never steer it).
 - **Points**: each confirmed target adds its outline (nearest, leftmost, rightmost and
   farthest-forward returns, and the chords between them) placed in the world with the
-  navigation estimate, plus shadow points for the obstacle's unseen depth: a footprint as deep as
-  the target is seen wide (a square prior, at least ``shadow_depth_m``, at most
-  ``prior_depth_max_m``) behind it, so a box met later from a side not seen is not closer than
-  remembered; shadow points that a later look sees through (inside the target's azimuth span,
-  nearer than its nearest return) are dropped. A confirmed laser return adds its hit point. A point within
-  ``merge_m`` of a point of the same track refreshes it without moving it.
+  navigation estimate, plus a shadow point ``shadow_depth_m`` behind the nearest return along
+  its ray (the obstacle's unseen depth); a confirmed laser return adds its hit point. A point
+  within ``merge_m`` of a point of the same track refreshes it without moving it.
+- **Depth prior** (for the shield only): a target wider than ``shadow_depth_m`` is assumed as
+  deep as it is seen wide (a square footprint, at most ``prior_depth_max_m``), filled with points
+  of kind ``PRIOR`` behind it, so a box met later from a side not seen is not closer than
+  remembered. They are dropped where a later look sees through them (inside the target's azimuth
+  span, nearer than its nearest return) or sees the surface; the shield leaves them out while the
+  machine manoeuvres (``shield_obstacles(spare_key=...)``), and the machine's views and the
+  planning blobs never read them.
   Points carry a radius (half the radar beam width at their range, at least ``min_radius_m``) and
   the time last seen; they expire ``expiry_s`` after that.
 - **3-D threat rule**: the radar's elevation grid bounds each obstacle's top from above (its
@@ -62,7 +66,8 @@ from .memory_config import (  # noqa: F401 (re-exported: the memory's public nam
     MemoryConfig,
     Track,
 )
-from .memory_kernels import RETURN, expire_points, insert_outline, insert_points, nearest_row
+from .memory_kernels import RETURN, expire_points, insert_points, nearest_row
+from .memory_outline import clear_prior_around, insert_outline
 from .memory_views import MemoryViews
 
 
@@ -180,10 +185,14 @@ class ObstacleMemory(MemoryViews):
             self._set_threat(track)
             self._insert(np.array([hx]), np.array([hy]), self.config.min_radius_m, track, t_s)
 
-    def expire(self, t_s: float) -> None:
-        """Forget points not seen for ``expiry_s``."""
+    def expire(self, t_s: float, position_m=None) -> None:
+        """Forget points not seen for ``expiry_s`` (and, with the vehicle's ``position_m``, the
+        depth prior within ``body_radius_m`` of it: where the vehicle flies is free space)."""
         if self.n == 0:
             return
+        if position_m is not None and self.config.body_radius_m > 0.0:
+            clear_prior_around(self.x, self.y, self.t, self.surf, self.n, float(position_m[0]), float(position_m[1]),
+                               self.config.body_radius_m)
         m = expire_points(self.x, self.y, self.r, self.t, self.tix, self.surf, self.n, t_s - self.config.expiry_s)
         if m != self.n:
             self.n = m

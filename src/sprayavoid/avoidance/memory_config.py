@@ -34,6 +34,8 @@ class MemoryConfig:
         is not closer than remembered) until a later look sees through them; the machine's
         extents and the planning blobs keep to what was seen; ≤ ``shadow_depth_m``: the single
         shadow point only, m
+    body_radius_m: horizontal reach of the vehicle body from its centre, m: depth-prior points
+        within it of the vehicle are dropped (the vehicle is there: free space); 0 keeps them
     capacity: most points remembered (the oldest are dropped first)
     """
 
@@ -49,6 +51,7 @@ class MemoryConfig:
     hysteresis_m: float = 0.1
     shadow_depth_m: float = 0.3
     prior_depth_max_m: float = 2.0
+    body_radius_m: float = 0.0
     capacity: int = 4096
 
     def __post_init__(self) -> None:

@@ -220,10 +220,15 @@ def rows_within(rows, keys, px, py, reach_m):
 RETREAT_MPS = 0.15
 
 
+#: a disc whose edge is this close counts as one the retreat must not move toward, m
+RETREAT_NEAR_M = 0.3
+
+
 @njit(cache=True)
 def _retreat(px, py, obs):
     """Hover velocity: a slow push away from every disc the vehicle is inside, weighted by how far
-    inside (zero when outside them all or when the pushes cancel)."""
+    inside, without a component toward any disc it is in or within ``RETREAT_NEAR_M`` of (zero
+    when outside them all or when no such direction is left)."""
     sx = sy = 0.0
     for i in range(obs.shape[0]):
         dx, dy = px - obs[i, 0], py - obs[i, 1]
@@ -234,5 +239,18 @@ def _retreat(px, py, obs):
             sy += depth * dy / d
     n = math.sqrt(sx * sx + sy * sy)
     if n < 1e-6:
+        return 0.0, 0.0
+    sx, sy = sx / n, sy / n
+    # never toward another disc the vehicle is in or near: the component toward it is removed
+    for _ in range(2):
+        for i in range(obs.shape[0]):
+            dx, dy = px - obs[i, 0], py - obs[i, 1]
+            d = math.sqrt(dx * dx + dy * dy)
+            if d > 1e-9 and d < obs[i, 2] + RETREAT_NEAR_M:
+                away = (sx * dx + sy * dy) / d
+                if away < 0.0:
+                    sx, sy = sx - away * dx / d, sy - away * dy / d
+    n = math.sqrt(sx * sx + sy * sy)
+    if n < 1e-3:
         return 0.0, 0.0
     return RETREAT_MPS * sx / n, RETREAT_MPS * sy / n

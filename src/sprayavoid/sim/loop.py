@@ -225,7 +225,7 @@ class Simulator:
             self._prev_laser_hits = raw
             origins = nav[:3] + self.lasers.positions_body_m @ R.T
             omem.update_lasers(self.laser_frame, confirmed, origins, self.lasers.directions_body @ R.T, t)
-        omem.expire(t)
+        omem.expire(t, nav)
         # the 3-D rule at the lower of the current and the planned altitude (a climb may overshoot)
         omem.classify(min(float(nav[2]), float(flight.waypoints[min(leg + 1, len(flight.waypoints) - 1), 2])))
         machine_radar = omem.machine_frame(self.radar_frame, nav[:3], heading, self._mount_f, self._half_fov,
