@@ -222,3 +222,17 @@ def test_a_later_look_through_the_shadow_drops_it():
     seen_through = (np.abs(np.arctan2(lat, f)) <= math.atan2(1.0, 6.9) - 1e-9) & (f < 6.9 - 0.1)
     assert not np.any(seen_through)
     assert np.any(x > 5.5) and np.any(x <= 5.0 + 1e-6)
+
+
+def test_the_prior_gives_way_where_the_vehicle_flies():
+    """Depth-prior points within the body radius of the vehicle lie in free space: dropped."""
+    mem = ObstacleMemory(MemoryConfig(body_radius_m=0.7))
+    for i in range(2):
+        scan(mem, 0.1 * i, [face(5.0, 0.8, -0.8)])
+    prior = mem.surf[: mem.n] == 3
+    assert np.any(prior & (mem.x[: mem.n] > 6.0))
+    mem.expire(0.2, np.array([6.6, 0.0, 3.0]))  # the vehicle behind the face (it flew round)
+    x, y, kind = mem.x[: mem.n], mem.y[: mem.n], mem.surf[: mem.n]
+    near = np.hypot(x - 6.6, y) < 0.7
+    assert not np.any(near & (kind == 3)) and np.any(kind == 3)
+    assert np.all(x[kind != 3] <= 5.3 + 1e-9)  # what was seen stays
