@@ -120,9 +120,9 @@ def new_guidance_state() -> np.ndarray:
     return s
 
 
-#: above this reference speed (mission speeds; avoidance speeds v_A stay below it) a shield hover
-#: brakes along the velocity itself, m/s
-HOVER_BRAKE_MPS = 2.0
+#: above this reference speed a shield hover brakes along the velocity itself, m/s (below it, at a
+#: creep, the last limiting row's direction keeps its priority)
+HOVER_BRAKE_MPS = 1.0
 
 
 @njit(cache=True)

@@ -238,7 +238,7 @@ class Simulator:
                                                  flight.shield_reach_m(self.tick_dt))
             flight.shield_obstacles = discs
         if self.avoidance.plan_joins and phase == PH_ALIGN and leg >= 1:
-            rows = omem.shield_obstacles(nav[:3], SHIELD_REACH_M, self.d_s, blobs=True, spare_key=SPARE_ALL)[0]
+            rows = omem.shield_obstacles(nav[:3], SHIELD_REACH_M, self.d_s, blobs=True)[0]
             self.join.update(flight, leg, nav, rows)
         return nav, R, leg, phase, machine_radar
 
