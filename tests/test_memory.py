@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from sprayavoid.avoidance.memory import PROVISIONAL_KEY, MemoryConfig, ObstacleMemory
+from sprayavoid.avoidance.memory_kernels import PRIOR
 from sprayavoid.messages import LaserFrame, RadarFrame, RadarTarget
 from sprayavoid.mission.scenario import load_scenario
 from sprayavoid.sensors.radar import Radar
@@ -229,10 +230,10 @@ def test_the_prior_gives_way_where_the_vehicle_flies():
     mem = ObstacleMemory(MemoryConfig(body_radius_m=0.7))
     for i in range(2):
         scan(mem, 0.1 * i, [face(5.0, 0.8, -0.8)])
-    prior = mem.surf[: mem.n] == 3
+    prior = mem.surf[: mem.n] == PRIOR
     assert np.any(prior & (mem.x[: mem.n] > 6.0))
     mem.expire(0.2, np.array([6.6, 0.0, 3.0]))  # the vehicle behind the face (it flew round)
     x, y, kind = mem.x[: mem.n], mem.y[: mem.n], mem.surf[: mem.n]
     near = np.hypot(x - 6.6, y) < 0.7
-    assert not np.any(near & (kind == 3)) and np.any(kind == 3)
-    assert np.all(x[kind != 3] <= 5.3 + 1e-9)  # what was seen stays
+    assert not np.any(near & (kind == PRIOR)) and np.any(kind == PRIOR)
+    assert np.all(x[kind != PRIOR] <= 5.3 + 1e-9)  # what was seen stays

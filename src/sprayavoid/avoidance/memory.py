@@ -23,7 +23,7 @@ return, a beam-width radius, merging of nearby points, expiry after a timeout):
   of kind ``PRIOR`` behind it, so a box met later from a side not seen is not closer than
   remembered. They are dropped where a later look sees through them (inside the target's azimuth
   span, nearer than its nearest return) or sees the surface; the shield leaves them out while the
-  machine manoeuvres (``shield_obstacles(spare_key=...)``), and the machine's views and the
+  machine manoeuvres (``shield_obstacles(prior=False)``), and the machine's views and the
   planning blobs never read them.
   Points carry a radius (half the radar beam width at their range, at least ``min_radius_m``) and
   the time last seen; they expire ``expiry_s`` after that.

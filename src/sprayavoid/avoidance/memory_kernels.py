@@ -18,12 +18,23 @@ from numba import njit
 #: the depth prior (:mod:`.memory_outline`: a guess of the unseen footprint, read by the shield
 #: only — the machine's extents and the planning blobs stay with what was seen)
 SHADOW, CHORD, RETURN, PRIOR = 0, 1, 2, 3
-#: ``spare_ti`` of :func:`shield_rows` that leaves out the depth prior of every track
-SPARE_ALL = -2
 
 #: a merged return replaces a remembered point when its radius (half the beam width at its range)
 #: is below this fraction of the point's: seen from less than half as far
 CLOSER_LOOK = 0.5
+
+
+@njit(cache=True, inline="always")
+def take_row(t, n, cap):
+    """The row a new point goes to: the next free one (the count grows), or the oldest (the one
+    seen longest ago) when all ``cap`` rows are taken. Returns (row, new count)."""
+    if n < cap:
+        return n, n + 1
+    best = 0
+    for i in range(1, n):
+        if t[i] < t[best]:
+            best = i
+    return best, n
 
 
 @njit(cache=True)
@@ -72,14 +83,7 @@ def insert_points(x, y, r, t, tix, surf, n, new_x, new_y, radius, ti, t_s, merge
                 surf[best] = CHORD
                 changed = 1
             continue
-        if n < cap:
-            best = n
-            n += 1
-        else:
-            best = 0
-            for i in range(1, n):
-                if t[i] < t[best]:
-                    best = i
+        best, n = take_row(t, n, cap)
         x[best], y[best], r[best], t[best], tix[best], surf[best] = qx, qy, radius, t_s, ti, on_surface
         changed = 1
     return n, changed
@@ -98,15 +102,14 @@ def expire_points(x, y, r, t, tix, surf, n, t_min):
 
 
 @njit(cache=True)
-def shield_rows(x, y, r, tix, surf, n, threat, px, py, reach_m, clearance_m, spare_ti):
+def shield_rows(x, y, r, tix, surf, n, threat, px, py, reach_m, clearance_m, with_prior):
     """Rows (K, 3) x, y, radius + clearance of the threat tracks' points within ``reach_m``
-    (plus their radius) of (px, py), and their track indices (K,) — but the depth-prior points
-    (``PRIOR``) of track ``spare_ti`` (−1: none; ``SPARE_ALL``: of every track), the obstacle the
-    machine is passing by what it saw."""
+    (plus their radius) of (px, py), and their track indices (K,); the depth-prior points
+    (``PRIOR``) only ``with_prior``."""
     keep = np.zeros(n, dtype=np.bool_)
     k = 0
     for i in range(n):
-        if threat[tix[i]] and not (surf[i] == PRIOR and (tix[i] == spare_ti or spare_ti == SPARE_ALL)):
+        if threat[tix[i]] and (with_prior or surf[i] != PRIOR):
             dx, dy = x[i] - px, y[i] - py
             lim = reach_m + r[i]
             if dx * dx + dy * dy <= lim * lim:

@@ -10,7 +10,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .memory_kernels import CHORD, PRIOR, RETURN, SHADOW, insert_points
+from .memory_kernels import CHORD, PRIOR, RETURN, SHADOW, insert_points, take_row
 
 #: a carved shadow point must lie this much nearer than the target's nearest return, m
 CARVE_MARGIN_M = 0.1
@@ -185,14 +185,7 @@ def insert_shadows(x, y, r, t, tix, surf, n, new_x, new_y, radius, ti, t_s, kind
             if t[best] > -math.inf:  # a point seen through (carved) stays carved
                 t[best] = t_s
             continue
-        if n < cap:
-            best = n
-            n += 1
-        else:
-            best = 0
-            for i in range(1, n):
-                if t[i] < t[best]:
-                    best = i
+        best, n = take_row(t, n, cap)
         x[best], y[best], r[best], t[best], tix[best], surf[best] = qx, qy, radius, t_s, ti, kind
         changed = 1
     return n, changed

@@ -26,7 +26,7 @@ from .memory_config import (
     ROUND_MIN_POINTS,
     Track,
 )
-from .memory_kernels import SPARE_ALL, blob_rows, round_rows, shield_rows, track_views
+from .memory_kernels import blob_rows, round_rows, shield_rows, track_views
 
 
 class MemoryViews:
@@ -52,7 +52,7 @@ class MemoryViews:
         return [tr for tr in self.tracks.values() if tr.confirmed and not tr.threat]
 
     def shield_obstacles(
-        self, position_m, reach_m: float, clearance_m: float, blobs: bool = False, spare_key: int | None = None
+        self, position_m, reach_m: float, clearance_m: float, blobs: bool = False, prior: bool = True
     ) -> tuple[np.ndarray, np.ndarray]:
         """The discs the shield must keep ``clearance_m`` from: (K, 3) rows (x, y, radius +
         clearance) within ``reach_m`` of the vehicle, threats only — every remembered point; the
@@ -65,20 +65,19 @@ class MemoryViews:
         the next; the join planner keeps off those); and the last scan's unconfirmed returns. And
         their track keys (K,) (``PROVISIONAL_KEY`` for unconfirmed ones). Circles and blobs are
         recomputed when the memory changed, at most every ``BLOB_REFRESH_SCANS`` radar scans.
-        ``spare_key``: the track whose depth-prior points are left out (the obstacle the machine
-        is avoiding: it passes it by what was seen, as the paper's machine does).
+        ``prior``: with the depth-prior points (False while the machine manoeuvres: it passes by
+        what was seen, as the paper's machine does).
 
         The rows are kept between calls while the memory is unchanged and the vehicle within
         ``REFILTER_M`` of where they were selected: they are selected within reach +
         ``REFILTER_M``, so the rows returned may reach a little farther than ``reach_m`` (callers
         that need an exact reach filter them, :func:`~sprayavoid.control.shield.rows_within`)."""
         px, py = float(position_m[0]), float(position_m[1])
-        spare = SPARE_ALL if spare_key == SPARE_ALL else (self._index.get(spare_key, -1) if spare_key is not None else -1)
-        cache = self._rows_cache.get((reach_m, clearance_m, spare))
+        cache = self._rows_cache.get((reach_m, clearance_m, prior))
         if cache is None or cache[0] != self.version or math.hypot(px - cache[1], py - cache[2]) > REFILTER_M:
             rows, idx = shield_rows(self.x, self.y, self.r, self.tix, self.surf, self.n, self._threat, px, py,
-                                    reach_m + REFILTER_M, clearance_m, spare)
-            cache = self._rows_cache[(reach_m, clearance_m, spare)] = (self.version, px, py, rows, self._keys[idx])
+                                    reach_m + REFILTER_M, clearance_m, prior)
+            cache = self._rows_cache[(reach_m, clearance_m, prior)] = (self.version, px, py, rows, self._keys[idx])
         rows, keys = cache[3], cache[4]
         # the points, the round circles (and with ``blobs`` the blobs), all selected around where
         # the point rows were (reach + REFILTER_M), kept while none of them changes

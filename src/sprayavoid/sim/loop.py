@@ -43,7 +43,6 @@ from collections.abc import Callable
 import numpy as np
 
 from ..avoidance.config import AvoidanceConfig
-from ..avoidance.memory_kernels import SPARE_ALL
 from ..control.guidance import (
     GS_LEG,
     GS_PHASE,
@@ -92,7 +91,7 @@ from .patch_phase import PatchPhase, SprayTracker
 from .policy import AvoidancePolicy, Observation, PaperMachine, PolicyStep
 from .result import RunResult, gather, goal_note, nearest_name
 from .sprayer import Sprayer
-from .watchdog import STALL_AFTER_S, ProgressWatchdog
+from .watchdog import ProgressWatchdog
 
 __all__ = ["TICK_COLUMNS", "LoopSettings", "Observation", "RunResult", "Simulator", "body_bottom_m", "simulate"]
 
@@ -230,8 +229,8 @@ class Simulator:
         omem.classify(min(float(nav[2]), float(flight.waypoints[min(leg + 1, len(flight.waypoints) - 1), 2])))
         machine_radar = omem.machine_frame(self.radar_frame, nav[:3], heading, self._mount_f, self._half_fov,
                                            self._radar_range)
-        spare = SPARE_ALL if self.policy.engaged else None  # a manoeuvre plans with what was seen
-        discs, self._disc_keys = omem.shield_obstacles(nav[:3], SHIELD_REACH_M, self._d_shield, spare_key=spare)
+        # a manoeuvre plans with what was seen: the depth prior only outside one
+        discs, self._disc_keys = omem.shield_obstacles(nav[:3], SHIELD_REACH_M, self._d_shield, prior=not self.policy.engaged)
         if self.avoidance.shield:
             # only the rows that can matter before the next tick (the shield skips the others)
             discs, self._disc_keys = rows_within(discs, self._disc_keys, nav[0], nav[1],
@@ -367,7 +366,7 @@ class Simulator:
         if stuck or self.watchdog.stalled(flight.t, leg, flight.legs[leg], nav):
             why = "no obstacle-free join to the next leg" if self.join.no_path_s >= avoidance.blocked_after_s else (
                 "the collision shield found no safe motion")
-            why, wait = (why, avoidance.blocked_after_s) if stuck else ("no progress along the leg", STALL_AFTER_S)
+            why, wait = (why, avoidance.blocked_after_s) if stuck else ("no progress along the leg", self.watchdog.stall_after_s)
             self.status = "blocked"
             self.reason = f"{why} for {wait:g} s at t = {flight.t:.1f} s, leg {leg}, near {nearest_name(world, nav[:3])}"
             return True
