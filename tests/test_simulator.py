@@ -103,3 +103,59 @@ def test_result_of_a_stepped_simulator_has_the_summary(seg1):
     res = sa.result_of(sim)
     assert res.summary.status == sa.ExitStatus(sim.status)
     assert res.ticks.num_rows == len(sim.rows)
+
+
+def test_the_shield_keeps_its_margin_except_from_the_obstacle_being_avoided(seg1):
+    """The shield keeps shield_clearance_fraction · d_s (1.1 by default) from what is remembered;
+    from the obstacle the machine avoids only d_s, the clearance its manoeuvre is planned at."""
+    from sprayavoid.control.shield import rows_within
+    from sprayavoid.sim.loop_config import SHIELD_REACH_M
+
+    sim = sa.simulator(seg1)
+    d_s = sim.d_s
+    assert sim._d_shield == pytest.approx(1.1 * d_s)
+    checked = 0
+    while checked < 20:
+        avoided = sim.policy.avoided()  # what the tick's shield rows are built with
+        assert sim.step()
+        if avoided is None or not np.any(sim._disc_keys == avoided[3]):
+            continue
+        nav = sim.observation.nav
+        full, keys = sim.omem.shield_obstacles(nav[:3], SHIELD_REACH_M, sim._d_shield, prior=not sim.policy.engaged)
+        full, keys = rows_within(full, keys, nav[0], nav[1], sim.flight.shield_reach_m(sim.tick_dt))
+        flown = sim.flight.shield_obstacles
+        mine = keys == avoided[3]
+        assert np.array_equal(keys, sim._disc_keys)
+        assert np.allclose(flown[mine, 2], full[mine, 2] - 0.1 * d_s)
+        assert np.array_equal(flown[~mine], full[~mine])
+        checked += 1
+    assert checked == 20
+
+
+def test_a_vehicle_held_still_gets_d_s_back_from_the_margin():
+    """Held still by the shield for MARGIN_RELAX_AFTER_S, the shield keeps d_s instead of its
+    margin for MARGIN_RELAX_FOR_S (the margin stands for what is not seen yet; it must not be
+    what holds a vehicle between obstacles it could pass at d_s)."""
+    from sprayavoid.control.shield import rows_within
+    from sprayavoid.sim.loop_config import MARGIN_RELAX_AFTER_S, MARGIN_RELAX_FOR_S, SHIELD_REACH_M
+
+    sc = sa.load_scenario("paper/segment1", liquid=0.5, overrides={"time_limit_s": 120.0})
+    sim = sa.simulator(sc, policy=sa.ShieldOnly())
+
+    def rows_with(keep):
+        nav = sim.observation.nav
+        rows, keys = sim.omem.shield_obstacles(nav[:3], SHIELD_REACH_M, keep, prior=True)
+        return rows_within(rows, keys, nav[0], nav[1], sim.flight.shield_reach_m(sim.tick_dt))[0]
+
+    margin_seen = False
+    while sim.held_s < MARGIN_RELAX_AFTER_S:
+        assert sim.step()
+        if len(sim.flight.shield_obstacles):
+            assert np.array_equal(sim.flight.shield_obstacles, rows_with(sim._d_shield))
+            margin_seen = True
+    assert margin_seen
+    t_held = sim.t
+    assert sim.step()
+    assert sim._relaxed_until == pytest.approx(t_held + MARGIN_RELAX_FOR_S)
+    assert np.array_equal(sim.flight.shield_obstacles, rows_with(sim.d_s))
+    assert not np.array_equal(rows_with(sim.d_s), rows_with(sim._d_shield))

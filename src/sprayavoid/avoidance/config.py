@@ -58,7 +58,8 @@ class AvoidanceConfig:
         radar gives no track ids, m
     shield, shield_lag_s, shield_accel_fraction, shield_clearance_fraction: the collision shield
         (beyond the paper), its stop model (response lag, s; braking as a fraction of
-        g tan θ_max) and the clearance it keeps, as a fraction of d_s
+        g tan θ_max) and the clearance it keeps, as a fraction of d_s (1.1: a margin for what
+        the sensors have not seen yet; from the obstacle the machine avoids at most d_s)
     obstacle_memory, confirm_m, confirm_n, memory_expiry_s, vertical_margin_m: the obstacle
         memory (beyond the paper): M-of-N radar confirmation, expiry, s, and the 3-D threat
         rule's vertical margin, m
@@ -109,7 +110,7 @@ class AvoidanceConfig:
     shield: bool = False
     shield_lag_s: float = 0.5
     shield_accel_fraction: float = 1.0
-    shield_clearance_fraction: float = 1.0
+    shield_clearance_fraction: float = 1.1
     obstacle_memory: bool = False
     confirm_m: int = 2
     confirm_n: int = 3

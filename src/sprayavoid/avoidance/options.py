@@ -52,8 +52,9 @@ class AvoidanceOptions(StrictModel):
     )
     shield_lag_s: float = Field(0.5, ge=0.0, le=5.0, description="response lag t_r of the shield's stop model, s")
     shield_clearance_fraction: float = Field(
-        1.0, gt=0.0, le=2.0,
-        description="the shield keeps this fraction of d_s from every remembered obstacle point",
+        1.1, gt=0.0, le=2.0,
+        description="the shield keeps this fraction of d_s from every remembered obstacle point; from the obstacle "
+        "the machine is avoiding at most d_s (its manoeuvre is planned at d_s)",
     )
     shield_accel_fraction: float = Field(
         1.0, gt=0.0, le=1.0, description="the shield's braking acceleration as a fraction of g tan θ_max(P_LQ)"

@@ -5,11 +5,11 @@ Per outer tick (default 10 Hz, the sensors' rate):
 1. read the navigation estimate (drone centre) of the flying vehicle;
 2. sample each sensor whose time has come (radar S0 and lasers S1–S4, at their own rates),
    through the optional seeded noise/fault model;
-3. in every phase of flight, update the obstacle memory (beyond the paper: confirmed radar and
-   laser returns placed in the world with the navigation estimate, M-of-N radar confirmation,
-   the 3-D threat rule; :mod:`sprayavoid.avoidance.memory`) and hand the collision shield its
-   obstacle rows; at a leg's alignment, plan the join around what is remembered
-   (:mod:`sprayavoid.mission.join`);
+3. in every phase of flight, update the obstacle memory (beyond the paper: confirmed radar and laser returns placed
+   in the world with the navigation estimate, M-of-N radar confirmation, the 3-D threat rule;
+   :mod:`sprayavoid.avoidance.memory`) and hand the collision shield its obstacle rows (keeping
+   ``shield_clearance_fraction`` · d_s, d_s from the obstacle the machine is avoiding: its own plan keeps d_s);
+   at a leg's alignment, plan the join around what is remembered (:mod:`sprayavoid.mission.join`);
 4. if the vehicle is on a spray leg (or an avoidance is under way), build the perception (the
    radar as the memory confirms it) and step the pure avoidance machine; its decision selects
    who commands the vehicle: mission guidance (q0) or the machine's heading-frame velocity
@@ -27,11 +27,10 @@ along the new dense-log rows (off below its minimum speed, with delays) and the 
 grows; after the last leg, with ``mission.patch = "end"``, the patch route over the missed
 pieces is appended and flown on (a patch leg the vehicle is held on is given up).
 
-:class:`Simulator` is the loop step by step (``reset()``, ``step()``, the tick's
-``observation`` and the policy's ``action``), with a pluggable avoidance policy
-(:mod:`sprayavoid.sim.policy`; the paper's machine by default); :func:`simulate` flies it to the
-end. Per tick, :meth:`Simulator.step` runs ``_sense`` (1–3), ``_act`` (4), ``_log`` and the
-flight (5) and ``_check`` (6).
+:class:`Simulator` is the loop step by step (``reset()``, ``step()``, the tick's ``observation`` and the policy's
+``action``), with a pluggable avoidance policy (:mod:`sprayavoid.sim.policy`; the paper's machine by default);
+:func:`simulate` flies it to the end. Per tick, :meth:`Simulator.step` runs ``_sense`` (1–3), ``_act`` (4), ``_log``
+and the flight (5) and ``_check`` (6).
 """
 
 from __future__ import annotations
@@ -64,7 +63,7 @@ from ..control.guidance import (
     PH_ALIGN,
     PH_TRACK,
 )
-from ..control.shield import rows_within
+from ..control.shield import relax_rows, rows_within
 from ..messages import LaserFrame, Perception, RadarFrame
 from ..sensors.laser import Lasers
 from ..sensors.radar import Radar
@@ -80,6 +79,8 @@ from .loop_config import (
     EXTENT_REACH_M,
     FEED_ROWS,
     HELD_SPEED_MPS,
+    MARGIN_RELAX_AFTER_S,
+    MARGIN_RELAX_FOR_S,
     SHIELD_REACH_M,
     SHIELD_STATES,
     TICK_COLUMNS,
@@ -143,7 +144,8 @@ class Simulator:
         self._half_fov = math.radians(vehicle.sensors.radar.half_fov_horizontal_deg)
         self._radar_range = float(vehicle.sensors.radar.range_m)
         self.d_s = avoidance.safe_distance_m
-        self._d_shield = avoidance.shield_clearance_fraction * self.d_s  # the clearance the shield keeps
+        self._d_shield = avoidance.shield_clearance_fraction * self.d_s  # kept from what is remembered
+        self._relaxed_until = -math.inf  # d_s only (no margin) until then, s (MARGIN_RELAX_AFTER_S)
         self._prev_laser_hits = (False, False, False, False)
         self.join = JoinPhase()
         self.held_s = 0.0
@@ -230,7 +232,12 @@ class Simulator:
         machine_radar = omem.machine_frame(self.radar_frame, nav[:3], heading, self._mount_f, self._half_fov,
                                            self._radar_range)
         # a manoeuvre plans with what was seen: the depth prior only outside one
-        discs, self._disc_keys = omem.shield_obstacles(nav[:3], SHIELD_REACH_M, self._d_shield, prior=not self.policy.engaged)
+        if self.held_s >= MARGIN_RELAX_AFTER_S:
+            self._relaxed_until = t + MARGIN_RELAX_FOR_S
+        keep = self._d_shield if t >= self._relaxed_until else min(self.d_s, self._d_shield)
+        discs, self._disc_keys = omem.shield_obstacles(nav[:3], SHIELD_REACH_M, keep, prior=not self.policy.engaged)
+        if (avoided := self.policy.avoided()) is not None:
+            discs = relax_rows(discs, self._disc_keys, avoided[3], keep - min(self.d_s, keep))
         if self.avoidance.shield:
             # only the rows that can matter before the next tick (the shield skips the others)
             discs, self._disc_keys = rows_within(discs, self._disc_keys, nav[0], nav[1],
@@ -384,15 +391,8 @@ class Simulator:
         return gather(self, TICK_COLUMNS)
 
 
-def simulate(
-    vehicle: Vehicle,
-    world: World,
-    avoidance: AvoidanceConfig,
-    settings: LoopSettings,
-    noise=None,
-    progress: Callable[[float, float, str], None] | None = None,
-    policy: AvoidancePolicy | None = None,
-) -> RunResult:
+def simulate(vehicle: Vehicle, world: World, avoidance: AvoidanceConfig, settings: LoopSettings, noise=None,
+             progress: Callable[[float, float, str], None] | None = None, policy: AvoidancePolicy | None = None) -> RunResult:
     """Fly one mission in closed loop and return its logs (metrics are computed separately)."""
     sim = Simulator(vehicle, world, avoidance, settings, noise=noise, policy=policy)
     sim.fly(progress)

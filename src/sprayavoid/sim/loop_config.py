@@ -33,6 +33,11 @@ SHIELD_REACH_M = 25.0
 EXTENT_REACH_M = 15.0
 #: the vehicle counts as held still by the shield below this horizontal speed, m/s
 HELD_SPEED_MPS = 0.2
+#: held still this long, s, the shield keeps d_s instead of its margin (``shield_clearance_fraction``
+#: · d_s) for ``MARGIN_RELAX_FOR_S``, s: the margin is for what is not seen yet, and a vehicle the
+#: margin alone holds between obstacles may still pass them at d_s
+MARGIN_RELAX_AFTER_S = 3.0
+MARGIN_RELAX_FOR_S = 20.0
 #: the spray tracker is fed at least every this many dense-log rows (and at every phase or leg change)
 FEED_ROWS = 100
 
