@@ -117,9 +117,11 @@ SCENARIOS: dict[str, Callable[[], tuple[Case, Case]]] = {
         case("q5", {"state_time_s": 0.06, "right": False}),
         case("q5", {"state_time_s": 0.04, "right": False}),
     ),
+    # the avoided obstacle abeam of the centre (no longer ahead of the radar), S2 reads max again
     "q6_s2_passed": lambda: (
-        case("q6", {"touched": (False, True, False, False)}),
-        case("q6", {"touched": (False, True, False, False)}, laser={"d2": 0.6}),
+        case("q6", {"touched": (False, True, False, False), "avoided_forward_m": -0.1}, targets=(tgt(0.9, 0.9, tid=-1),)),
+        case("q6", {"touched": (False, True, False, False), "avoided_forward_m": -0.1}, targets=(tgt(0.9, 0.9, tid=-1),),
+             laser={"d2": 0.6}),
     ),
     # the avoided obstacle 1.6 m behind (d_s + l_DA = 1.5 m) by dead reckoning; 1.4 m behind: not yet
     "q6_passed_by_dead_reckoning": lambda: (
@@ -170,8 +172,9 @@ SCENARIOS: dict[str, Callable[[], tuple[Case, Case]]] = {
         case("q10", {"state_time_s": 0.2}, shield_held=1.5),
     ),
     "q7_s4_passed": lambda: (
-        case("q7", {"touched": (False, False, False, True)}),
-        case("q7", {"touched": (False, False, False, True)}, laser={"d4": 0.6}),
+        case("q7", {"touched": (False, False, False, True), "avoided_forward_m": -0.1}, targets=(tgt(-0.9, 0.9, tid=-1),)),
+        case("q7", {"touched": (False, False, False, True), "avoided_forward_m": -0.1}, targets=(tgt(-0.9, 0.9, tid=-1),),
+             laser={"d4": 0.6}),
     ),
     "q8_t_tr_return_left": lambda: (case("q8", {"state_time_s": 0.06}), case("q8", {"state_time_s": 0.04})),
     "q8_t_tr_return_right": lambda: (
@@ -366,3 +369,17 @@ def test_a_timer_return_ends_once_well_past_the_line(state, cross, safety, fires
     mem, p, _ = case(state, {"offset_s": offset}, cfg=cfg, cross_track=cross)
     _, dec = step(mem, p, cfg)
     assert (f"{state}_timer_done" in dec.events) is fires
+
+
+@pytest.mark.parametrize("state,touched", [("q6", (False, True, False, False)), ("q7", (False, False, False, True))])
+@pytest.mark.parametrize("ahead,fires", [(0.3, False), (0.0, True), (-0.4, True)])
+def test_a_side_laser_pass_ends_only_once_the_avoided_obstacle_is_not_ahead(state, touched, ahead, fires):
+    # the side laser was touched (by the avoided obstacle, or by a neighbour in a cluster) and reads
+    # max again: the pass ends only when the avoided obstacle is no longer ahead (pass_ahead_m = 0;
+    # 0.3 m ahead it is still abeam of the arms, and a return from there cut past it)
+    right = state == "q6"
+    mem, p, cfg = case(state, {"touched": touched, "right": right, "offset_s": -0.6 if right else 0.6,
+                               "avoided_forward_m": ahead, "avoided_far_m": ahead}, targets=())
+    assert cfg.pass_ahead_m == 0.0
+    _, dec = step(mem, p, cfg)
+    assert (f"{state}_s{2 if right else 4}_passed" in dec.events) == fires

@@ -73,8 +73,10 @@ class AvoidanceConfig:
         short of d_s by this much, m
     shield_hold_s: [safety] the shield holding the vehicle this long in a state makes the machine
         re-plan, s
-    pass_ahead_m: [safety] a pass may end only while the avoided obstacle's nearest return is at
-        most this far ahead of the radar, m
+    pass_ahead_m: [safety] a pass may end only while the avoided obstacle's farthest known point
+        (its nearest return, its outline or its remembered extent) is at most this far ahead of
+        the radar, m (0: not ahead any more; 0.5 let a side laser touched by a neighbour
+        end the pass with the avoided pole still abeam, and the return cut past it at 0.83 d_s)
     gravity_mps2, dry_mass_kg, liquid_capacity_kg, max_total_thrust_n, tilt_cap_rad: inputs of
         θ_max(P_LQ) (Eq 18) and d_SD (Eq 17) for the current level and mission speed
     velocity: v_A(P_LQ), evaluated once per avoidance at q1 entry
@@ -122,7 +124,7 @@ class AvoidanceConfig:
     fov_edge_margin_rad: float = math.radians(2.0)
     extent_tolerance_m: float = 0.05
     shield_hold_s: float = 1.0
-    pass_ahead_m: float = 0.5
+    pass_ahead_m: float = 0.0
 
     def __post_init__(self) -> None:
         if self.confirm_m > self.confirm_n:
