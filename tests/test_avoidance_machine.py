@@ -167,7 +167,7 @@ def _scripted_avoidance(dt: float, n_q3: int, cfg: AvoidanceConfig = CFG):
     go((tg_at(0.5, 2.0),))  # S1 clear → q5
     while states[-1] == "q5":
         go((tg_at(0.6, 2.0),))
-    go((tg_at(0.9, 0.5),), d2=0.6)  # S2 touches
+    go((tg_at(0.9, -0.05),), d2=0.6)  # S2 touches, the obstacle abeam (no longer ahead of the radar)
     go((), d2=0.6)
     go(())  # S2 clear → q8
     while states[-1] in ("q8", "q9"):

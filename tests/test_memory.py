@@ -237,3 +237,35 @@ def test_the_prior_gives_way_where_the_vehicle_flies():
     near = np.hypot(x - 6.6, y) < 0.7
     assert not np.any(near & (kind == PRIOR)) and np.any(kind == PRIOR)
     assert np.all(x[kind != PRIOR] <= 5.3 + 1e-9)  # what was seen stays
+
+
+def test_a_side_laser_return_stands_for_a_wall_across_its_beam():
+    """S2 (facing left, +y) reads a face 0.6 m away: the wall through the hit, across the beam,
+    keeps the clearance along the whole face (a half-plane to the shield), not only at the hit."""
+    from sprayavoid.avoidance.memory_config import LASER_KEY
+    from sprayavoid.control.shield import SH_NONE, shield_velocity
+
+    mem = ObstacleMemory(MemoryConfig())
+    origins = np.array([[0.3, 0.3, 3.0], [-0.3, 0.3, 3.0], [0.3, -0.3, 3.0], [-0.3, -0.3, 3.0]])
+    dirs = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
+    frame = LaserFrame(0.2, 5.0, 0.6, 5.0, 5.0, 5.0)
+    confirmed = (False, True, False, False)
+    mem.update_lasers(frame, confirmed, origins, dirs, 0.2)
+    rows, keys = mem.side_walls(frame, confirmed, origins, dirs, 1.1)
+    assert rows.shape == (1, 3) and keys[0] == LASER_KEY  # no radar track there
+    edge = lambda x, y: math.hypot(x - rows[0, 0], y - rows[0, 1]) - (rows[0, 2] - 1.1)  # noqa: E731
+    # the face is y = 0.9 m, along x: the wall's edge lies on it to a few mm, 3 m either way of
+    # the hit (S2 is on the back arm, x = -0.3 m)
+    for x in (-3.3, -0.3, 0.0, 2.0, 2.7):
+        assert abs(edge(x, 0.9)) < 5e-3
+    # the vehicle (0, 0) is 0.9 m from the face, inside the 1.1 m clearance: flying along the
+    # face is left alone, a sidestep toward it loses its component toward the face
+    vx, vy, kind, *_ = shield_velocity(0.0, 0.0, 1.0, 0.0, 1.0, 0.0, rows, 0.5, 3.0)
+    assert kind == SH_NONE and (vx, vy) == (1.0, 0.0)
+    vx, vy, kind, *_ = shield_velocity(0.0, 0.0, 0.5, 0.8, 0.0, 0.0, rows, 0.5, 3.0)
+    assert kind != SH_NONE and vy < 0.01  # removed (to the shield's 1 mm tolerance on the path)
+    assert vx == pytest.approx(0.5, abs=1e-3)  # the component along the face is kept
+    # S1 and S3 (facing forward) make no wall; no confirmed return, no wall
+    assert len(mem.side_walls(LaserFrame(0.3, 0.6, 5.0, 0.6, 5.0, 5.0), (True, False, True, False), origins, dirs,
+                              1.1)[0]) == 0
+    assert len(mem.side_walls(frame, (False, False, False, False), origins, dirs, 1.1)[0]) == 0

@@ -108,8 +108,10 @@ def test_result_of_a_stepped_simulator_has_the_summary(seg1):
 def test_the_shield_keeps_its_margin_except_from_the_obstacle_being_avoided(seg1):
     """The shield keeps shield_clearance_fraction · d_s (1.1 by default) from what is remembered;
     from the obstacle the machine avoids only d_s, the clearance its manoeuvre is planned at."""
+    from types import SimpleNamespace
+
     from sprayavoid.control.shield import rows_within
-    from sprayavoid.sim.loop_config import SHIELD_REACH_M
+    from sprayavoid.sim.shield_input import shield_input
 
     sim = sa.simulator(seg1)
     d_s = sim.d_s
@@ -121,7 +123,9 @@ def test_the_shield_keeps_its_margin_except_from_the_obstacle_being_avoided(seg1
         if avoided is None or not np.any(sim._disc_keys == avoided[3]):
             continue
         nav = sim.observation.nav
-        full, keys = sim.omem.shield_obstacles(nav[:3], SHIELD_REACH_M, sim._d_shield, prior=not sim.policy.engaged)
+        # the same rows with nothing being avoided: every row keeps the margin
+        nobody = SimpleNamespace(engaged=sim.policy.engaged, avoided=lambda: None)
+        full, keys = shield_input(sim.omem, nav, sim._d_shield, d_s, nobody, sim._walls)
         full, keys = rows_within(full, keys, nav[0], nav[1], sim.flight.shield_reach_m(sim.tick_dt))
         flown = sim.flight.shield_obstacles
         mine = keys == avoided[3]
@@ -137,14 +141,15 @@ def test_a_vehicle_held_still_gets_d_s_back_from_the_margin():
     margin for MARGIN_RELAX_FOR_S (the margin stands for what is not seen yet; it must not be
     what holds a vehicle between obstacles it could pass at d_s)."""
     from sprayavoid.control.shield import rows_within
-    from sprayavoid.sim.loop_config import MARGIN_RELAX_AFTER_S, MARGIN_RELAX_FOR_S, SHIELD_REACH_M
+    from sprayavoid.sim.loop_config import MARGIN_RELAX_AFTER_S, MARGIN_RELAX_FOR_S
+    from sprayavoid.sim.shield_input import shield_input
 
     sc = sa.load_scenario("paper/segment1", liquid=0.5, overrides={"time_limit_s": 120.0})
     sim = sa.simulator(sc, policy=sa.ShieldOnly())
 
     def rows_with(keep):
         nav = sim.observation.nav
-        rows, keys = sim.omem.shield_obstacles(nav[:3], SHIELD_REACH_M, keep, prior=True)
+        rows, keys = shield_input(sim.omem, nav, keep, sim.d_s, sim.policy, sim._walls)
         return rows_within(rows, keys, nav[0], nav[1], sim.flight.shield_reach_m(sim.tick_dt))[0]
 
     margin_seen = False

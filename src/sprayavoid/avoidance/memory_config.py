@@ -89,6 +89,9 @@ class Track:
 LASER_KEY = -1
 #: key of the shield rows that come from unconfirmed returns of the last scan
 PROVISIONAL_KEY = -2
+#: radius of the disc that stands for a side laser's wall (:meth:`~.memory_views.MemoryViews.side_walls`),
+#: m: over ±3 m along the face its edge stays within 4.5 mm of the flat wall
+WALL_RADIUS_M = 1000.0
 #: the shield's rows are re-selected when the vehicle has moved this far, m
 REFILTER_M = 5.0
 #: the planning blobs are recomputed at most every this many radar scans

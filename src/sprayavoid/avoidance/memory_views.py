@@ -24,6 +24,7 @@ from .memory_config import (
     REFILTER_M,
     ROUND_MAX_RMS_M,
     ROUND_MIN_POINTS,
+    WALL_RADIUS_M,
     Track,
 )
 from .memory_kernels import blob_rows, round_rows, shield_rows, track_views
@@ -99,6 +100,35 @@ class MemoryViews:
             rows = np.ascontiguousarray(np.vstack((rows, prov)))
             keys = np.concatenate((keys, np.full(len(prov), PROVISIONAL_KEY, dtype=np.int64)))
         return rows, keys
+
+    def side_walls(self, frame, confirmed, origins_w: np.ndarray, directions_w: np.ndarray, clearance_m: float,
+                   lasers=(1, 3)) -> tuple[np.ndarray, np.ndarray]:
+        """A wall for each confirmed return of the side lasers (S2, S4): the surface a single-point
+        laser sees is assumed to go on beside the point it hits, as a face does — a flat wall
+        through the hit, across the beam. Each is a disc row (x, y, R) of radius ``WALL_RADIUS_M``
+        + ``clearance_m`` whose edge passes through the hit, on the beam's far side (a half-plane
+        to the shield, within ``WALL_RADIUS_M`` of the hit to a few mm), and its track key (the
+        track of the hit's point; ``LASER_KEY`` when none is within 0.5 m). Sideways motion toward
+        a face the side laser sees closer than the clearance is then removed, where the face goes
+        on past the point the laser sees (measured: a sidestep crept along a box face the laser
+        had seen only behind the vehicle, into its corner)."""
+        rows, keys = [], []
+        if frame is not None and frame.valid:
+            readings = (frame.d1_m, frame.d2_m, frame.d3_m, frame.d4_m)
+            for i in lasers:
+                d = readings[i]
+                if not confirmed[i] or not (math.isfinite(d) and 0.0 <= d < frame.max_range_m):
+                    continue
+                ux, uy = float(directions_w[i, 0]), float(directions_w[i, 1])
+                n = math.hypot(ux, uy)
+                if n < 1e-6:
+                    continue
+                ux, uy = ux / n, uy / n
+                hx = float(origins_w[i, 0]) + d * float(directions_w[i, 0])
+                hy = float(origins_w[i, 1]) + d * float(directions_w[i, 1])
+                rows.append((hx + WALL_RADIUS_M * ux, hy + WALL_RADIUS_M * uy, WALL_RADIUS_M + clearance_m))
+                keys.append(self._nearest_key(hx, hy, 0.5))
+        return np.array(rows, dtype=np.float64).reshape(-1, 3), np.array(keys, dtype=np.int64)
 
     def _track_discs(self, keys: set[int]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Planning blobs and round circles of the threat tracks with a radar id (cached)."""

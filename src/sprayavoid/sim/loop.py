@@ -63,7 +63,7 @@ from ..control.guidance import (
     PH_ALIGN,
     PH_TRACK,
 )
-from ..control.shield import relax_rows, rows_within
+from ..control.shield import rows_within
 from ..messages import LaserFrame, Perception, RadarFrame
 from ..sensors.laser import Lasers
 from ..sensors.radar import Radar
@@ -91,6 +91,7 @@ from .loop_config import (
 from .patch_phase import PatchPhase, SprayTracker
 from .policy import AvoidancePolicy, Observation, PaperMachine, PolicyStep
 from .result import RunResult, gather, goal_note, nearest_name
+from .shield_input import shield_input
 from .sprayer import Sprayer
 from .watchdog import ProgressWatchdog
 
@@ -147,6 +148,7 @@ class Simulator:
         self._d_shield = avoidance.shield_clearance_fraction * self.d_s  # kept from what is remembered
         self._relaxed_until = -math.inf  # d_s only (no margin) until then, s (MARGIN_RELAX_AFTER_S)
         self._prev_laser_hits = (False, False, False, False)
+        self._walls = None  # the last laser frame, its confirmed hits, beam origins and directions (world)
         self.join = JoinPhase()
         self.held_s = 0.0
         self.watchdog = ProgressWatchdog()
@@ -225,19 +227,17 @@ class Simulator:
             confirmed = tuple(a and b for a, b in zip(raw, self._prev_laser_hits, strict=True))
             self._prev_laser_hits = raw
             origins = nav[:3] + self.lasers.positions_body_m @ R.T
-            omem.update_lasers(self.laser_frame, confirmed, origins, self.lasers.directions_body @ R.T, t)
+            self._walls = (self.laser_frame, confirmed, origins, self.lasers.directions_body @ R.T)
+            omem.update_lasers(*self._walls, t)
         omem.expire(t, nav)
         # the 3-D rule at the lower of the current and the planned altitude (a climb may overshoot)
         omem.classify(min(float(nav[2]), float(flight.waypoints[min(leg + 1, len(flight.waypoints) - 1), 2])))
         machine_radar = omem.machine_frame(self.radar_frame, nav[:3], heading, self._mount_f, self._half_fov,
                                            self._radar_range)
-        # a manoeuvre plans with what was seen: the depth prior only outside one
         if self.held_s >= MARGIN_RELAX_AFTER_S:
             self._relaxed_until = t + MARGIN_RELAX_FOR_S
         keep = self._d_shield if t >= self._relaxed_until else min(self.d_s, self._d_shield)
-        discs, self._disc_keys = omem.shield_obstacles(nav[:3], SHIELD_REACH_M, keep, prior=not self.policy.engaged)
-        if (avoided := self.policy.avoided()) is not None:
-            discs = relax_rows(discs, self._disc_keys, avoided[3], keep - min(self.d_s, keep))
+        discs, self._disc_keys = shield_input(omem, nav, keep, self.d_s, self.policy, self._walls)
         if self.avoidance.shield:
             # only the rows that can matter before the next tick (the shield skips the others)
             discs, self._disc_keys = rows_within(discs, self._disc_keys, nav[0], nav[1],

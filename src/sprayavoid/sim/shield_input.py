@@ -1,0 +1,33 @@
+"""The collision shield's obstacle rows for one tick (beyond the paper), from the obstacle memory.
+
+:func:`shield_input` gathers what the shield keeps its clearance from: the remembered points,
+round-obstacle circles and unconfirmed returns (:meth:`~sprayavoid.avoidance.memory_views.MemoryViews.shield_obstacles`;
+the depth prior only while the machine is not manoeuvring: a manoeuvre plans with what was seen),
+and a wall through each confirmed side-laser return
+(:meth:`~sprayavoid.avoidance.memory_views.MemoryViews.side_walls`). All keep ``keep_m``, except
+the obstacle the machine is avoiding, whose manoeuvre is planned at d_s: its rows keep at most d_s
+(:func:`~sprayavoid.control.shield.relax_rows`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..control.shield import relax_rows
+from .loop_config import SHIELD_REACH_M
+
+
+def shield_input(omem, nav: np.ndarray, keep_m: float, d_s: float, policy, lasers) -> tuple[np.ndarray, np.ndarray]:
+    """(rows (K, 3): x, y, radius + clearance, m; their track keys (K,)) for the shield at ``nav``.
+
+    ``lasers``: the last laser frame, its confirmed flags, the beams' world origins and
+    directions — (frame, confirmed, origins (4, 3), directions (4, 3)) — or None.
+    """
+    rows, keys = omem.shield_obstacles(nav[:3], SHIELD_REACH_M, keep_m, prior=not policy.engaged)
+    if lasers is not None:
+        walls, wall_keys = omem.side_walls(*lasers, keep_m)
+        if len(walls):
+            rows, keys = np.ascontiguousarray(np.vstack((rows, walls))), np.concatenate((keys, wall_keys))
+    if (avoided := policy.avoided()) is not None:
+        rows = relax_rows(rows, keys, avoided[3], keep_m - min(d_s, keep_m))
+    return rows, keys
