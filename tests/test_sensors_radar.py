@@ -315,3 +315,19 @@ def test_off_centre_radar_lateral_from_radar_corridor_from_centre_line():
     (tg,) = radar.scan(pole, P0, LEVEL, 0.0).targets
     assert tg.lateral_m < -0.15
     assert tg.min_abs_lateral_m <= 0.1 + 1e-9
+
+
+def test_top_bound_is_not_lowered_by_a_nearer_obstacle_in_the_ray_above(radar):
+    """The top bound of an obstacle comes from the ray above its highest return, which passed
+    over it — unless something nearer stopped that ray first. Measured (campaign seed 20261229,
+    sparse field 761, full tank): a 0.23 m pole 17 m ahead stopped the ray above a 2.3 m tree's
+    highest return in one column; the bound read 1.0 m, the memory kept the tree's highest return
+    (2.01 m) and the tree was flown over with 0.07 m between the landing gear and its crown."""
+    tree = Cylinder((29.28, 24.71), 1.99, 2.3)
+    pole = Cylinder((16.86, 21.9), 0.23, 3.2)
+    pos = np.array([0.021, 18.0, 3.0])
+    R = np.array([[0.99935, -0.009457, 0.034799], [0.009467, 0.999955, -0.000104], [-0.034796, 0.000433, 0.999394]])
+    alone = {tg.track_id: tg for tg in radar.scan(World([tree]), pos, R, 0.0, heading_yaw_rad=0.0).targets}
+    both = {tg.track_id: tg for tg in radar.scan(World([pole, tree]), pos, R, 0.0, heading_yaw_rad=0.0).targets}
+    assert 2.3 <= alone[0].top_m <= 2.3 + 29.0 * math.tan(1.0 * DEG) + 0.05
+    assert both[1].top_m >= 2.3  # an upper bound still (it was 2.01 before the fix)

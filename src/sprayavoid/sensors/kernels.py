@@ -183,10 +183,13 @@ def radar_kernel(
             top_lo[k] = zh
         if n_el > 1 and i % n_el == n_el - 1:
             top[k] = np.inf  # the top row hits: the top is above the field of view
-        elif hit[i + 1] != k and i - n_el >= 0 and i + n_el < n_rays and hit[i - n_el] == k and hit[i + n_el] == k:
+        elif (hit[i + 1] != k and (hit[i + 1] < 0 or dist[i + 1] > t) and i - n_el >= 0 and i + n_el < n_rays
+              and hit[i - n_el] == k and hit[i + n_el] == k):
             # the highest return of an interior column (both neighbours at this elevation hit the
             # same obstacle): the ray above passed over the obstacle, not beside it, so its height
-            # there bounds the top
+            # there bounds the top — unless something nearer stopped it first (an occluder says
+            # nothing about the top behind it: measured, a pole in front of a 2.3 m tree made
+            # the bound 1.0 m and the tree was flown over with 0.07 m to spare)
             zt = zh + t * tan_step
             if zt > top[k]:
                 top[k] = zt
