@@ -68,7 +68,7 @@ from .memory_config import (  # noqa: F401 (re-exported: the memory's public nam
 )
 from .memory_kernels import RETURN, expire_points, insert_points, nearest_row
 from .memory_outline import clear_prior_around, insert_outline
-from .memory_views import MemoryViews
+from .memory_views import MemoryViews, laser_hits
 
 
 class ObstacleMemory(MemoryViews):
@@ -163,15 +163,7 @@ class ObstacleMemory(MemoryViews):
         directions_w: np.ndarray, t_s: float,
     ) -> None:
         """Add the confirmed laser returns (S1..S4) as points: origin + reading · direction (world)."""
-        if frame is None or not frame.valid:
-            return
-        readings = (frame.d1_m, frame.d2_m, frame.d3_m, frame.d4_m)
-        for i in range(4):
-            d = readings[i]
-            if not confirmed[i] or not (math.isfinite(d) and 0.0 <= d < frame.max_range_m):
-                continue
-            hx = float(origins_w[i, 0] + d * directions_w[i, 0])
-            hy = float(origins_w[i, 1] + d * directions_w[i, 1])
+        for _, hx, hy in laser_hits(frame, confirmed, origins_w, directions_w):
             key = self._nearest_key(hx, hy, 0.5)
             track = self.tracks.get(key)
             if track is None:

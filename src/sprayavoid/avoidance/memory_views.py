@@ -30,6 +30,18 @@ from .memory_config import (
 from .memory_kernels import blob_rows, round_rows, shield_rows, track_views
 
 
+def laser_hits(frame, confirmed, origins_w: np.ndarray, directions_w: np.ndarray, lasers=(0, 1, 2, 3)):
+    """(laser index, hit x, hit y) of each confirmed return of ``lasers`` (0..3: S1..S4) within
+    range: origin + reading · direction (world), m; nothing for a missing or invalid frame."""
+    if frame is None or not frame.valid:
+        return
+    readings = (frame.d1_m, frame.d2_m, frame.d3_m, frame.d4_m)
+    for i in lasers:
+        d = readings[i]
+        if confirmed[i] and math.isfinite(d) and 0.0 <= d < frame.max_range_m:
+            yield i, float(origins_w[i, 0] + d * directions_w[i, 0]), float(origins_w[i, 1] + d * directions_w[i, 1])
+
+
 class MemoryViews:
     """The views of :class:`~sprayavoid.avoidance.memory.ObstacleMemory` (see the module docstring).
 
@@ -113,21 +125,14 @@ class MemoryViews:
         on past the point the laser sees (measured: a sidestep crept along a box face the laser
         had seen only behind the vehicle, into its corner)."""
         rows, keys = [], []
-        if frame is not None and frame.valid:
-            readings = (frame.d1_m, frame.d2_m, frame.d3_m, frame.d4_m)
-            for i in lasers:
-                d = readings[i]
-                if not confirmed[i] or not (math.isfinite(d) and 0.0 <= d < frame.max_range_m):
-                    continue
-                ux, uy = float(directions_w[i, 0]), float(directions_w[i, 1])
-                n = math.hypot(ux, uy)
-                if n < 1e-6:
-                    continue
-                ux, uy = ux / n, uy / n
-                hx = float(origins_w[i, 0]) + d * float(directions_w[i, 0])
-                hy = float(origins_w[i, 1]) + d * float(directions_w[i, 1])
-                rows.append((hx + WALL_RADIUS_M * ux, hy + WALL_RADIUS_M * uy, WALL_RADIUS_M + clearance_m))
-                keys.append(self._nearest_key(hx, hy, 0.5))
+        for i, hx, hy in laser_hits(frame, confirmed, origins_w, directions_w, lasers):
+            ux, uy = float(directions_w[i, 0]), float(directions_w[i, 1])
+            n = math.hypot(ux, uy)
+            if n < 1e-6:
+                continue
+            ux, uy = ux / n, uy / n
+            rows.append((hx + WALL_RADIUS_M * ux, hy + WALL_RADIUS_M * uy, WALL_RADIUS_M + clearance_m))
+            keys.append(self._nearest_key(hx, hy, 0.5))
         return np.array(rows, dtype=np.float64).reshape(-1, 3), np.array(keys, dtype=np.int64)
 
     def _track_discs(self, keys: set[int]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
