@@ -89,6 +89,34 @@ def predicted_path(px, py, cvx, cvy, vx, vy, t_r, a):
     return out
 
 
+#: relative and absolute slack of the bounding-box test of :func:`_path_enters`, m² (the
+#: segment points rounded a few ulps outside the box can then never be missed)
+_BOX_SLACK_REL, _BOX_SLACK_ABS = 1e-9, 1e-12
+
+
+@njit(cache=True, inline="always")
+def _path_enters(px, py, x1, y1, xm, ym, x2, y2, x3, y3, cx, cy, R):
+    """:func:`stop_enters` on the path's corners (from :func:`_corners`): a point whose gap to the
+    corners' bounding box already exceeds R (or the vehicle's own distance, inside R) is clear
+    without the four segment distances."""
+    dx, dy = cx - px, cy - py
+    d2 = dx * dx + dy * dy
+    lim2 = R * R
+    if d2 < lim2:
+        d = math.sqrt(d2) - 1e-3
+        lim2 = d * d if d > 0.0 else 0.0
+    gx = max(min(px, x1, xm, x2, x3) - cx, cx - max(px, x1, xm, x2, x3), 0.0)
+    gy = max(min(py, y1, ym, y2, y3) - cy, cy - max(py, y1, ym, y2, y3), 0.0)
+    if gx * gx + gy * gy > lim2 * (1.0 + _BOX_SLACK_REL) + _BOX_SLACK_ABS:
+        return False
+    return (
+        _segment_gap2(px, py, x1, y1, cx, cy) < lim2
+        or _segment_gap2(x1, y1, xm, ym, cx, cy) < lim2
+        or _segment_gap2(xm, ym, x2, y2, cx, cy) < lim2
+        or _segment_gap2(x2, y2, x3, y3, cx, cy) < lim2
+    )
+
+
 @njit(cache=True, inline="always")
 def stop_enters(px, py, cvx, cvy, vx, vy, cx, cy, R, t_r, a):
     """True when the predicted path (:func:`predicted_path`) comes closer to (cx, cy) than R —
@@ -97,19 +125,19 @@ def stop_enters(px, py, cvx, cvy, vx, vy, cx, cy, R, t_r, a):
     The corners come from :func:`_corners` as scalars, not an array: this runs for every near row
     at every guidance step, and an array per call cost most of the flight's time.
     """
-    dx, dy = cx - px, cy - py
-    d2 = dx * dx + dy * dy
-    lim2 = R * R
-    if d2 < lim2:
-        d = math.sqrt(d2) - 1e-3
-        lim2 = d * d if d > 0.0 else 0.0
     x1, y1, xm, ym, x2, y2, x3, y3 = _corners(px, py, cvx, cvy, vx, vy, t_r, a)
-    return (
-        _segment_gap2(px, py, x1, y1, cx, cy) < lim2
-        or _segment_gap2(x1, y1, xm, ym, cx, cy) < lim2
-        or _segment_gap2(xm, ym, x2, y2, cx, cy) < lim2
-        or _segment_gap2(x2, y2, x3, y3, cx, cy) < lim2
-    )
+    return _path_enters(px, py, x1, y1, xm, ym, x2, y2, x3, y3, cx, cy, R)
+
+
+@njit(cache=True, inline="always")
+def _beyond(dx, dy, R, reach):
+    """dist − R > reach for the offset (dx, dy) (dist = its length), without the square root when
+    the squared distance settles it with room to spare."""
+    d2 = dx * dx + dy * dy
+    lim = reach + R
+    if lim >= 0.0 and d2 > lim * lim * (1.0 + 1e-9) + 1e-12:
+        return True
+    return math.sqrt(d2) - R > reach
 
 
 @njit(cache=True)
@@ -138,17 +166,20 @@ def shield_velocity(px, py, vx, vy, cvx, cvy, obs, t_r, a):
     for _ in range(SHIELD_PASSES):
         changed = False
         reach = cur * t_r + stop_distance(speed, t_r, a) + speed * speed / a
+        # the request's path, recomputed only when a slide changes the request
+        x1, y1, xm, ym, x2, y2, x3, y3 = _corners(px, py, cvx, cvy, vx, vy, t_r, a)
         for i in range(k):
             cx, cy, R = obs[i, 0], obs[i, 1], obs[i, 2]
             dx, dy = cx - px, cy - py
+            if _beyond(dx, dy, R, reach):
+                continue
+            if not _path_enters(px, py, x1, y1, xm, ym, x2, y2, x3, y3, cx, cy, R):
+                continue
             dist = math.sqrt(dx * dx + dy * dy)
-            if dist - R > reach:
-                continue
-            if not stop_enters(px, py, cvx, cvy, vx, vy, cx, cy, R, t_r, a):
-                continue
             if dist < 1e-9:
                 vx, vy = 0.0, 0.0
                 kind, last, changed = SH_SLIDE, i, True
+                x1, y1, xm, ym, x2, y2, x3, y3 = _corners(px, py, cvx, cvy, vx, vy, t_r, a)
                 continue
             nx, ny = dx / dist, dy / dist
             vn = vx * nx + vy * ny
@@ -169,10 +200,12 @@ def shield_velocity(px, py, vx, vy, cvx, cvy, obs, t_r, a):
             vx, vy = tx + b * nx, ty + b * ny
             kind, last, changed = SH_SLIDE, i, True
             lnx, lny = nx, ny
+            x1, y1, xm, ym, x2, y2, x3, y3 = _corners(px, py, cvx, cvy, vx, vy, t_r, a)
         if not changed:
             return vx, vy, kind, last, lnx, lny
+    x1, y1, xm, ym, x2, y2, x3, y3 = _corners(px, py, cvx, cvy, vx, vy, t_r, a)
     for i in range(k):
-        if stop_enters(px, py, cvx, cvy, vx, vy, obs[i, 0], obs[i, 1], obs[i, 2], t_r, a):
+        if _path_enters(px, py, x1, y1, xm, ym, x2, y2, x3, y3, obs[i, 0], obs[i, 1], obs[i, 2]):
             hx, hy = _retreat(px, py, obs)
             return hx, hy, SH_HOVER, i, lnx, lny
     return vx, vy, kind, last, lnx, lny
