@@ -42,6 +42,12 @@ def laser_hits(frame, confirmed, origins_w: np.ndarray, directions_w: np.ndarray
             yield i, float(origins_w[i, 0] + d * directions_w[i, 0]), float(origins_w[i, 1] + d * directions_w[i, 1])
 
 
+#: the rows and keys of no disc (read-only: shared by every call that finds none)
+_NO_ROWS = np.zeros((0, 3))
+_NO_KEYS = np.zeros(0, dtype=np.int64)
+_NO_ROWS.flags.writeable = _NO_KEYS.flags.writeable = False
+
+
 class MemoryViews:
     """The views of :class:`~sprayavoid.avoidance.memory.ObstacleMemory` (see the module docstring).
 
@@ -124,6 +130,8 @@ class MemoryViews:
         a face the side laser sees closer than the clearance is then removed, where the face goes
         on past the point the laser sees (measured: a sidestep crept along a box face the laser
         had seen only behind the vehicle, into its corner)."""
+        if not any(confirmed[i] for i in lasers):
+            return _NO_ROWS, _NO_KEYS
         rows, keys = [], []
         for i, hx, hy in laser_hits(frame, confirmed, origins_w, directions_w, lasers):
             ux, uy = float(directions_w[i, 0]), float(directions_w[i, 1])
@@ -139,7 +147,12 @@ class MemoryViews:
         """Planning blobs and round circles of the threat tracks with a radar id (cached)."""
         cache = self._blob_cache
         touched = self.version + self._touched
-        if cache is None or (cache[0] != touched and self._scan - cache[5] >= BLOB_REFRESH_SCANS):
+        if cache is not None and cache[0] != touched and self._scan - cache[5] >= BLOB_REFRESH_SCANS \
+                and cache[6] == self.version:
+            # due, but only times changed since the last fit: the same discs (geometry and threat
+            # flags bump ``version``), so only the schedule moves on
+            self._blob_cache = cache = (touched, *cache[1:5], self._scan, cache[6])
+        elif cache is None or (cache[0] != touched and self._scan - cache[5] >= BLOB_REFRESH_SCANS):
             ids = np.array(sorted(k for k in keys if k >= 0), dtype=np.int64)
             tix = np.array([self._index[int(k)] for k in ids], dtype=np.int64)
             blobs = blob_rows(self.x, self.y, self.r, self.tix, self.surf, self.n, tix, BLOB_FIT_MAX_RADIUS_PER_SPREAD)
@@ -147,7 +160,7 @@ class MemoryViews:
             rounds = round_rows(self.x, self.y, self.r, self.tix, self.surf, self.n, tix, ROUND_MAX_RMS_M,
                                 ROUND_MIN_POINTS)
             fit = np.isfinite(rounds[:, 2])
-            self._blob_cache = cache = (touched, blobs[ok], ids[ok], rounds[fit], ids[fit], self._scan)
+            self._blob_cache = cache = (touched, blobs[ok], ids[ok], rounds[fit], ids[fit], self._scan, self.version)
             self._discs = (cache[1], cache[2], cache[3], cache[4])
         return self._discs
 

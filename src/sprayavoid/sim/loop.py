@@ -91,7 +91,7 @@ from .loop_config import (
 from .patch_phase import PatchPhase, SprayTracker
 from .policy import AvoidancePolicy, Observation, PaperMachine, PolicyStep
 from .result import RunResult, gather, goal_note, nearest_name
-from .shield_input import shield_input
+from .shield_input import laser_walls, shield_input
 from .sprayer import Sprayer
 from .watchdog import ProgressWatchdog
 
@@ -226,9 +226,9 @@ class Simulator:
             raw = self.laser_frame.hits()
             confirmed = tuple(a and b for a, b in zip(raw, self._prev_laser_hits, strict=True))
             self._prev_laser_hits = raw
-            origins = nav[:3] + self.lasers.positions_body_m @ R.T
-            self._walls = (self.laser_frame, confirmed, origins, self.lasers.directions_body @ R.T)
-            omem.update_lasers(*self._walls, t)
+            self._walls = laser_walls(self.laser_frame, confirmed, nav, R, self.lasers)
+            if self._walls is not None:
+                omem.update_lasers(*self._walls, t)
         omem.expire(t, nav)
         # the 3-D rule at the lower of the current and the planned altitude (a climb may overshoot)
         omem.classify(min(float(nav[2]), float(flight.waypoints[min(leg + 1, len(flight.waypoints) - 1), 2])))

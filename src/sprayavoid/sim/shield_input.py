@@ -17,6 +17,14 @@ from ..control.shield import relax_rows
 from .loop_config import SHIELD_REACH_M
 
 
+def laser_walls(frame, confirmed: tuple[bool, ...], nav: np.ndarray, R: np.ndarray, lasers):
+    """(frame, confirmed, the beams' world origins (4, 3), directions (4, 3)) of a laser frame with
+    a confirmed return — what the memory and the side walls read — or None without one."""
+    if not any(confirmed):
+        return None
+    return frame, confirmed, nav[:3] + lasers.positions_body_m @ R.T, lasers.directions_body @ R.T
+
+
 def shield_input(omem, nav: np.ndarray, keep_m: float, d_s: float, policy, lasers) -> tuple[np.ndarray, np.ndarray]:
     """(rows (K, 3): x, y, radius + clearance, m; their track keys (K,)) for the shield at ``nav``.
 
