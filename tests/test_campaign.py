@@ -242,6 +242,34 @@ def test_campaign_groups_option_flies_only_those_and_rejects_unknown_names(tmp_p
     assert [g["group"] for g in rep["groups"]] == ["segment3-noise"] and rep["runs"] == cmp.QUICK_SIZES["noise"]
 
 
+def test_campaign_set_applies_to_every_mission_and_a_bad_value_fails_before_flying(tmp_path):
+    groups = cmp.plan(tmp_path, seed=2, quick=True, overrides=['mission.patch="end"'])
+    for g in groups:
+        assert all(s.overrides[-1] == 'mission.patch="end"' for s in g.specs)
+        s = g.specs[0]
+        assert load_scenario(s.scenario_path(), overrides=list(s.overrides)).spec.mission.patch == "end"
+    bad = CliRunner().invoke(cli, ["campaign", "--quick", "--groups", "sparse-10", "--set", 'mission.patch="sometimes"',
+                                   "--quiet", "--out", str(tmp_path / "x")])
+    assert bad.exit_code == 2 and "mission.patch" in bad.output and "Traceback" not in bad.output
+    assert not list((tmp_path / "x").glob("runs/*/*/record.json"))  # nothing flown
+
+
+def test_group_report_of_a_patch_campaign_counts_collisions_on_patch_legs():
+    g = cmp.Group("g", "d", labels=[{"index": i, "liquid_level": 0.1} for i in range(3)])
+
+    def rec(i, collisions, lines_time_s, pct):
+        m = {"status": "collision" if collisions else "completed", "min_clearance_m": 1.0, "collisions": collisions,
+             "coverage_pct": 99.0, "sprayable_coverage_pct": 99.0 + 0.25 * i, "sim_time_s": 10.0,
+             "lines_time_s": lines_time_s, "patch_time_s": None if lines_time_s is None else pct, "patch_time_pct": pct}
+        return {"run_id": f"r{i}", "safe_distance_m": 1.0, "metrics": m}
+
+    # a collision on a line (the lines never finished), one on a patch leg, one clean run
+    r = cmp.group_report(g, [rec(0, 1, None, None), rec(1, 1, 100.0, 40.0), rec(2, 0, 100.0, 20.0)], 1.0)
+    assert r["collisions"] == 2 and r["patch_collisions"] == 1
+    assert r["sprayable_coverage_pct"]["min"] == 99.0 and r["patch_time_pct"]["median"] == 30.0
+    assert "patch_time_pct" not in cmp.group_report(g, [rec(0, 0, None, None)] * 3, 1.0)
+
+
 def test_group_report_counts_and_percentiles():
     g = cmp.Group("g", "d", labels=[{"index": i, "liquid_level": 0.1} for i in range(4)])
 

@@ -100,7 +100,7 @@ def test_every_segment_writes_json_md_and_figures(repro):
         assert (repro / f"segment{n}.md").read_text().startswith(f"## Segment {n}")
         assert d["checks"] and all(set(c) == {"name", "case", "value", "band", "passed"} for c in d["checks"])
     rep = json.loads((repro / "reproduce.json").read_text())
-    assert rep["timing"]["runs"] == 129 and rep["timing"]["sim_seconds"] > 4000
+    assert rep["timing"]["runs"] == 147 and rep["timing"]["sim_seconds"] > 4000
     assert set(rep["timing"]["per_segment"]) == {"1", "2", "3", "4"}
     names = {
         "segment1_paths",
@@ -120,6 +120,24 @@ def test_every_segment_writes_json_md_and_figures(repro):
     readme = (repro / "README.md").read_text()
     assert all(f"## Segment {n}" in readme for n in (1, 2, 3, 4))
     assert not list(repro.rglob("*.tmp"))  # atomic writes leave no temporary files
+
+
+def test_spray_missions_have_patch_on_columns(repro):
+    """Segments 3 and 4: each paper mission has a patch twin (patch route, real sprayer) whose
+    figures sit beside it; the patch never lowers the sprayable coverage, flies without a collision
+    and is in the tables."""
+    for n in (3, 4):
+        for r in doc(repro, n)["rows"]:
+            p = r["patch"]
+            assert p is not None and p["collisions"] == 0, r["run_id"]
+            assert p["patch_passes"] >= 1 and p["patch_time_s"] > 0.0
+            assert p["sprayable_coverage_pct"] >= p["sprayable_coverage_before_patch_pct"]
+            assert p["patch_time_pct"] == pytest.approx(100.0 * p["patch_time_s"] / p["lines_time_s"])
+        text = (repro / f"segment{n}.md").read_text()
+        assert "Patch on" in text and "sprayable %, with patch" in text
+    # the paper's rows keep the paper's assumption (legs rule, no patch): their twins differ
+    r = s3_row(repro, 3.0, 0.10)
+    assert r["patch"]["coverage_pct"] != r["ours"]["coverage_pct"]
 
 
 def test_rows_carry_parameters_ours_paper_and_difference(repro):

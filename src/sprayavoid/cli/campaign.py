@@ -26,11 +26,14 @@ def _fmt(v: float | None, spec: str = ".2f") -> str:
 @click.option("--resume", is_flag=True, help="reuse complete stored runs made from the same inputs")
 @click.option("--groups", default=None, metavar="NAMES",
               help="only these groups, comma-separated (e.g. clusters-10,clusters-100)  [default: all]")
+@click.option("--set", "overrides", multiple=True, metavar="KEY=VALUE",
+              help='override a scenario value in every mission (repeatable), e.g. --set mission.patch="end"')
 @click.option("--json", "as_json", is_flag=True, help="print the report as JSON (groups and failing runs)")
 @click.option("--quiet", is_flag=True, help="no progress")
 @user_errors
 def campaign(
-    quick: bool, seed: int, workers: int | None, out: Path, resume: bool, groups: str | None, as_json: bool, quiet: bool
+    quick: bool, seed: int, workers: int | None, out: Path, resume: bool, groups: str | None, overrides: tuple[str, ...],
+    as_json: bool, quiet: bool,
 ) -> None:
     """Fly the safety campaign's groups of missions; print per group the failures, the clearance
     (m and fraction of d_s) and coverage percentiles, and the failing runs; write --out/campaign.json.
@@ -54,7 +57,7 @@ def campaign(
             compile_notice()
         with OutputLock(out):  # one process per folder; stale temporaries of a killed campaign removed
             report = run_campaign(out, seed=seed, quick=quick, workers=workers, resume=resume, progress=progress,
-                                  groups=names)
+                                  groups=names, overrides=overrides)
     finally:
         bar.close()
     if as_json:
@@ -71,6 +74,13 @@ def campaign(
                 f"{g['below_0_9_ds']:>5} {g['below_0_5_ds']:>5} {_fmt(cov['p5'], '.1f'):>6} "
                 f"{g['shield_interventions']['per_mission_mean']:>6.2f} {g['wall_seconds']:>7.1f}"
             )
+        patched = [g for g in report["groups"] if "patch_time_pct" in g]
+        if patched:
+            click.echo(f"\n{'group':<16} {'sprayable p5 %':>14} {'median %':>9} {'patch time median %':>20} {'patch coll':>10}")
+            for g in patched:
+                sc = g["sprayable_coverage_pct"]
+                click.echo(f"{g['group']:<16} {_fmt(sc['p5']):>14} {_fmt(sc['median']):>9} "
+                           f"{_fmt(g['patch_time_pct']['median'], '.1f'):>20} {g['patch_collisions']:>10}")
         fails = report["failures"]
         if fails:
             click.echo(f"\n{len(fails)} failing runs:")

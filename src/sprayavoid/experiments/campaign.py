@@ -29,7 +29,7 @@ import math
 import time
 from collections import Counter
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -116,9 +116,18 @@ def _field_specs(group: str, files: Sequence[Path], levels: Sequence[float], ove
     return g
 
 
-def plan(out_dir: str | Path, seed: int = 0, quick: bool = False) -> list[Group]:
-    """Write the campaign's fields into ``out_dir/fields`` and return its groups (nothing is flown)."""
-    out = Path(out_dir)
+def plan(out_dir: str | Path, seed: int = 0, quick: bool = False, overrides: Sequence[str] = ()) -> list[Group]:
+    """Write the campaign's fields into ``out_dir/fields`` and return its groups (nothing is flown).
+    ``overrides`` (``dotted.key=value``, as ``sprayavoid run --set``) apply to every mission, after
+    the group's own (e.g. ``mission.patch="end"`` flies every field with the patch route)."""
+    groups = _plan(Path(out_dir), seed, quick)
+    if overrides:
+        for g in groups:
+            g.specs = [replace(s, overrides=(*s.overrides, *overrides)) for s in g.specs]
+    return groups
+
+
+def _plan(out: Path, seed: int, quick: bool) -> list[Group]:
     n = QUICK_SIZES if quick else FULL_SIZES
     sparse = write_fields(out / "fields" / "sparse", n["sparse"], group_seed(seed, 0), SPARSE)
     clusters = write_fields(out / "fields" / "clusters", n["clusters"], group_seed(seed, 1), CLUSTERS)
@@ -200,6 +209,12 @@ def group_report(group: Group, records: Sequence[dict[str, Any]], wall_seconds: 
         key = f"below_{str(frac).replace('.', '_')}_ds"
         out[key] = sum(1 for c in clear_ds if c is not None and c < frac)
     out["coverage_pct"] = _percentiles([m.get("coverage_pct") for m in metrics])
+    out["sprayable_coverage_pct"] = _percentiles([m.get("sprayable_coverage_pct") for m in metrics])
+    if any(m.get("patch_time_s") is not None for m in metrics):
+        # with the patch route (issue 11): its extra time, and the collisions after the lines were
+        # done (on patch legs: a mission that collided on a line never finished its lines)
+        out["patch_time_pct"] = _percentiles([m.get("patch_time_pct") for m in metrics])
+        out["patch_collisions"] = sum(1 for m in metrics if (m.get("collisions") or 0) > 0 and m.get("lines_time_s") is not None)
     out["shield_interventions"] = {
         "total": sum(shield), "per_mission_mean": (sum(shield) / len(shield)) if shield else 0.0,
         "per_mission_max": max(shield, default=0), "missions_with": sum(1 for s in shield if s > 0),
@@ -233,8 +248,10 @@ def run_campaign(
     resume: bool = False,
     progress: Progress | None = None,
     groups: Sequence[str] | None = None,
+    overrides: Sequence[str] = (),
 ) -> dict[str, Any]:
-    """Fly the campaign (or the named ``groups`` of it); write and return the report.
+    """Fly the campaign (or the named ``groups`` of it), with ``overrides`` on every mission
+    (checked on each group's first mission before anything flies); write and return the report.
 
     The report: ``seed``, ``quick``, ``groups`` (one :func:`group_report` each), ``failures`` (every
     failed run), ``runs``, ``collisions``, ``wall_seconds``. ``progress(done, total, spec)`` counts over
@@ -242,12 +259,15 @@ def run_campaign(
     """
     out = Path(out_dir)
     t0 = time.perf_counter()
-    todo = plan(out, seed=seed, quick=quick)
+    todo = plan(out, seed=seed, quick=quick, overrides=overrides)
     if groups is not None:
         unknown = sorted(set(groups) - {g.name for g in todo})
         if unknown:
             raise ValueError(f"unknown campaign group(s) {', '.join(unknown)}")
         todo = [g for g in todo if g.name in groups]
+    for g in todo:  # a bad override fails here, with its key named, not in a worker mid-campaign
+        s = g.specs[0]
+        load_scenario(s.scenario_path(), overrides=list(s.overrides), liquid=s.liquid_level)
     total = sum(len(g.specs) for g in todo)
     done = 0
     reports, failed = [], []
@@ -266,6 +286,7 @@ def run_campaign(
     report = {
         "seed": seed,
         "quick": quick,
+        "overrides": list(overrides),
         "runs": total,
         "collisions": sum(r["collisions"] for r in reports),
         "wall_seconds": time.perf_counter() - t0,

@@ -5,7 +5,7 @@ figures (drawn from the saved results only), plus ``reproduce.json`` (timings) a
 ``README.md`` (all tables).
 
 >>> [len(SEGMENTS[n].specs()) for n in sorted(SEGMENTS)]
-[6, 105, 15, 3]
+[6, 105, 30, 6]
 """
 
 from __future__ import annotations

@@ -51,13 +51,17 @@ TRAJECTORY_COLUMNS = ("t", "x", "y", "z", "vx", "vy", "vz", "roll_deg", "pitch_d
 #: Simplification tolerance of the saved coverage geometry (drawing only; numbers are exact), m.
 COVERAGE_WKT_TOLERANCE_M = 0.005
 #: Format version of ``record.json``; a stored record of another version is never reused.
-RECORD_VERSION = 1
+RECORD_VERSION = 2
 
 #: Summary keys copied into a record (the rest of the summary, e.g. the resolved scenario, is kept
 #: under ``scenario``).
 METRIC_KEYS = ("status", "reason", *SUMMARY_KEYS, "sim_time_s", "wall_time_s", "rtf", "v_a_source")
 #: Summary keys copied into a record only when the summary has them (features that may be off).
-OPTIONAL_METRIC_KEYS = ("shield_interventions",)
+OPTIONAL_METRIC_KEYS = (
+    "shield_interventions", "sprayable_coverage_pct", "sprayable_coverage_before_patch_pct", "missed_near_obstacles_m2",
+    "missed_slivers_m2", "lines_time_s", "patch_time_s", "patch_time_pct", "patch_length_m", "patch_passes",
+    "patch_unreachable_m2",
+)
 
 
 @dataclass(frozen=True)

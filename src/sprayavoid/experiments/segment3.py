@@ -1,13 +1,13 @@
 """Segment 3 (docs/method.md §10, Tables 5–6, Figs. 14–15): boustrophedon spray missions over the
 40 × 12 m field with four obstacles; path gaps 4, 3, 2 m at 5, 3.5, 2.5 m/s; levels 10, 25, 50,
-75, 100 % (15 missions)."""
+75, 100 % (15 missions), each also flown with the patch route and the real sprayer (:mod:`.patch_columns`)."""
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from typing import Any
 
-from . import paper
+from . import paper, patch_columns
 from .runner import RunSpec
 from .tables import check, checks_markdown, diff, fmt, md_table, pair, within_pct
 
@@ -17,6 +17,8 @@ COVERAGE_MIN_PCT = 97.0
 COVERAGE_MEAN_MIN_PCT = 98.0
 TIME_BAND_PCT = 30.0
 INCREASE_BAND = (0.5, 2.0)
+#: the patch route's goal (issue 11): sprayable coverage with the patch, % (reported, not a band)
+PATCH_COVERAGE_GOAL_PCT = 99.5
 
 OURS_KEYS = (
     "status",
@@ -47,6 +49,7 @@ def run_id(gap: float, level: float) -> str:
 
 
 def specs() -> list[RunSpec]:
+    """The 15 paper missions and their patch twins (:mod:`.patch_columns`)."""
     out = []
     for gap, ms in paper.SEGMENT3_GAPS.items():
         for lv in paper.SEGMENT3_LEVELS:
@@ -61,7 +64,7 @@ def specs() -> list[RunSpec]:
                     cost=ms.ideal_length_m / ms.speed_mps * (1.0 + lv),
                 )
             )
-    return out
+    return out + patch_columns.twins(out)
 
 
 def _row(rec: dict[str, Any]) -> dict[str, Any]:
@@ -186,8 +189,11 @@ def checks(rows: Sequence[dict[str, Any]], aggs: Sequence[dict[str, Any]]) -> li
 
 
 def document(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    records, twins = patch_columns.split(records)
     rows = [_row(r) for r in records]
     rows.sort(key=lambda r: (-r["params"]["path_gap_m"], r["params"]["liquid_level"]))
+    for r in rows:
+        r["patch"] = patch_columns.row(twins.get(r["run_id"]))
     aggs = aggregates(rows)
     return {
         "segment": SEGMENT,
@@ -259,6 +265,11 @@ def markdown(doc: dict[str, Any], details: bool = True) -> str:
             ),
             "\nPer path gap (means over the five levels), ours / paper:\n\n",
             md_table(["gap", "mission time s", "increased length m", "coverage %", "min clearance m"], arows),
+            patch_columns.markdown(
+                [(f"gap {r['params']['path_gap_m']:g} m, {100 * r['params']['liquid_level']:.0f} %", r.get("patch"))
+                 for r in doc["rows"]],
+                PATCH_COVERAGE_GOAL_PCT, time_goal=True,
+            ),
             "\n",
             checks_markdown(doc["checks"]),
         ]

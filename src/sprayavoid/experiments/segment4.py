@@ -6,7 +6,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
-from . import paper
+from . import paper, patch_columns
 from .runner import RunSpec
 from .segment3 import mission_checks, mission_row
 from .tables import checks_markdown, fmt, md_table, pair
@@ -15,6 +15,8 @@ SEGMENT = 4
 TITLE = "Segment 4: scalability, d_s = 2 m (Fig. 16)"
 SCENARIO = "paper/segment4"
 COVERAGE_MIN_PCT = 93.0
+#: the patch route's goal (issue 11): sprayable coverage with the patch, % (reported, not a band)
+PATCH_COVERAGE_GOAL_PCT = 99.0
 
 OURS_KEYS = (
     "status",
@@ -36,19 +38,22 @@ def run_id(level: float) -> str:
 
 
 def specs() -> list[RunSpec]:
-    return [
+    """The three paper missions and their patch twins (:mod:`.patch_columns`)."""
+    out = [
         RunSpec(SEGMENT, run_id(lv), SCENARIO, lv, params={"liquid_level": lv}, save_coverage=True, cost=215.0 / 3.5 * (1.0 + lv))
         for lv in paper.SEGMENT4_LEVELS
     ]
+    return out + patch_columns.twins(out)
 
 
 def document(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    records, twins = patch_columns.split(records)
     rows = []
     for rec in sorted(records, key=lambda r: r["liquid_level"]):
         lv = rec["liquid_level"]
         ours = {k: rec["metrics"].get(k) for k in OURS_KEYS}
         pap = {"coverage_pct": paper.SEGMENT4_COVERAGE_PCT[lv]}
-        rows.append(mission_row(rec, rec["path_gap_m"], ours, pap))
+        rows.append({**mission_row(rec, rec["path_gap_m"], ours, pap), "patch": patch_columns.row(twins.get(rec["run_id"]))})
     return {
         "segment": SEGMENT,
         "title": TITLE,
@@ -78,6 +83,8 @@ def markdown(doc: dict[str, Any], details: bool = True) -> str:
             f"## {doc['title']}\n\n",
             "Coverage ours / paper; the other columns are ours (the paper gives only the coverage).\n\n",
             md_table(["level", "coverage %", "time s", "increase m", "min clearance m", "avoidances", "collisions"], rows),
+            patch_columns.markdown([(f"{100 * r['params']['liquid_level']:.0f} %", r.get("patch")) for r in doc["rows"]],
+                                   PATCH_COVERAGE_GOAL_PCT, time_goal=False),
             "\n",
             checks_markdown(doc["checks"]),
         ]
