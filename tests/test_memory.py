@@ -120,6 +120,26 @@ def test_a_flown_over_obstacle_is_a_threat_as_soon_as_it_reaches_the_threshold()
     assert mem.threat_keys() == set()
 
 
+def test_an_obstacle_is_flown_over_only_d_s_below_the_centre():
+    """With ``keep_above_m`` = d_s the threshold is the lower of the body bottom and the centre
+    less d_s (minus the margin): a 2 m tree under a 3 m flight with a 0.6 m deep body is flown
+    over on the body's rule alone (threshold 2.15 m) but is a threat when d_s = 1 m is kept from
+    the centre (threshold 1.75 m); a 1.5 m one is flown over either way."""
+    tops = [target(6.0, 0.0, tid=0, top=2.0), target(6.0, 3.0, tid=1, top=1.5)]
+    body_only = ObstacleMemory(MemoryConfig(body_bottom_m=0.6, vertical_margin_m=0.25))
+    keep = ObstacleMemory(MemoryConfig(body_bottom_m=0.6, vertical_margin_m=0.25, keep_above_m=1.0))
+    for i in range(2):
+        scan(body_only, 0.1 * i, tops)
+        scan(keep, 0.1 * i, tops)
+    assert body_only.threat_keys() == set()
+    assert keep.threat_keys() == {0} and [tr.key for tr in keep.flown_over()] == [1]
+    # a body deeper than d_s below the centre decides again
+    deep = ObstacleMemory(MemoryConfig(body_bottom_m=1.4, vertical_margin_m=0.25, keep_above_m=1.0))
+    for i in range(2):
+        scan(deep, 0.1 * i, tops)
+    assert deep.threat_keys() == {0, 1}
+
+
 def test_a_laser_return_makes_its_obstacle_a_threat():
     mem = ObstacleMemory()
     for i in range(2):
@@ -202,6 +222,27 @@ def test_a_face_is_remembered_as_deep_as_it_is_wide():
     for i in range(2):
         scan(off, 0.1 * i, [face(5.0, 0.8, -0.8)])
     assert off.x[: off.n].max() <= 5.3 + 1e-9
+
+
+@pytest.mark.parametrize(("state", "engaged", "with_prior"), [
+    ("q0", False, True), ("q3", True, False), ("q6", True, False), ("q8", True, False), ("q9", True, True),
+    ("q10", True, True),
+])
+def test_the_shield_reads_the_depth_prior_except_while_sidestepping_and_passing(state, engaged, with_prior):
+    """The shield's rows (sim.shield_input) hold the depth prior outside manoeuvres and on the
+    return to the line behind the obstacle passed (q9, q10: its unseen side), not in q3–q8."""
+    from types import SimpleNamespace
+
+    from sprayavoid.sim.shield_input import shield_input
+
+    mem = ObstacleMemory()
+    for i in range(2):
+        scan(mem, 0.1 * i, [face(5.0, 0.8, -0.8)])
+    policy = SimpleNamespace(engaged=engaged, state=state, avoided=lambda: None)
+    rows, _ = shield_input(mem, np.array([0.0, 0.0, 3.0]), 1.0, 1.0, policy, None)
+    seen = mem.shield_obstacles(np.zeros(3), 25.0, 1.0, prior=False)[0]
+    assert (len(rows) > len(seen)) == with_prior
+    assert (rows[:, 0].max() == pytest.approx(6.6, abs=1e-6)) == with_prior  # the prior's far side
 
 
 def test_a_later_look_through_the_shadow_drops_it():

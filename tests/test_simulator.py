@@ -124,7 +124,7 @@ def test_the_shield_keeps_its_margin_except_from_the_obstacle_being_avoided(seg1
             continue
         nav = sim.observation.nav
         # the same rows with nothing being avoided: every row keeps the margin
-        nobody = SimpleNamespace(engaged=sim.policy.engaged, avoided=lambda: None)
+        nobody = SimpleNamespace(engaged=sim.policy.engaged, state=sim.policy.state, avoided=lambda: None)
         full, keys = shield_input(sim.omem, nav, sim._d_shield, d_s, nobody, sim._walls)
         full, keys = rows_within(full, keys, nav[0], nav[1], sim.flight.shield_reach_m(sim.tick_dt))
         flown = sim.flight.shield_obstacles

@@ -29,8 +29,9 @@ return, a beam-width radius, merging of nearby points, expiry after a timeout):
   the time last seen; they expire ``expiry_s`` after that.
 - **3-D threat rule**: the radar's elevation grid bounds each obstacle's top from above (its
   highest return plus one row spacing). An obstacle is a threat when that bound reaches above
-  the vehicle body's lowest point minus ``vertical_margin_m``; below, it is flown over on
-  purpose. The first finite bound decides; after that a threat stops being one only
+  the lower of the vehicle body's lowest point and the centre less ``keep_above_m`` (d_s: the
+  safe distance is measured from the centre, so a flight over an obstacle keeps it vertically),
+  minus ``vertical_margin_m``; below, it is flown over on purpose. The first finite bound decides; after that a threat stops being one only
   ``hysteresis_m`` below the threshold (an obstacle reaching the threshold is a threat at once),
   so the machine cannot flicker between q1 and q0 near that height while the altitude (and so
   the threshold) moves a little, and the hysteresis never eats into the vertical margin. A
@@ -198,7 +199,7 @@ class ObstacleMemory(MemoryViews):
         if lo < altitude_m < hi:
             return  # no track's answer can change (no new bound, no new track, altitude in band)
         cfg = self.config
-        depth = cfg.body_bottom_m + cfg.vertical_margin_m
+        depth = max(cfg.body_bottom_m, cfg.keep_above_m) + cfg.vertical_margin_m
         threshold = altitude_m - depth
         lo, hi = -math.inf, math.inf
         for track in self.tracks.values():

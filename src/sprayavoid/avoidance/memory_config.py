@@ -24,7 +24,11 @@ class MemoryConfig:
     min_radius_m: smallest point radius, m
     beam_width_rad: the radar's angular resolution (point radius = range · tan(width / 2)), rad
     body_bottom_m: depth of the vehicle body's lowest point below the drone centre, m
-    vertical_margin_m: an obstacle is a threat when its top may reach above body bottom − this, m
+    vertical_margin_m: an obstacle is a threat when its top may reach above body bottom − this
+        (or above the centre − ``keep_above_m`` − this, whichever is lower), m
+    keep_above_m: the least distance from the drone centre down to the top of an obstacle flown
+        over (the safe distance d_s, which is measured from the centre: a flight over an obstacle
+        keeps it vertically as a pass keeps it sideways); 0: the body bottom alone decides, m
     hysteresis_m: a threat stops being one only below the threshold by this much, m (a non-threat
         becomes one as soon as its bound reaches the threshold)
     shadow_depth_m: the nearest return also remembers a point this far behind it along its ray
@@ -48,6 +52,7 @@ class MemoryConfig:
     beam_width_rad: float = math.radians(1.0)
     body_bottom_m: float = 0.5
     vertical_margin_m: float = 0.25
+    keep_above_m: float = 0.0
     hysteresis_m: float = 0.1
     shadow_depth_m: float = 0.3
     prior_depth_max_m: float = 2.0

@@ -73,8 +73,8 @@ class AvoidanceOptions(StrictModel):
     )
     vertical_margin_m: float | None = Field(
         None, ge=0.0, le=10.0,
-        description="an obstacle is a threat when its top may reach above the body's lowest point minus this; "
-        "default 0.25 d_s, m",
+        description="an obstacle is a threat when its top may reach above the body's lowest point (or the centre "
+        "less d_s, whichever is lower) minus this; default 0.25 d_s, m",
     )
     plan_joins: StrictBool = Field(
         True,

@@ -59,6 +59,8 @@ AVOIDING_STATES = frozenset(STATE_NAMES[1:])
 """States of an ongoing avoidance (touched flags accumulate, v_A is frozen)."""
 MANOEUVRE_STATES = frozenset(("q3", "q4", "q5", "q6", "q7", "q8", "q9", "q10"))
 """q3–q10: where the safety layer watches for a new close threat."""
+RETURN_STATES = frozenset(("q9", "q10"))
+"""q9–q10: the return to the line, behind the obstacle passed — where its unseen side is."""
 
 
 @dataclass(frozen=True)

@@ -76,6 +76,7 @@ def obstacle_memory(vehicle: Vehicle, avoidance: AvoidanceConfig) -> ObstacleMem
         beam_width_rad=math.radians(vehicle.sensors.radar.resolution_deg),
         body_bottom_m=body_bottom_m(vehicle),
         vertical_margin_m=avoidance.vertical_margin_m,
+        keep_above_m=avoidance.safe_distance_m,
         body_radius_m=vehicle.frame.arm_length_m + vehicle.body.rotor_radius_m,
     ))  # fmt: skip
 

@@ -2,7 +2,8 @@
 
 :func:`shield_input` gathers what the shield keeps its clearance from: the remembered points,
 round-obstacle circles and unconfirmed returns (:meth:`~sprayavoid.avoidance.memory_views.MemoryViews.shield_obstacles`;
-the depth prior only while the machine is not manoeuvring: a manoeuvre plans with what was seen),
+the depth prior while the machine is not manoeuvring or returns to the line behind the obstacle it
+passed, q9–q10 — the sidestep and the pass plan with what was seen),
 and a wall through each confirmed side-laser return
 (:meth:`~sprayavoid.avoidance.memory_views.MemoryViews.side_walls`). All keep ``keep_m``, except
 the obstacle the machine is avoiding, whose manoeuvre is planned at d_s: its rows keep at most d_s
@@ -13,6 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..avoidance.table_spec import RETURN_STATES
 from ..control.shield import relax_rows
 from .loop_config import SHIELD_REACH_M
 
@@ -31,7 +33,10 @@ def shield_input(omem, nav: np.ndarray, keep_m: float, d_s: float, policy, laser
     ``lasers``: the last laser frame, its confirmed flags, the beams' world origins and
     directions — (frame, confirmed, origins (4, 3), directions (4, 3)) — or None.
     """
-    rows, keys = omem.shield_obstacles(nav[:3], SHIELD_REACH_M, keep_m, prior=not policy.engaged)
+    # the depth prior outside manoeuvres and on the way back to the line (behind the obstacle
+    # passed: its unseen side), not while sidestepping and passing by what was seen
+    prior = not policy.engaged or policy.state in RETURN_STATES
+    rows, keys = omem.shield_obstacles(nav[:3], SHIELD_REACH_M, keep_m, prior=prior)
     if lasers is not None:
         walls, wall_keys = omem.side_walls(*lasers, keep_m)
         if len(walls):
