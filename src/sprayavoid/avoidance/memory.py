@@ -32,8 +32,8 @@ return, a beam-width radius, merging of nearby points, expiry after a timeout):
   the lower of the vehicle body's lowest point and the centre less ``keep_above_m`` (d_s: the
   safe distance is measured from the centre, so a flight over an obstacle keeps it vertically),
   minus ``vertical_margin_m``; below, it is flown over on purpose. The first finite bound
-  decides; after that a threat stops being one only ``hysteresis_m`` below the threshold (an obstacle reaching the threshold is a threat at once),
-  so the machine cannot flicker between q1 and q0 near that height while the altitude (and so
+  decides; after that a threat stops being one only ``hysteresis_m`` below the threshold (an
+  obstacle reaching the threshold is a threat at once), so the machine cannot flicker between q1 and q0 near that height while the altitude (and so
   the threshold) moves a little, and the hysteresis never eats into the vertical margin. A
   laser return (the lasers sit in the rotor plane) makes its obstacle a threat.
 
