@@ -28,14 +28,15 @@ return, a beam-width radius, merging of nearby points, expiry after a timeout):
   Points carry a radius (half the radar beam width at their range, at least ``min_radius_m``) and
   the time last seen; they expire ``expiry_s`` after that.
 - **3-D threat rule**: the radar's elevation grid bounds each obstacle's top from above (its
-  highest return plus one row spacing). An obstacle is a threat when that bound reaches above
-  the lower of the vehicle body's lowest point and the centre less ``keep_above_m`` (d_s: the
-  safe distance is measured from the centre, so a flight over an obstacle keeps it vertically),
-  minus ``vertical_margin_m``; below, it is flown over on purpose. The first finite bound
-  decides; after that a threat stops being one only ``hysteresis_m`` below the threshold (an
-  obstacle reaching the threshold is a threat at once), so the machine cannot flicker between q1 and q0 near that height while the altitude (and so
-  the threshold) moves a little, and the hysteresis never eats into the vertical margin. A
-  laser return (the lasers sit in the rotor plane) makes its obstacle a threat.
+  highest return plus one row spacing). An obstacle is a threat when that bound reaches above the
+  lower of the vehicle body's lowest point and the centre less ``keep_above_m`` (d_s: the safe
+  distance is measured from the centre, so a flight over an obstacle keeps it vertically), minus
+  ``vertical_margin_m``; below, it is flown over on purpose. The first finite bound decides; after
+  that a threat stops being one only ``hysteresis_m`` below the threshold (an obstacle reaching
+  the threshold is a threat at once), so the machine cannot flicker between q1 and q0 near that
+  height while the altitude (and so the threshold) moves a little, and the hysteresis never eats
+  into the vertical margin. A laser return (the lasers sit in the rotor plane) makes its obstacle
+  a threat.
 
 Everything is deterministic; the memory holds no clock of its own (times come with the frames).
 
