@@ -1,11 +1,12 @@
 """Benchmark of ``sprayavoid reproduce``: the paper's four segments on all cores.
 
-Runs the command in a fresh interpreter (import, numba cache load, process pool, warm-up, the
-129 runs, tables and figures: what a user waits for) into a temporary folder, once for all
-segments and, with ``--per-segment``, once per segment. Prints ``wall_seconds`` (the whole
-command), ``runs``, ``sim_seconds`` (simulated time of all runs), ``runs_wall_seconds``,
-``figures_wall_seconds`` and, per segment, ``segmentN_wall_seconds`` / ``segmentN_runs`` /
-``segmentN_sim_seconds``. Target (issue 7): wall_seconds < 60 s on a 2-core machine.
+Runs the command in a fresh interpreter (import, numba cache load, process pool, warm-up, the 147
+runs — the paper's 129 and the patch-on twins of its 18 spray missions — tables and figures: what
+a user waits for) into a temporary folder, once for all segments and, with ``--per-segment``, once
+per segment. Prints ``wall_seconds`` (the whole command), ``runs``, ``sim_seconds`` (simulated
+time of all runs), ``runs_wall_seconds``, ``figures_wall_seconds`` and, per segment,
+``segmentN_wall_seconds`` / ``segmentN_runs`` / ``segmentN_sim_seconds``. Target (issue 7):
+wall_seconds < 60 s on a 2-core machine.
 """
 
 from __future__ import annotations
