@@ -86,3 +86,28 @@ def test_a_heading_turn_at_a_leg_start_does_not_overshoot(vehicle, level, turn_d
     turn = yaw[log[:, 15] == 2]  # the second leg: its alignment turns, then it is flown
     assert len(turn) and abs(turn[-1] - turn_deg) < 1.0  # it gets there
     assert turn.max() - turn_deg < 5.0  # and does not swing past
+
+
+def test_a_yaw_hold_keeps_the_heading_and_backs_out_of_the_discs_before_the_turn(vehicle):
+    """While the outer loop holds the yaw (an obstacle within the body's reach,
+    sim.shield_input.hold_yaw), the alignment to a leg 90° to the left does not turn, and backs
+    slowly out of the disc of what is that close; released, it turns and flies the leg."""
+    from sprayavoid.control.guidance import GP_SH_ON, GS_YAW_HOLD, GS_YAW_HOLD_ON, PH_ALIGN
+
+    wp = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 3.0], [10.0, 0.0, 3.0], [10.0, 10.0, 3.0]])
+    f = Flight(vehicle, 0.5, wp, 3.5, max_time_s=80)
+    f.gp[GP_SH_ON] = 1.0  # the shield on: its rows are what the retreat backs out of
+    while not (int(f.gs[1]) == 2 and int(f.gs[0]) == PH_ALIGN):
+        f.advance(0.1)
+    x0 = f.nav()
+    f.shield_obstacles = np.array([[x0[0] + 0.6, x0[1], 1.2]])  # a disc the vehicle is deep inside
+    f.gs[GS_YAW_HOLD_ON], f.gs[GS_YAW_HOLD] = 1.0, 0.0
+    f.advance(3.0)
+    log = f.log_array()
+    yaw = np.degrees(euler_from_quat(log[-300:, 7:11])[..., 2])
+    assert np.abs(yaw).max() < 2.0  # no turn toward the leg's 90°
+    assert f.nav()[0] < x0[0] - 0.2  # backed away from the disc's centre
+    f.gs[GS_YAW_HOLD_ON] = 0.0
+    f.shield_obstacles = np.zeros((0, 3))
+    f.advance(20.0)
+    assert int(f.gs[1]) >= 2 and f.nav()[1] > 1.0  # turned and flew the leg

@@ -245,6 +245,29 @@ def test_the_shield_reads_the_depth_prior_except_while_sidestepping_and_passing(
     assert (rows[:, 0].max() == pytest.approx(6.6, abs=1e-6)) == with_prior  # the prior's far side
 
 
+def test_the_heading_is_held_while_an_obstacle_is_within_the_body_reach():
+    """sim.shield_input.hold_yaw: a remembered pole closer to the centre than the body's reach
+    plus the margin holds the heading reference at the yaw the hold began with (a turn in place
+    would sweep an arm into it); once it is farther, the hold ends."""
+    from sprayavoid.control.guidance import GS_YAW_HOLD, GS_YAW_HOLD_ON, new_guidance_state
+    from sprayavoid.sim.shield_input import YAW_HOLD_MARGIN_M, hold_yaw
+
+    mem = ObstacleMemory(MemoryConfig(body_radius_m=0.69))
+    for i in range(2):
+        scan(mem, 0.1 * i, [target(0.7, 0.0, tid=0)])
+    gs = new_guidance_state()
+    yaw = math.radians(30.0)
+    nav = np.zeros(13)
+    nav[2], nav[6], nav[9] = 3.0, math.cos(yaw / 2.0), math.sin(yaw / 2.0)  # heading 30°
+    assert hold_yaw(gs, mem, nav) and gs[GS_YAW_HOLD_ON] == 1.0
+    assert gs[GS_YAW_HOLD] == pytest.approx(yaw)
+    nav[9] = 0.0  # the yaw moved a little: the heading held stays the first one
+    nav[6] = 1.0
+    assert hold_yaw(gs, mem, nav) and gs[GS_YAW_HOLD] == pytest.approx(yaw)
+    nav[0] = -(0.69 + YAW_HOLD_MARGIN_M + 0.05)  # backed away: the pole is out of reach
+    assert not hold_yaw(gs, mem, nav) and gs[GS_YAW_HOLD_ON] == 0.0
+
+
 def test_a_later_look_through_the_shadow_drops_it():
     """A thin board seen face-on is guessed as deep as it is wide; seen later from the other side,
     the shadow points in front of the new nearest return (inside its azimuth span) are dropped."""

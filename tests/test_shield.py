@@ -95,16 +95,16 @@ def test_hover_inside_a_disc_retreats_slowly():
 def test_the_retreat_never_moves_toward_another_disc():
     """Deep inside a (phantom) disc behind, a second disc just ahead-right: the retreat from the
     first must not push toward the second — its component toward it is removed."""
-    from sprayavoid.control.shield import _retreat
+    from sprayavoid.control.shield import retreat_velocity
 
     obs = np.array([[-0.3, 0.3, 1.0], [0.6, -1.0, 1.0]])  # inside both: 0.42 and 1.17 from their centres
-    vx, vy = _retreat(0.0, 0.0, obs)
+    vx, vy = retreat_velocity(0.0, 0.0, obs)
     to_second = np.array([0.6, -1.0]) / math.hypot(0.6, -1.0)
     assert vx * to_second[0] + vy * to_second[1] <= 1e-12
     assert math.hypot(vx, vy) <= 0.15 + 1e-12
     # boxed in on opposite sides: no direction is left, the retreat stops
     both = np.array([[-0.5, 0.0, 1.0], [0.5, 0.0, 1.0], [0.0, 0.6, 1.0], [0.0, -0.6, 1.0]])
-    assert _retreat(0.05, 0.02, both) == (0.0, 0.0)
+    assert retreat_velocity(0.05, 0.02, both) == (0.0, 0.0)
 
 
 def test_predicted_path_ends_at_the_stop():

@@ -30,7 +30,7 @@ from .phases import (  # noqa: F401 (re-exported: guidance.PH_* is their usual n
     PH_TRACK,
     PHASE_NAMES,
 )
-from .shield import SH_HOVER, SH_NONE, shield_velocity
+from .shield import SH_HOVER, SH_NONE, retreat_velocity, shield_velocity
 
 # guidance parameters
 GP_SPEED = 0  # v_D, m/s
@@ -68,7 +68,10 @@ GS_TGT_ON, GS_TGT_X, GS_TGT_Y, GS_TGT_FINAL = 11, 12, 13, 14
 # collision shield: kind of the last limit (0 none, 1 slide, 2 hover), obstacle row, requested and
 # limited velocity (world), number of interventions (episodes) and time spent limiting, s
 GS_SH_KIND, GS_SH_ROW, GS_SH_REQ_X, GS_SH_REQ_Y, GS_SH_OUT_X, GS_SH_OUT_Y, GS_SH_EPISODES, GS_SH_TIME = range(15, 23)
-N_GS = 23
+# yaw hold set by the outer loop: while on, the heading reference stays at the held yaw (an
+# obstacle inside the body's reach: a turn in place would sweep an arm or a rotor into it)
+GS_YAW_HOLD_ON, GS_YAW_HOLD = 23, 24
+N_GS = 25
 
 
 def guidance_params(
@@ -198,6 +201,11 @@ def guidance_step(t, nav, wp, legs, gp, gs, mode, cmd, g, tan_tilt, dt, sh_obs):
     mission is complete.
     """
     vx, vy, z_ref, yaw_ref, event = _raw_reference(t, nav, wp, legs, gp, gs, mode, cmd, g, tan_tilt, dt)
+    if gs[GS_YAW_HOLD_ON] > 0.0:
+        yaw_ref = gs[GS_YAW_HOLD]
+        if int(gs[GS_PHASE]) == PH_ALIGN:
+            # a turn in place waits: back slowly out of the discs of what is that close first
+            vx, vy = retreat_velocity(nav[0], nav[1], sh_obs)
     limited = False
     kind = SH_NONE
     snx = sny = 0.0

@@ -206,7 +206,7 @@ def shield_velocity(px, py, vx, vy, cvx, cvy, obs, t_r, a):
     x1, y1, xm, ym, x2, y2, x3, y3 = _corners(px, py, cvx, cvy, vx, vy, t_r, a)
     for i in range(k):
         if _path_enters(px, py, x1, y1, xm, ym, x2, y2, x3, y3, obs[i, 0], obs[i, 1], obs[i, 2]):
-            hx, hy = _retreat(px, py, obs)
+            hx, hy = retreat_velocity(px, py, obs)
             return hx, hy, SH_HOVER, i, lnx, lny
     return vx, vy, kind, last, lnx, lny
 
@@ -258,7 +258,7 @@ RETREAT_NEAR_M = 0.3
 
 
 @njit(cache=True)
-def _retreat(px, py, obs):
+def retreat_velocity(px, py, obs):
     """Hover velocity: a slow push away from every disc the vehicle is inside, weighted by how far
     inside, without a component toward any disc it is in or within ``RETREAT_NEAR_M`` of (zero
     when outside them all or when no such direction is left)."""

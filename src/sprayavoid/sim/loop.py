@@ -91,7 +91,7 @@ from .loop_config import (
 from .patch_phase import PatchPhase, SprayTracker
 from .policy import AvoidancePolicy, Observation, PaperMachine, PolicyStep
 from .result import RunResult, gather, goal_note, nearest_name
-from .shield_input import laser_walls, shield_input
+from .shield_input import hold_yaw, laser_walls, shield_input
 from .sprayer import Sprayer
 from .watchdog import ProgressWatchdog
 
@@ -243,6 +243,7 @@ class Simulator:
             discs, self._disc_keys = rows_within(discs, self._disc_keys, nav[0], nav[1],
                                                  flight.shield_reach_m(self.tick_dt))
             flight.shield_obstacles = discs
+            hold_yaw(flight.gs, omem, nav)
         if self.avoidance.plan_joins and phase == PH_ALIGN and leg >= 1:
             rows = omem.shield_obstacles(nav[:3], SHIELD_REACH_M, self.d_s, blobs=True)[0]
             self.join.update(flight, leg, nav, rows)

@@ -12,9 +12,12 @@ the obstacle the machine is avoiding, whose manoeuvre is planned at d_s: its row
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..avoidance.table_spec import RETURN_STATES
+from ..control.guidance import GS_YAW_HOLD, GS_YAW_HOLD_ON
 from ..control.shield import relax_rows
 from .loop_config import SHIELD_REACH_M
 
@@ -44,3 +47,25 @@ def shield_input(omem, nav: np.ndarray, keep_m: float, d_s: float, policy, laser
     if (avoided := policy.avoided()) is not None:
         rows = relax_rows(rows, keys, avoided[3], keep_m - min(d_s, keep_m))
     return rows, keys
+
+
+#: a remembered obstacle closer to the centre than the body's reach plus this holds the heading, m
+YAW_HOLD_MARGIN_M = 0.15
+
+
+def hold_yaw(gs: np.ndarray, omem, nav: np.ndarray) -> bool:
+    """Hold the heading reference (guidance ``GS_YAW_HOLD``) while a remembered threat — a point,
+    a round obstacle's circle or an unconfirmed return, not the depth prior — lies within the
+    body's reach (``omem.config.body_radius_m``: arm and rotor) plus ``YAW_HOLD_MARGIN_M`` of the
+    centre: a turn in place there (the alignment to the next leg) would sweep an arm or a rotor
+    into it (measured: a rotor hit a pole 0.63 m from the centre that the hover had stopped
+    short of). The heading held is the one when the hold began; the shield's retreat moves the
+    vehicle clear, and the turn then goes on. Returns whether it holds."""
+    reach = omem.config.body_radius_m + YAW_HOLD_MARGIN_M
+    rows = omem.shield_obstacles(nav[:3], reach, 0.0, prior=False)[0]
+    near = len(rows) > 0 and bool(np.any(np.hypot(rows[:, 0] - nav[0], rows[:, 1] - nav[1]) - rows[:, 2] < reach))
+    if near and gs[GS_YAW_HOLD_ON] == 0.0:
+        qw, qx, qy, qz = nav[6], nav[7], nav[8], nav[9]
+        gs[GS_YAW_HOLD] = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+    gs[GS_YAW_HOLD_ON] = 1.0 if near else 0.0
+    return near
