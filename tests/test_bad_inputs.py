@@ -226,6 +226,8 @@ COMMANDS = [
     Cmd("fields import missing", ("fields", "import", "{tmp}/none.geojson", "--out", "{tmp}/f.toml"), ("none.geojson",)),
     Cmd("reproduce unknown segment", ("reproduce", "--segment", "7", "--out", "{tmp}/o"), ("--segment",)),
     Cmd("campaign unknown group", ("campaign", "--groups", "nope", "--out", "{tmp}/o"), ("--groups", "nope")),
+    Cmd("campaign bad override", ("campaign", "--quick", "--groups", "sparse-10", "--set", "mission.patch=sometimes",
+                                  "--out", "{tmp}/o"), ("mission.patch", "sometimes")),
     Cmd("init unknown kind", ("init", "drone", "{tmp}/x.toml"), ("drone",)),
     Cmd("init existing file", ("init", "scenario", "{tmp}/x.toml"), ("exists", "--force"), (("x.toml", "mine"),)),
     Cmd("vehicle show missing", ("vehicle", "show", "{tmp}/none.toml"), ("none.toml",)),

@@ -119,8 +119,19 @@ def test_segment4_scenario():
 def test_experiment_specs_use_the_paper_levels_and_scenarios():
     from sprayavoid.experiments import segment1, segment3, segment4
 
+    from sprayavoid.experiments.patch_columns import PATCH_OVERRIDES, SUFFIX
+
+    def paper_runs(specs):
+        return [s for s in specs if not s.params.get("patch")]
+
     assert [s.liquid_level for s in segment1.specs()] == list(paper.SEGMENT1_LEVELS)
-    assert {(s.params["path_gap_m"], s.liquid_level) for s in segment3.specs()} == set(paper.TABLE6)
-    assert [s.liquid_level for s in segment4.specs()] == list(paper.SEGMENT4_LEVELS)
-    for s in segment1.specs() + segment3.specs() + segment4.specs():
+    assert {(s.params["path_gap_m"], s.liquid_level) for s in paper_runs(segment3.specs())} == set(paper.TABLE6)
+    assert [s.liquid_level for s in paper_runs(segment4.specs())] == list(paper.SEGMENT4_LEVELS)
+    for s in segment1.specs() + paper_runs(segment3.specs()) + paper_runs(segment4.specs()):
         assert s.scenario_path().is_file() and not s.overrides
+    # each spray mission has one patch twin: the same run with the patch route and the real sprayer
+    for mod in (segment3, segment4):
+        runs, twins = paper_runs(mod.specs()), [s for s in mod.specs() if s.params.get("patch")]
+        assert [t.run_id for t in twins] == [s.run_id + SUFFIX for s in runs]
+        assert all(t.overrides == PATCH_OVERRIDES and t.scenario == s.scenario and t.liquid_level == s.liquid_level
+                   for s, t in zip(runs, twins, strict=True))
