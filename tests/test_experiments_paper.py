@@ -118,7 +118,6 @@ def test_segment4_scenario():
 
 def test_experiment_specs_use_the_paper_levels_and_scenarios():
     from sprayavoid.experiments import segment1, segment3, segment4
-
     from sprayavoid.experiments.patch_columns import PATCH_OVERRIDES, SUFFIX
 
     def paper_runs(specs):

@@ -238,6 +238,17 @@ def _near_rows(rows, px, py, reach_m):
     return keep[:m]
 
 
+@njit(cache=True)
+def any_row_within(rows, px, py, reach_m):
+    """Whether a row (x, y, R) has its disc edge closer than ``reach_m`` to (px, py) (compiled:
+    a per-tick question on a few rows, where numpy's per-call cost would dominate)."""
+    for i in range(rows.shape[0]):
+        dx, dy = rows[i, 0] - px, rows[i, 1] - py
+        if math.sqrt(dx * dx + dy * dy) - rows[i, 2] < reach_m:
+            return True
+    return False
+
+
 def rows_within(rows, keys, px, py, reach_m):
     """The rows (K, 3: x, y, R) whose disc edge lies within ``reach_m`` of (px, py), and their keys."""
     if len(rows) == 0:

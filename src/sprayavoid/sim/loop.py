@@ -237,13 +237,13 @@ class Simulator:
         if self.held_s >= MARGIN_RELAX_AFTER_S:
             self._relaxed_until = t + MARGIN_RELAX_FOR_S
         keep = self._d_shield if t >= self._relaxed_until else min(self.d_s, self._d_shield)
-        discs, self._disc_keys = shield_input(omem, nav, keep, self.d_s, self.policy, self._walls)
+        all_discs, self._disc_keys = shield_input(omem, nav, keep, self.d_s, self.policy, self._walls)
         if self.avoidance.shield:
             # only the rows that can matter before the next tick (the shield skips the others)
-            discs, self._disc_keys = rows_within(discs, self._disc_keys, nav[0], nav[1],
+            discs, self._disc_keys = rows_within(all_discs, self._disc_keys, nav[0], nav[1],
                                                  flight.shield_reach_m(self.tick_dt))
             flight.shield_obstacles = discs
-            hold_yaw(flight.gs, omem, nav)
+            hold_yaw(flight.gs, omem, nav, all_discs)
         if self.avoidance.plan_joins and phase == PH_ALIGN and leg >= 1:
             rows = omem.shield_obstacles(nav[:3], SHIELD_REACH_M, self.d_s, blobs=True)[0]
             self.join.update(flight, leg, nav, rows)
@@ -299,7 +299,8 @@ class Simulator:
         flight, omem, tracker, settings, t = self.flight, self.omem, self.tracker, self.settings, self.flight.t
         spraying = tracker.command(phase, leg)
         nt = self.radar_frame.nearest() if self.radar_frame is not None else None
-        e = euler_scalar(nav[6], nav[7], nav[8], nav[9])
+        nv = nav.tolist()  # Python floats: cheaper to compute with and to store than numpy scalars
+        e = euler_scalar(nv[6], nv[7], nv[8], nv[9])
         gs = flight.gs
         sh_kind = int(gs[GS_SH_KIND])
         sh_row = int(gs[GS_SH_ROW])
@@ -308,7 +309,7 @@ class Simulator:
         av = self.policy.avoided()
         lf = self.laser_frame
         self.rows.append((
-            t, nav[0], nav[1], nav[2], nav[3], nav[4], nav[5],
+            t, nv[0], nv[1], nv[2], nv[3], nv[4], nv[5],
             math.degrees(e[0]), math.degrees(e[1]), math.degrees(e[2]), self.policy.state, cmd_f, cmd_l,
             nt.range_m if nt else math.nan, math.degrees(nt.azimuth_rad) if nt else math.nan,
             nt.lateral_m if nt else math.nan, nt.forward_m if nt else math.nan,

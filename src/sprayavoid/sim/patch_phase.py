@@ -87,7 +87,8 @@ class SprayTracker:
         self.width_m = width_m
         self.flags: list[bool] | None = None if spray_legs is None else list(spray_legs)
         self.n_mission_legs = n_mission_legs
-        self.patch_flags: list[bool] = []  # per patch leg (legs n_mission_legs + 1 …)
+        self.patch_flags: list[bool] = []  # per patch leg (legs n_mission_legs + 1 …), set once
+        self._flags_cache: tuple[tuple[int, int], tuple[bool, ...]] | None = None
         self.pump: list[np.ndarray] = []
         self.command_rows: list[np.ndarray] = []
         self.fed = 0
@@ -97,8 +98,11 @@ class SprayTracker:
 
     def leg_flags(self) -> tuple[bool, ...]:
         """The sprayer flag of every leg flown: the mission's, then the patch legs'."""
-        mission = self.flags if self.flags is not None else [True] * self.n_mission_legs
-        return (*mission, *self.patch_flags)
+        n_patch = (id(self.patch_flags), len(self.patch_flags))
+        if self._flags_cache is None or self._flags_cache[0] != n_patch:
+            mission = self.flags if self.flags is not None else [True] * self.n_mission_legs
+            self._flags_cache = (n_patch, (*mission, *self.patch_flags))
+        return self._flags_cache[1]
 
     def command(self, phase: int, leg: int) -> bool:
         """The spray command at a phase and leg (:func:`~sprayavoid.mission.waypoints.sprayer_on`)."""

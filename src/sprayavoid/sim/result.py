@@ -95,8 +95,11 @@ def gather(sim, tick_columns: tuple[str, ...]) -> RunResult:
     ticks = {name: np.array(col) for name, col in zip(tick_columns, columns, strict=True)}
     mission_time = flight.t if sim.status == "completed" else float("nan")
     sensing, avoiding, physics = sim.timing
+    # a stopped flight writes no more rows: its log is handed over as it is (a copy of a long
+    # flight's log cost more than its metrics' coverage); one that may go on is copied
+    dense = flight.log_array() if sim.stopped else flight.log_array().copy()
     return RunResult(
-        status=sim.status, reason=sim.reason, ticks=ticks, dense=flight.log_array().copy(),
+        status=sim.status, reason=sim.reason, ticks=ticks, dense=dense,
         dense_columns=flight.log_columns(), transitions=sim.transitions, sim_time_s=flight.t,
         wall_time_s=time.perf_counter() - sim.wall0, mission_time_s=mission_time,
         timing_s={"sensing": sensing, "avoidance": avoiding, "physics": physics},

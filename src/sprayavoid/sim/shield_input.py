@@ -18,7 +18,7 @@ import numpy as np
 
 from ..avoidance.table_spec import RETURN_STATES
 from ..control.guidance import GS_YAW_HOLD, GS_YAW_HOLD_ON
-from ..control.shield import relax_rows
+from ..control.shield import any_row_within, relax_rows
 from .loop_config import SHIELD_REACH_M
 
 
@@ -53,19 +53,30 @@ def shield_input(omem, nav: np.ndarray, keep_m: float, d_s: float, policy, laser
 YAW_HOLD_MARGIN_M = 0.15
 
 
-def hold_yaw(gs: np.ndarray, omem, nav: np.ndarray) -> bool:
+def hold_yaw(gs: np.ndarray, omem, nav: np.ndarray, shield_rows: np.ndarray | None = None) -> bool:
     """Hold the heading reference (guidance ``GS_YAW_HOLD``) while a remembered threat — a point,
     a round obstacle's circle or an unconfirmed return, not the depth prior — lies within the
     body's reach (``omem.config.body_radius_m``: arm and rotor) plus ``YAW_HOLD_MARGIN_M`` of the
     centre: a turn in place there (the alignment to the next leg) would sweep an arm or a rotor
     into it (measured: a rotor hit a pole 0.63 m from the centre that the hover had stopped
     short of). The heading held is the one when the hold began; the shield's retreat moves the
-    vehicle clear, and the turn then goes on. Returns whether it holds."""
+    vehicle clear, and the turn then goes on. Returns whether it holds.
+
+    ``shield_rows``: this tick's :func:`shield_input` rows (before any reach filter), a superset
+    of the threats grown by a clearance ≥ 0: when none of them comes within the reach, no threat
+    does, and the memory is not asked again (the same answer, at a fraction of the cost)."""
     reach = omem.config.body_radius_m + YAW_HOLD_MARGIN_M
-    rows = omem.shield_obstacles(nav[:3], reach, 0.0, prior=False)[0]
-    near = len(rows) > 0 and bool(np.any(np.hypot(rows[:, 0] - nav[0], rows[:, 1] - nav[1]) - rows[:, 2] < reach))
+    near = False
+    if shield_rows is None or _any_within(shield_rows, nav, reach):
+        rows = omem.shield_obstacles(nav[:3], reach, 0.0, prior=False)[0]
+        near = _any_within(rows, nav, reach)
     if near and gs[GS_YAW_HOLD_ON] == 0.0:
         qw, qx, qy, qz = nav[6], nav[7], nav[8], nav[9]
         gs[GS_YAW_HOLD] = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
     gs[GS_YAW_HOLD_ON] = 1.0 if near else 0.0
     return near
+
+
+def _any_within(rows: np.ndarray, nav: np.ndarray, reach_m: float) -> bool:
+    """Whether a disc row (x, y, R) comes within ``reach_m`` of the centre ``nav[:2]``."""
+    return len(rows) > 0 and bool(any_row_within(rows, float(nav[0]), float(nav[1]), float(reach_m)))
