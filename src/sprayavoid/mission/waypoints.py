@@ -38,17 +38,25 @@ def sprayer_on(phase: int, leg: int, spray_legs: tuple[bool, ...] | None) -> boo
     return phase in SPRAY_PHASES and leg >= 1 and (spray_legs is None or spray_legs[leg - 1])
 
 
-def leg_flag_mask(leg: np.ndarray, flags) -> np.ndarray:
+def leg_flag_table(flags) -> np.ndarray:
+    """The lookup table of :func:`leg_flag_mask`: False (takeoff), one flag per leg, False (past
+    the last leg)."""
+    return np.concatenate(([False], np.asarray(flags, dtype=bool), [False]))
+
+
+def leg_flag_mask(leg: np.ndarray, flags, table: np.ndarray | None = None) -> np.ndarray:
     """Each log row's leg flag: ``flags`` (one per leg 1 … N) looked up by the ``leg`` column;
-    the takeoff (0) and anything past the last leg are False."""
-    table = np.concatenate(([False], np.asarray(flags, dtype=bool), [False]))
-    return table[np.clip(np.asarray(leg, dtype=np.int64), 0, len(table) - 1)]
+    the takeoff (0) and anything past the last leg are False. ``table``: ``leg_flag_table(flags)``
+    when the caller keeps it."""
+    table = leg_flag_table(flags) if table is None else table
+    return table[np.minimum(np.maximum(np.asarray(leg, dtype=np.int64), 0), len(table) - 1)]
 
 
-def sprayer_on_log(phase: np.ndarray, leg: np.ndarray, flags) -> np.ndarray:
-    """:func:`sprayer_on` over a log's ``phase`` and ``leg`` columns, with one flag per leg."""
+def sprayer_on_log(phase: np.ndarray, leg: np.ndarray, flags, table: np.ndarray | None = None) -> np.ndarray:
+    """:func:`sprayer_on` over a log's ``phase`` and ``leg`` columns, with one flag per leg
+    (``table``: ``leg_flag_table(flags)`` when the caller keeps it)."""
     phase = np.asarray(phase)
-    return ((phase == SPRAY_PHASES[0]) | (phase == SPRAY_PHASES[1])) & leg_flag_mask(leg, flags)
+    return ((phase == SPRAY_PHASES[0]) | (phase == SPRAY_PHASES[1])) & leg_flag_mask(leg, flags, table)
 
 #: Waypoint 1 must be within this horizontal distance of waypoint 0 (vertical takeoff), m.
 TAKEOFF_XY_TOLERANCE_M = 1e-6

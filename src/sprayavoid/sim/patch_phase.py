@@ -39,7 +39,7 @@ from ..control.guidance import (
 )
 from ..mission.patch import PatchPlan, plan_patch
 from ..mission.swath import DEFAULT_TOLERANCE_M, swath
-from ..mission.waypoints import sprayer_on, sprayer_on_log
+from ..mission.waypoints import leg_flag_table, sprayer_on, sprayer_on_log
 from .core import L_LEG, L_PHASE, L_T, L_VX, L_VY, L_X, L_Y, RC_OK
 from .sprayer import Sprayer
 
@@ -88,7 +88,7 @@ class SprayTracker:
         self.flags: list[bool] | None = None if spray_legs is None else list(spray_legs)
         self.n_mission_legs = n_mission_legs
         self.patch_flags: list[bool] = []  # per patch leg (legs n_mission_legs + 1 …), set once
-        self._flags_cache: tuple[tuple[int, int], tuple[bool, ...]] | None = None
+        self._flags_cache: tuple[tuple[int, int], tuple[bool, ...], np.ndarray] | None = None
         self.pump: list[np.ndarray] = []
         self.command_rows: list[np.ndarray] = []
         self.fed = 0
@@ -98,11 +98,17 @@ class SprayTracker:
 
     def leg_flags(self) -> tuple[bool, ...]:
         """The sprayer flag of every leg flown: the mission's, then the patch legs'."""
+        return self._leg_table()[0]
+
+    def _leg_table(self) -> tuple[tuple[bool, ...], np.ndarray]:
+        """The leg flags and their lookup table (:func:`~sprayavoid.mission.waypoints.leg_flag_table`),
+        rebuilt only when the patch legs are set."""
         n_patch = (id(self.patch_flags), len(self.patch_flags))
         if self._flags_cache is None or self._flags_cache[0] != n_patch:
             mission = self.flags if self.flags is not None else [True] * self.n_mission_legs
-            self._flags_cache = (n_patch, (*mission, *self.patch_flags))
-        return self._flags_cache[1]
+            flags = (*mission, *self.patch_flags)
+            self._flags_cache = (n_patch, flags, leg_flag_table(flags))
+        return self._flags_cache[1], self._flags_cache[2]
 
     def command(self, phase: int, leg: int) -> bool:
         """The spray command at a phase and leg (:func:`~sprayavoid.mission.waypoints.sprayer_on`)."""
@@ -111,7 +117,8 @@ class SprayTracker:
 
     def commands(self, phase: np.ndarray, leg: np.ndarray) -> np.ndarray:
         """:meth:`command` over log columns (the same rule on arrays)."""
-        return sprayer_on_log(phase, leg, self.leg_flags())
+        flags, table = self._leg_table()
+        return sprayer_on_log(phase, leg, flags, table)
 
     def feed(self, dense: np.ndarray) -> None:
         """Process the dense-log rows written since the last call."""
