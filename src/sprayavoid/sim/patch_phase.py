@@ -27,6 +27,7 @@ from ..control.cascade import C_G, C_TAN_TILT
 from ..control.guidance import (
     GP_ACC_FRAC,
     GP_POS_TOL,
+    GP_SH_LAG,
     GP_SPEED,
     GP_YAW_TOL,
     GS_DONE_T,
@@ -46,6 +47,9 @@ from .sprayer import Sprayer
 #: alignment tolerances of the patch legs (position m, heading deg)
 PATCH_POS_TOL_M = 0.25
 PATCH_YAW_TOL_DEG = 5.0
+#: the shield's response lag on patch legs at least this, s (its stop prediction, 0.5 s lag and
+#: braking at the tilt limit, fell 0.2 m short on short connections ending toward an obstacle)
+PATCH_SHIELD_LAG_S = 0.8
 #: the patch legs' speed limit, m/s (the passes rarely reach it; the connections end near obstacles)
 PATCH_SPEED_MPS = 2.5
 # dense-log columns used here (sprayavoid.sim.core.LOG_COLUMNS)
@@ -210,6 +214,7 @@ class PatchPhase:
         flight.gp[GP_YAW_TOL] = max(float(flight.gp[GP_YAW_TOL]), math.radians(PATCH_YAW_TOL_DEG))
         # and flown at no more than PATCH_SPEED_MPS: short legs near obstacles, a short stop at their ends
         flight.gp[GP_SPEED] = min(float(flight.gp[GP_SPEED]), PATCH_SPEED_MPS)
+        flight.gp[GP_SH_LAG] = max(float(flight.gp[GP_SH_LAG]), PATCH_SHIELD_LAG_S)
         gs = flight.gs
         gs[GS_PHASE] = PH_ALIGN
         gs[GS_LEG] = self.first_leg
