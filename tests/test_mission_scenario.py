@@ -161,7 +161,8 @@ def test_segment4_scenario() -> None:
 
 # --- resolution -------------------------------------------------------------------------
 def test_defaults_and_derived_values(tmp_path: Path) -> None:
-    sc = load_scenario(write(tmp_path, BASIC))
+    p = write(tmp_path, BASIC)
+    sc = load_scenario(p)
     assert sc.name == "t"
     assert sc.mission().path_gap_m == 3.0  # default swath of a waypoint mission
     assert sc.mission().takeoff_hold_s == 5.0
@@ -170,7 +171,9 @@ def test_defaults_and_derived_values(tmp_path: Path) -> None:
     assert sc.profile_path is None
     # field defaults to the waypoints' bounding box grown by half the swath
     assert sorted(sc.field.boundary_m) == sorted([(-21.5, -1.5), (21.5, -1.5), (21.5, 1.5), (-21.5, 1.5)])
-    assert sc.time_limit_s == 900.0  # (doubled when mission.patch = "end", docs/patch.md)
+    assert sc.time_limit_s == 900.0
+    # with a patch route the default is PATCH_TIME_LIMIT_FACTOR times longer (docs/patch.md)
+    assert load_scenario(p, overrides=['mission.patch="end"']).time_limit_s == 3.0 * 900.0
 
 
 def test_name_defaults_to_file_stem(tmp_path: Path) -> None:

@@ -74,6 +74,11 @@ def _resolve_path(value: str, base_dir: Path) -> Path:
     return p if p.is_absolute() else (base_dir / p)
 
 
+#: the default time limit of a mission with a patch route (``mission.patch = "end"``), × the
+#: lines' default: measured, the patch took up to 5.4 × the lines' flight at full tank (Segment 4)
+PATCH_TIME_LIMIT_FACTOR = 3.0
+
+
 def _default_time_limit(mission: Mission) -> float:
     """Generous simulated-time limit: 5 × (climb at 1 m/s + hold + legs at v_D + 10 s per leg), ≥ 900 s."""
     climb = float(mission.waypoints[1, 2] - mission.waypoints[0, 2])
@@ -346,8 +351,8 @@ def scenario_from_dict(
     fld = spec.field or route_field or _waypoint_field(mission)
     time_limit = spec.time_limit_s
     if time_limit is None:
-        # a patch route after the lines may take as long as the lines again (docs/patch.md)
-        time_limit = _default_time_limit(mission) * (2.0 if spec.mission.patch == "end" else 1.0)
+        # a patch route after the lines may take several times as long as the lines (docs/patch.md)
+        time_limit = _default_time_limit(mission) * (PATCH_TIME_LIMIT_FACTOR if spec.mission.patch == "end" else 1.0)
     return Scenario(
         spec=spec,
         file=file_p,
