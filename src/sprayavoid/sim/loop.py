@@ -299,8 +299,7 @@ class Simulator:
         flight, omem, tracker, settings, t = self.flight, self.omem, self.tracker, self.settings, self.flight.t
         spraying = tracker.command(phase, leg)
         nt = self.radar_frame.nearest() if self.radar_frame is not None else None
-        nv = nav.tolist()  # Python floats: cheaper to compute with and to store than numpy scalars
-        e = euler_scalar(nv[6], nv[7], nv[8], nv[9])
+        e = euler_scalar(*(nv := nav.tolist())[6:10])  # Python floats: cheaper than numpy scalars
         gs = flight.gs
         sh_kind = int(gs[GS_SH_KIND])
         sh_row = int(gs[GS_SH_ROW])
