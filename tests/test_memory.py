@@ -266,6 +266,16 @@ def test_the_heading_is_held_while_an_obstacle_is_within_the_body_reach():
     assert hold_yaw(gs, mem, nav) and gs[GS_YAW_HOLD] == pytest.approx(yaw)
     nav[0] = -(0.69 + YAW_HOLD_MARGIN_M + 0.05)  # backed away: the pole is out of reach
     assert not hold_yaw(gs, mem, nav) and gs[GS_YAW_HOLD_ON] == 0.0
+    # with the tick's shield rows (a superset grown by a clearance) the answers are the same:
+    # rows within reach ask the memory, rows all beyond it settle "no hold" without asking
+    grown = mem.shield_obstacles(nav[:3], 25.0, 1.0, prior=True)[0]
+    nav[0] = 0.0
+    assert hold_yaw(gs, mem, nav, grown) and gs[GS_YAW_HOLD_ON] == 1.0
+    nav[0] = -(0.69 + YAW_HOLD_MARGIN_M + 0.05)
+    assert not hold_yaw(gs, mem, nav, grown) and gs[GS_YAW_HOLD_ON] == 0.0
+    far = np.array([[10.0, 10.0, 1.0]])  # rows that put nothing near: the memory is not asked
+    nav[0] = 0.0
+    assert not hold_yaw(gs, mem, nav, far) and gs[GS_YAW_HOLD_ON] == 0.0
 
 
 def test_a_later_look_through_the_shadow_drops_it():

@@ -91,8 +91,8 @@ class SprayTracker:
         self.width_m = width_m
         self.flags: list[bool] | None = None if spray_legs is None else list(spray_legs)
         self.n_mission_legs = n_mission_legs
-        self.patch_flags: list[bool] = []  # per patch leg (legs n_mission_legs + 1 …), set once
-        self._flags_cache: tuple[tuple[int, int], tuple[bool, ...], np.ndarray] | None = None
+        self.patch_flags: tuple[bool, ...] = ()  # per patch leg (legs n_mission_legs + 1 …): set_patch_flags
+        self._set_flags()
         self.pump: list[np.ndarray] = []
         self.command_rows: list[np.ndarray] = []
         self.fed = 0
@@ -100,19 +100,20 @@ class SprayTracker:
         self._run: list[np.ndarray] = []  # the open spraying run's samples
         self._closed: list[np.ndarray] = []  # closed runs not merged into ``region`` yet
 
+    def set_patch_flags(self, flags) -> None:
+        """The sprayer flag of each patch leg (appended after the mission's legs)."""
+        self.patch_flags = tuple(bool(f) for f in flags)
+        self._set_flags()
+
+    def _set_flags(self) -> None:
+        # every leg's flag and their lookup table (leg_flag_table), kept: read at every tick and batch
+        mission = self.flags if self.flags is not None else [True] * self.n_mission_legs
+        self._flags = (*mission, *self.patch_flags)
+        self._table = leg_flag_table(self._flags)
+
     def leg_flags(self) -> tuple[bool, ...]:
         """The sprayer flag of every leg flown: the mission's, then the patch legs'."""
-        return self._leg_table()[0]
-
-    def _leg_table(self) -> tuple[tuple[bool, ...], np.ndarray]:
-        """The leg flags and their lookup table (:func:`~sprayavoid.mission.waypoints.leg_flag_table`),
-        rebuilt only when the patch legs are set."""
-        n_patch = (id(self.patch_flags), len(self.patch_flags))
-        if self._flags_cache is None or self._flags_cache[0] != n_patch:
-            mission = self.flags if self.flags is not None else [True] * self.n_mission_legs
-            flags = (*mission, *self.patch_flags)
-            self._flags_cache = (n_patch, flags, leg_flag_table(flags))
-        return self._flags_cache[1], self._flags_cache[2]
+        return self._flags
 
     def command(self, phase: int, leg: int) -> bool:
         """The spray command at a phase and leg (:func:`~sprayavoid.mission.waypoints.sprayer_on`)."""
@@ -121,8 +122,7 @@ class SprayTracker:
 
     def commands(self, phase: np.ndarray, leg: np.ndarray) -> np.ndarray:
         """:meth:`command` over log columns (the same rule on arrays)."""
-        flags, table = self._leg_table()
-        return sprayer_on_log(phase, leg, flags, table)
+        return sprayer_on_log(phase, leg, self._flags, self._table)
 
     def feed(self, dense: np.ndarray) -> None:
         """Process the dense-log rows written since the last call."""
@@ -207,7 +207,7 @@ class PatchPhase:
         n_old = len(wp)
         flight.waypoints = np.ascontiguousarray(np.vstack((wp, extra)))
         flight.legs = np.ascontiguousarray(leg_table(flight.waypoints))
-        tracker.patch_flags = list(plan.spray)
+        tracker.set_patch_flags(plan.spray)
         self.first_leg = n_old - 1  # the leg from the last mission waypoint to the route's first point
         # patch legs are short: start them within 0.25 m and 5° (the lines keep 0.1 m and 2°)
         flight.gp[GP_POS_TOL] = max(float(flight.gp[GP_POS_TOL]), PATCH_POS_TOL_M)

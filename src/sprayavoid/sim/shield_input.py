@@ -79,4 +79,4 @@ def hold_yaw(gs: np.ndarray, omem, nav: np.ndarray, shield_rows: np.ndarray | No
 
 def _any_within(rows: np.ndarray, nav: np.ndarray, reach_m: float) -> bool:
     """Whether a disc row (x, y, R) comes within ``reach_m`` of the centre ``nav[:2]``."""
-    return len(rows) > 0 and bool(any_row_within(rows, float(nav[0]), float(nav[1]), float(reach_m)))
+    return bool(any_row_within(rows, float(nav[0]), float(nav[1]), float(reach_m)))
