@@ -4,6 +4,7 @@ no temporary file is left behind."""
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
@@ -142,4 +143,11 @@ def test_two_runs_into_one_folder_one_refuses(tmp_path):
     finally:
         first.send_signal(signal.SIGINT)
         first.communicate(timeout=60)
-    assert not (out / "summary.json").exists()  # the first was interrupted; the second wrote nothing
+    # The first may have finished before the signal reached it (a fast machine): then the folder
+    # holds its summary, never the second's; interrupted, it holds no summary at all.
+    if first.returncode == 130:
+        assert not (out / "summary.json").exists()
+    else:
+        assert first.returncode == 0
+        assert json.loads((out / "summary.json").read_text())["scenario"]["name"] == "paper-segment3-gap2"
+    assert not (out / ".sprayavoid.lock").exists()
