@@ -296,7 +296,11 @@ def test_the_quick_campaign_has_no_collision(tmp_path):
     Segment 3, cross and head wind); any collision fails."""
     rep = cmp.run_campaign(tmp_path, seed=0, quick=True)
     assert rep["runs"] == sum(g["runs"] for g in rep["groups"]) == 48
-    assert all(math.isfinite(g["wall_seconds"]) for g in rep["groups"])
+    # one pool for all groups: each group's wall time is its share of the campaign's
+    assert all(math.isfinite(g["wall_seconds"]) and g["wall_seconds"] > 0 for g in rep["groups"])
+    assert sum(g["wall_seconds"] for g in rep["groups"]) == pytest.approx(rep["wall_seconds"], rel=0.05)
+    # the same field flown at two levels: one run folder per group
+    assert {p.parent.parent.name for p in (tmp_path / "runs").rglob("record.json")} == {g["group"] for g in rep["groups"]}
     assert (tmp_path / "campaign.json").is_file()
     collided = [f for f in rep["failures"] if f["status"] == "collision"]
     assert rep["collisions"] == 0, json.dumps(collided, indent=1)

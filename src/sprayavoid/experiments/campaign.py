@@ -106,12 +106,20 @@ class Group:
     labels: list[dict[str, Any]] = field(default_factory=list)
 
 
-def _field_specs(group: str, files: Sequence[Path], levels: Sequence[float], overrides: tuple[str, ...] = ()) -> Group:
+def field_cost(level: float, clusters: bool = False) -> float:
+    """Relative run time of a field mission (the pool starts the longest first): a field takes
+    ≈ 230 s of flight at P_LQ 0.1 and ≈ 560 s at 1.0 (slower avoidance), a cluster field ≈ 1.5 × more."""
+    return (1.0 + 1.4 * level) * (1.5 if clusters else 1.0)
+
+
+def _field_specs(group: str, files: Sequence[Path], levels: Sequence[float], overrides: tuple[str, ...] = (),
+                 clusters: bool = False) -> Group:
     g = Group(group, "")
     for i, f in enumerate(files):
         level = levels[i % len(levels)]
         g.specs.append(RunSpec(segment=0, run_id=f.stem, scenario=str(f), liquid_level=level, overrides=overrides,
-                               save_ticks=False, save_trajectory=False, folder=group, cost=1.0, overlap=False))
+                               save_ticks=False, save_trajectory=False, folder=group, cost=field_cost(level, clusters),
+                               overlap=False))
         g.labels.append({"field": f"{f.parent.name}/{f.name}", "index": i, "liquid_level": level})
     return g
 
@@ -138,7 +146,7 @@ def _plan(out: Path, seed: int, quick: bool) -> list[Group]:
         g.description = f"random sparse 30 x 30 m fields, 5-8 obstacles >= 6 m apart, P_LQ = {lv:g}"
         groups.append(g)
     for lv in LEVELS:
-        g = _field_specs(f"clusters-{round(lv * 100)}", clusters, [lv])
+        g = _field_specs(f"clusters-{round(lv * 100)}", clusters, [lv], clusters=True)
         g.description = f"dense clusters of 2-4 obstacles 2-4 m apart in 30 x 30 m fields, P_LQ = {lv:g}"
         groups.append(g)
     seg3 = shipped_scenario_path("paper/segment3_gap3")
@@ -254,8 +262,10 @@ def run_campaign(
     (checked on each group's first mission before anything flies); write and return the report.
 
     The report: ``seed``, ``quick``, ``groups`` (one :func:`group_report` each), ``failures`` (every
-    failed run), ``runs``, ``collisions``, ``wall_seconds``. ``progress(done, total, spec)`` counts over
-    the whole campaign.
+    failed run), ``runs``, ``collisions``, ``wall_seconds``, ``sim_seconds``. ``progress(done, total,
+    spec)`` counts over the whole campaign. All groups share one pool of workers (longest runs
+    first), so a group's ``wall_seconds`` is its share of the campaign's wall time, in proportion
+    to its runs' flight times (``wall_time_s`` of their summaries).
     """
     out = Path(out_dir)
     t0 = time.perf_counter()
@@ -268,21 +278,21 @@ def run_campaign(
     for g in todo:  # a bad override fails here, with its key named, not in a worker mid-campaign
         s = g.specs[0]
         load_scenario(s.scenario_path(), overrides=list(s.overrides), liquid=s.liquid_level)
-    total = sum(len(g.specs) for g in todo)
-    done = 0
-    reports, failed = [], []
+    # one pool for every group, longest runs first over the whole campaign: no pool start and
+    # no idle core waiting for a group's last run between groups
+    specs = [s for g in todo for s in g.specs]
+    total = len(specs)
+    step = (lambda d, _t, spec: progress(d, total, spec)) if progress is not None else None
+    records = run_all(specs, out, workers=workers, resume=resume, progress=step)
+    wall = time.perf_counter() - t0
+    flown = [float(r["metrics"].get("wall_time_s") or 0.0) for r in records]
+    share = wall / sum(flown) if sum(flown) > 0 else 0.0
+    reports, failed, start = [], [], 0
     for g in todo:
-        base = done
-
-        def step(d: int, _t: int, spec: RunSpec, base: int = base) -> None:
-            if progress is not None:
-                progress(base + d, total, spec)
-
-        t = time.perf_counter()
-        records = run_all(g.specs, out, workers=workers, resume=resume, progress=step)
-        reports.append(group_report(g, records, time.perf_counter() - t))
-        failed.extend(failures(g, records))
-        done += len(g.specs)
+        mine = records[start : start + len(g.specs)]
+        reports.append(group_report(g, mine, share * sum(flown[start : start + len(g.specs)])))
+        failed.extend(failures(g, mine))
+        start += len(g.specs)
     report = {
         "seed": seed,
         "quick": quick,
@@ -290,6 +300,7 @@ def run_campaign(
         "runs": total,
         "collisions": sum(r["collisions"] for r in reports),
         "wall_seconds": time.perf_counter() - t0,
+        "sim_seconds": sum(r["sim_seconds"] for r in reports),
         "groups": reports,
         "failures": failed,
     }

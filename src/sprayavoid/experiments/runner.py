@@ -281,9 +281,9 @@ def run_all(
     ``progress(done, total, spec)`` is called after each finished run (reused runs count as done).
     """
     out_dir = Path(out_dir)
-    ids = [(s.segment, s.run_id) for s in specs]
+    ids = [s.run_dir(out_dir) for s in specs]
     if len(set(ids)) != len(ids):
-        raise ValueError("run ids must be unique within a segment")
+        raise ValueError("run ids must be unique within a segment (or a spec's folder)")
     records: list[dict[str, Any] | None] = [None] * len(specs)
     todo: list[int] = []
     for i, spec in enumerate(specs):
