@@ -29,6 +29,7 @@ from sprayavoid.vehicle.body import (
     body_model,
     build_body,
 )
+from sprayavoid.vehicle.body_kernels import CHUNK_CELL_M, body_chunks
 from sprayavoid.vehicle.params import load_vehicle
 from sprayavoid.world.kernels import pack
 from sprayavoid.world.obstacles import Box, Cylinder
@@ -253,6 +254,36 @@ def test_clearance_search_over_many_samples_matches_brute_force() -> None:
     brute = [min(reference(SMALL, pos[j], eul[j], polys)[1], math.inf) for j in range(n)]
     assert d == pytest.approx(min(brute), abs=1e-9)
     assert i == int(np.argmin(brute)) or brute[i] == pytest.approx(d, abs=1e-9)
+
+
+def test_body_chunks_partition_each_primitive_within_their_radius(body) -> None:
+    """The clearance search's chunks: every sample point once, in its own primitive's rows, and
+    within its chunk's radius of the chunk's centre (so skipping a chunk on that bound is exact)."""
+    pts, chunks, spans = body_chunks(body.points, body.prims, CHUNK_CELL_M)
+    assert pts.shape == body.points.shape and int(chunks[:, 5].sum()) == len(body.points)
+    for q, prim in enumerate(body.prims):
+        j0, cnt = int(prim[4]), int(prim[5])
+        mine = chunks[spans[q, 0] : spans[q, 0] + spans[q, 1]]
+        assert int(mine[:, 5].sum()) == cnt and mine[0, 4] == j0
+        got = np.unique(pts[j0 : j0 + cnt], axis=0)
+        assert np.array_equal(got, np.unique(body.points[j0 : j0 + cnt], axis=0))
+        for c in mine:
+            rows = pts[int(c[4]) : int(c[4]) + int(c[5])]
+            assert np.all(np.linalg.norm(rows - c[:3], axis=1) <= c[3])
+            assert c[3] <= CHUNK_CELL_M * math.sqrt(3.0) + 1e-9
+
+
+def test_clearance_search_of_the_full_body_matches_brute_force(body) -> None:
+    """The vehicle's own body (thousands of points), samples passing a pole and a box."""
+    rng = np.random.default_rng(11)
+    n = 25
+    pos = np.column_stack((rng.uniform(-2.5, 2.5, n), rng.uniform(-2.0, 2.0, n), rng.uniform(2.0, 3.5, n)))
+    eul = rng.uniform(-0.4, 0.4, (n, 3))
+    polys = [(Point(0.4, 0.1).buffer(0.15, 16), 4.0), (affinity.rotate(box(-2.2, -0.8, -1.6, 0.6), 30.0), 2.5)]
+    obs, edges, _ = pack_footprints(polys)
+    d, i, _, _ = body_clearance_kernel(pos, eul, body.points, body.prims, body.reach_m, obs, edges)
+    brute = [reference(body, pos[j], eul[j], polys)[1] for j in range(n)]
+    assert d == pytest.approx(min(brute), abs=1e-9) and brute[i] == pytest.approx(d, abs=1e-9)
 
 
 # --- safety metrics and summary ---------------------------------------------------------------

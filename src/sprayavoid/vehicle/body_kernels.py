@@ -234,6 +234,60 @@ def body_contact_kernel(pos, euler, points, prims, reach, obs, edges):
     return out
 
 
+#: edge of the cells the body's sample points are grouped into for the clearance search, m
+CHUNK_CELL_M = 0.05
+
+
+@njit(cache=True)
+def body_chunks(points, prims, cell_m):
+    """The body's sample points grouped, within each primitive, into the cells of a ``cell_m``
+    grid: (the points reordered so that each chunk's are contiguous (P, 3), chunks (C, 6): centre
+    x, y, z (body frame, m), radius (largest distance of its points from the centre, m), first
+    row, count; per primitive its first chunk and chunk count (Q, 2))."""
+    n_pts, n_prims = points.shape[0], prims.shape[0]
+    out = np.empty((n_pts, 3))
+    chunks = np.empty((n_pts, 6))
+    spans = np.zeros((n_prims, 2), dtype=np.int64)
+    c = 0
+    for q in range(n_prims):
+        j0, cnt = int(prims[q, 4]), int(prims[q, 5])
+        spans[q, 0] = c
+        if cnt == 0:
+            continue
+        keys = np.empty(cnt, dtype=np.int64)
+        for j in range(cnt):
+            ix = int(math.floor(points[j0 + j, 0] / cell_m)) + 1_000
+            iy = int(math.floor(points[j0 + j, 1] / cell_m)) + 1_000
+            iz = int(math.floor(points[j0 + j, 2] / cell_m)) + 1_000
+            keys[j] = (ix * 2_048 + iy) * 2_048 + iz
+        order = np.argsort(keys, kind="mergesort")
+        a = 0
+        while a < cnt:
+            b = a
+            while b < cnt and keys[order[b]] == keys[order[a]]:
+                b += 1
+            mx = my = mz = 0.0
+            for t in range(a, b):
+                src = j0 + order[t]
+                out[j0 + t, 0], out[j0 + t, 1], out[j0 + t, 2] = points[src, 0], points[src, 1], points[src, 2]
+                mx += points[src, 0]
+                my += points[src, 1]
+                mz += points[src, 2]
+            mx, my, mz = mx / (b - a), my / (b - a), mz / (b - a)
+            r = 0.0
+            for t in range(a, b):
+                d = math.sqrt((out[j0 + t, 0] - mx) ** 2 + (out[j0 + t, 1] - my) ** 2 + (out[j0 + t, 2] - mz) ** 2)
+                if d > r:
+                    r = d
+            chunks[c, 0], chunks[c, 1], chunks[c, 2] = mx, my, mz
+            chunks[c, 3] = r * (1.0 + 1e-12) + 1e-12  # a true bound despite rounding
+            chunks[c, 4], chunks[c, 5] = j0 + a, b - a
+            c += 1
+            a = b
+        spans[q, 1] = c - spans[q, 0]
+    return out, chunks[:c], spans
+
+
 @njit(cache=True)
 def body_clearance_kernel(pos, euler, points, prims, reach, obs, edges):
     """``(distance m, sample, obstacle, part code)`` of the smallest 3-D distance from any body
@@ -242,13 +296,16 @@ def body_clearance_kernel(pos, euler, points, prims, reach, obs, edges):
 
     Samples are visited in increasing order of a lower bound (centre bound minus the body's
     reach) and the search stops when that bound reaches the best distance found; within a
-    sample, primitives and points whose cheap bounds cannot beat it are skipped.
+    sample, primitives, chunks of points (:func:`body_chunks`) and points whose cheap bounds
+    cannot beat it are skipped. Every skip is exact (a distance is 1-Lipschitz in the point), so
+    the answer is the smallest distance over all sample points.
     """
     n, m = pos.shape[0], obs.shape[0]
     best = np.inf
     bi, bk, bp = -1, -1, -1
     if n == 0 or m == 0:
         return best, bi, bk, bp
+    pts, chunks, spans = body_chunks(points, prims, CHUNK_CELL_M)
     lb = np.empty(n)
     for i in range(n):
         v = np.inf
@@ -257,8 +314,21 @@ def body_clearance_kernel(pos, euler, points, prims, reach, obs, edges):
             if d < v:
                 v = d
         lb[i] = v - reach
-    order = np.argsort(lb)
+    # only the samples whose bound is below an upper bound of the answer can matter (the search
+    # stops there at the latest): sort those alone. The bound: at the sample with the lowest
+    # bound, each chunk's points lie within its radius of its centre
+    i0 = np.argmin(lb)
     R = np.empty((3, 3))
+    _rot_euler(euler[i0, 0], euler[i0, 1], euler[i0, 2], R)
+    upper = np.inf
+    for c in range(chunks.shape[0]):
+        x, y, z = _to_world(R, pos[i0, 0], pos[i0, 1], pos[i0, 2], chunks[c, 0], chunks[c, 1], chunks[c, 2])
+        for k in range(m):
+            d = prism_distance(x, y, z, obs, edges, k) + chunks[c, 3]
+            if d < upper:
+                upper = d
+    cand = np.flatnonzero(lb <= upper)
+    order = cand[np.argsort(lb[cand], kind="mergesort")]
     for i in order:
         if lb[i] >= best:
             break
@@ -273,23 +343,29 @@ def body_clearance_kernel(pos, euler, points, prims, reach, obs, edges):
                 _rot_euler(euler[i, 0], euler[i, 1], euler[i, 2], R)
                 rotated = True
             for q in range(prims.shape[0]):
-                bx, by, bz = prims[q, 0], prims[q, 1], prims[q, 2]
-                cx, cy, cz = _to_world(R, px, py, pz, bx, by, bz)
+                cx, cy, cz = _to_world(R, px, py, pz, prims[q, 0], prims[q, 1], prims[q, 2])
                 r = prims[q, 3]
                 if _lower_bound(cx, cy, cz, obs, k) - r >= best:
                     continue
                 if prism_distance(cx, cy, cz, obs, edges, k) - r >= best:
                     continue
-                j0 = int(prims[q, 4])
-                for j in range(j0, j0 + int(prims[q, 5])):
-                    ux, uy, uz = points[j, 0], points[j, 1], points[j, 2]
-                    x, y, z = _to_world(R, px, py, pz, ux, uy, uz)
-                    if _lower_bound(x, y, z, obs, k) >= best:
+                for c in range(spans[q, 0], spans[q, 0] + spans[q, 1]):
+                    hx, hy, hz = _to_world(R, px, py, pz, chunks[c, 0], chunks[c, 1], chunks[c, 2])
+                    rc = chunks[c, 3]
+                    if _lower_bound(hx, hy, hz, obs, k) - rc >= best:
                         continue
-                    d = prism_distance(x, y, z, obs, edges, k)
-                    if d < best:
-                        best = d
-                        bi, bk, bp = i, k, int(prims[q, 6])
-                        if best == 0.0:
-                            return best, bi, bk, bp
+                    if prism_distance(hx, hy, hz, obs, edges, k) - rc >= best:
+                        continue
+                    j0 = int(chunks[c, 4])
+                    for j in range(j0, j0 + int(chunks[c, 5])):
+                        x, y, z = _to_world(R, px, py, pz, pts[j, 0], pts[j, 1], pts[j, 2])
+                        if _lower_bound(x, y, z, obs, k) >= best:
+                            continue
+                        d = prism_distance(x, y, z, obs, edges, k)
+                        if d < best:
+                            best = d
+                            bi, bk, bp = i, k, int(prims[q, 6])
+                            if best == 0.0:
+                                return best, bi, bk, bp
+    return best, bi, bk, bp
     return best, bi, bk, bp
