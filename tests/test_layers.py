@@ -2,7 +2,7 @@
 
 Layers, bottom to top (``docs/architecture.md``)::
 
-    base (errors, config, lazy, messages, io) → world → vehicle → sensors → control → avoidance
+    base (errors, config, lazy, frozen, messages, io) → world → vehicle → sensors → control → avoidance
     → mission → sim → metrics → sysid → report → app, results → experiments → api → cli
 
 Every ``from … import`` counts, also inside functions and under ``TYPE_CHECKING`` (a deferred
@@ -19,7 +19,7 @@ import pytest
 import sprayavoid
 
 LAYERS: tuple[tuple[str, ...], ...] = (
-    ("errors", "config", "lazy", "messages", "io"),
+    ("errors", "config", "lazy", "frozen", "messages", "io"),
     ("world",),
     ("vehicle",),
     ("sensors",),

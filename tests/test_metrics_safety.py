@@ -181,6 +181,13 @@ def test_two_avoidances_with_sides() -> None:
     assert avoidance_events(log) == (2, ["left", "right"])
 
 
+@given(st.lists(st.sampled_from([f"q{i}" for i in range(11)]), max_size=60), st.booleans())
+def test_a_log_array_counts_as_its_list(states, numbers) -> None:
+    """The tick log's state column (an array: only its changes are visited) counts as the list."""
+    seq = [int(q[1:]) for q in states] if numbers else states
+    assert avoidance_events(np.array(seq)) == avoidance_events(list(seq))
+
+
 def test_redecision_inside_one_avoidance_counts_once() -> None:
     # the safety layer stops in q6 and re-enters q2, choosing the other side: still one avoidance
     log = ["q0", "q1", "q3", "q5", "q6", "q2", "q4", "q5", "q7", "q8", "q10", "q0"]

@@ -10,7 +10,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from .frozen import fast_init
 
+
+@fast_init
 @dataclass(frozen=True)
 class RadarTarget:
     """One obstacle seen by the radar S0: its nearest return (Eqs 20–21).
@@ -47,6 +50,7 @@ class RadarTarget:
     far_forward_m: float = math.nan
 
 
+@fast_init
 @dataclass(frozen=True)
 class RadarFrame:
     """One radar scan. ``valid`` is False when the sensor delivered no data (dropout/fault)."""
@@ -63,6 +67,7 @@ class RadarFrame:
         return min(self.targets, key=lambda tg: tg.range_m) if self.targets else None
 
 
+@fast_init
 @dataclass(frozen=True)
 class LaserFrame:
     """Readings of the four lasers S1..S4, m. A laser with no return reads exactly ``max_range_m``.
@@ -94,6 +99,7 @@ class LaserFrame:
         return tuple(math.isfinite(d) and 0.0 <= d < mx for d in (self.d1_m, self.d2_m, self.d3_m, self.d4_m))  # type: ignore[return-value]
 
 
+@fast_init
 @dataclass(frozen=True)
 class RememberedObstacle:
     """What the obstacle memory knows of one radar track, in the heading frame relative to the
@@ -114,6 +120,7 @@ class RememberedObstacle:
     lateral_max_m: float
 
 
+@fast_init
 @dataclass(frozen=True)
 class Perception:
     """Everything the avoidance machine sees at one tick.
@@ -148,6 +155,7 @@ class Perception:
     shield_held_s: float = 0.0
 
 
+@fast_init
 @dataclass(frozen=True)
 class VelocityCommand:
     """Horizontal velocity command in the heading frame: x along heading, y left, m/s."""
@@ -160,6 +168,7 @@ class VelocityCommand:
             raise ValueError("velocity command must be finite")
 
 
+@fast_init
 @dataclass(frozen=True)
 class Decision:
     """Output of one avoidance step.

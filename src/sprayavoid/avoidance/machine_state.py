@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from ..frozen import fast_init
 from ..messages import RadarTarget, RememberedObstacle
 
 __all__ = ["Memory", "Observation", "initial_memory"]
@@ -15,6 +16,7 @@ _INF = math.inf
 _NO_HITS = (False, False, False, False)
 
 
+@fast_init
 @dataclass(frozen=True, slots=True)
 class Memory:
     """Everything the machine remembers between steps.

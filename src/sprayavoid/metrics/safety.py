@@ -310,6 +310,11 @@ def avoidance_events(states: Iterable[object]) -> tuple[int, list[str]]:
     count = 0
     sides: list[str] = []
     avoiding = False
+    if isinstance(states, np.ndarray) and states.ndim == 1 and len(states):
+        # a run of one state acts as its first row: only the rows where the state changes matter
+        keep = np.ones(len(states), dtype=bool)
+        keep[1:] = states[1:] != states[:-1]
+        states = states[keep].tolist()
     for s in states:
         q = _state_number(s)
         if q == 0:

@@ -32,9 +32,11 @@ import numpy as np
 
 from ..avoidance.config import AvoidanceConfig
 from ..avoidance.machine import initial_memory, step
+from ..frozen import fast_init
 from ..messages import Perception, VelocityCommand
 
 
+@fast_init
 @dataclass(frozen=True)
 class PolicyStep:
     """What a policy answers at one tick.
@@ -51,6 +53,7 @@ class PolicyStep:
     transition: dict | None = None
 
 
+@fast_init
 @dataclass(frozen=True)
 class Observation:
     """What the loop knows at one tick, before the policy acts (never the world's truth).
