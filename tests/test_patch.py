@@ -308,3 +308,43 @@ def test_planner_starts_from_outside_the_field_and_stays_in_it():
     for leg in _route_legs(plan, start)[1:]:
         assert bounds.buffer(1e-6).contains(leg)
     _check_clear(plan, start, fps, 1.0)
+
+
+# --- what the machine is shown on a patch pass ------------------------------------------------
+def test_a_patch_pass_hides_from_the_machine_only_what_lies_past_where_it_stops(vehicle) -> None:
+    """A pass (10, 0) → (20, 0): a target past its end, the overshoot of a stop begun there and
+    d_s is dropped from the machine's radar frame; nearer ones, connections and the mission's
+    legs see the frame unchanged."""
+    from types import SimpleNamespace
+
+    from sprayavoid.control.cascade import C_G, C_TAN_TILT
+    from sprayavoid.control.guidance import GP_ACC_FRAC, GP_SH_LAG
+    from sprayavoid.messages import RadarFrame, RadarTarget
+    from sprayavoid.sim.flight import Flight
+    from sprayavoid.sim.patch_phase import PatchPhase, PatchSettings
+
+    wp = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 3.0], [10.0, 0.0, 3.0], [20.0, 0.0, 3.0], [20.0, 5.0, 3.0]])
+    flight = Flight(vehicle, 0.5, wp, 2.5)
+    phase = PatchPhase(PatchSettings("end", 0.5, box(0, -1, 20, 1), (), 1.0, 3.0))
+    phase.first_leg, phase.plan = 2, SimpleNamespace(spray=[True, False])  # leg 2 sprays, leg 3 connects
+    mount, d_s = 0.3, 1.0
+
+    def frame(*forward):
+        return RadarFrame(1.0, tuple(RadarTarget(f, 0.0, 0.0, f, 0.0, k) for k, f in enumerate(forward)))
+
+    def seen(leg, x, vx, *forward):
+        nav = np.zeros(13)
+        nav[0], nav[2], nav[3] = x, 3.0, vx
+        return [tg.forward_m for tg in phase.pass_view(frame(*forward), flight, leg, nav, mount, d_s).targets]
+
+    # hovering at x = 12 on the pass: it stops 8 m on; kept up to 8 + d_s = 9 m from the centre
+    assert seen(2, 12.0, 0.0, 8.0, 8.69, 8.71, 12.0) == [8.0, 8.69]
+    # at 2 m/s the stop runs on for the shield's lag and the braking at this level
+    acc = flight.gp[GP_ACC_FRAC] * flight.model[C_G] * flight.model[C_TAN_TILT]
+    reach = 8.0 + 2.0 * flight.gp[GP_SH_LAG] + 4.0 / (2.0 * acc) + d_s
+    assert seen(2, 12.0, 2.0, reach - mount - 0.01, reach - mount + 0.01) == [pytest.approx(reach - mount - 0.01)]
+    # a connection, a mission leg and a frame without targets: unchanged
+    assert seen(3, 20.0, 0.0, 3.0, 30.0) == [3.0, 30.0]
+    assert seen(1, 0.0, 0.0, 3.0, 30.0) == [3.0, 30.0]
+    empty = RadarFrame(1.0, ())
+    assert phase.pass_view(empty, flight, 2, np.zeros(13), mount, d_s) is empty

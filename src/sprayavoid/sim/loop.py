@@ -22,15 +22,14 @@ Per outer tick (default 10 Hz, the sensors' rate):
    with a reason: no safe motion or no join for ``blocked_after_s``, or no progress along the
    leg, :mod:`sprayavoid.sim.watchdog`) or ``timeout``. Controllers never see the truth.
 
-Beyond the paper (issue 11, :mod:`sprayavoid.sim.patch_phase`): the sprayer's pump is stepped
-along the new dense-log rows (off below its minimum speed, with delays) and the sprayed region
-grows; after the last leg, with ``mission.patch = "end"``, the patch route over the missed
-pieces is appended and flown on (a patch leg the vehicle is held on is given up).
+Beyond the paper (issue 11, :mod:`sprayavoid.sim.patch_phase`): the sprayer's pump is stepped along the new dense-log rows
+(off below its minimum speed, with delays) and the sprayed region grows; after the last leg, with ``mission.patch = "end"``,
+the patch route over the missed pieces is appended and flown on (a leg the vehicle is held on is given up; a pass's
+machine is not shown what lies past its end).
 
-:class:`Simulator` is the loop step by step (``reset()``, ``step()``, the tick's ``observation`` and the policy's
-``action``), with a pluggable avoidance policy (:mod:`sprayavoid.sim.policy`; the paper's machine by default);
-:func:`simulate` flies it to the end. Per tick, :meth:`Simulator.step` runs ``_sense`` (1–3), ``_act`` (4), ``_log``
-and the flight (5) and ``_check`` (6).
+:class:`Simulator` is the loop step by step (``reset()``, ``step()``, the tick's ``observation`` and the policy's ``action``),
+with a pluggable avoidance policy (:mod:`sprayavoid.sim.policy`; the paper's machine by default); :func:`simulate` flies
+it to the end. Per tick, :meth:`Simulator.step` runs ``_sense`` (1–3), ``_act`` (4), ``_log`` and the flight (5), ``_check`` (6).
 """
 
 from __future__ import annotations
@@ -100,10 +99,9 @@ __all__ = ["TICK_COLUMNS", "LoopSettings", "Observation", "RunResult", "Simulato
 class Simulator:
     """The closed loop of one mission, a tick (the sensors' period) at a time.
 
-    ``policy`` decides the avoidance (default: the paper's machine with ``avoidance``);
-    ``noise`` the optional sensor noise and faults. ``step()`` flies one tick and returns False
-    once the flight has stopped (``status``, ``reason``); ``observation`` and ``action`` are the
-    last tick's; ``result()`` gathers the logs.
+    ``policy`` decides the avoidance (default: the paper's machine with ``avoidance``); ``noise`` the optional sensor
+    noise and faults. ``step()`` flies one tick and returns False once the flight has stopped (``status``, ``reason``);
+    ``observation`` and ``action`` are the last tick's; ``result()`` gathers the logs.
     """
 
     def __init__(
@@ -234,6 +232,8 @@ class Simulator:
         omem.classify(min(float(nav[2]), float(flight.waypoints[min(leg + 1, len(flight.waypoints) - 1), 2])))
         machine_radar = omem.machine_frame(self.radar_frame, nav[:3], heading, self._mount_f, self._half_fov,
                                            self._radar_range)
+        if self.patch is not None and not self.policy.engaged:  # a patch pass stops short of what lies past its end
+            machine_radar = self.patch.pass_view(machine_radar, flight, leg, nav, self._mount_f, self.d_s)
         if self.held_s >= MARGIN_RELAX_AFTER_S:
             self._relaxed_until = t + MARGIN_RELAX_FOR_S
         keep = self._d_shield if t >= self._relaxed_until else min(self.d_s, self._d_shield)

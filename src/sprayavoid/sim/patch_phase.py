@@ -34,10 +34,16 @@ from ..control.guidance import (
     GS_LEG,
     GS_PHASE,
     GS_TGT_ON,
+    LT_AX,
+    LT_AY,
+    LT_L,
+    LT_UX,
+    LT_UY,
     PH_ALIGN,
     PH_DONE,
     leg_table,
 )
+from ..messages import RadarFrame
 from ..mission.patch import PatchPlan, plan_patch
 from ..mission.swath import DEFAULT_TOLERANCE_M, swath
 from ..mission.waypoints import leg_flag_table, sprayer_on, sprayer_on_log
@@ -245,6 +251,29 @@ class PatchPhase:
         gs[GS_LEG] = self.first_leg + j
         gs[GS_TGT_ON] = 0.0
         return True
+
+    def pass_view(self, frame, flight, leg: int, nav: np.ndarray, mount_forward_m: float, clearance_m: float):
+        """The radar frame the avoidance machine is shown on a patch pass before it engages:
+        without the targets beyond where the pass stops — its end, plus the overshoot of a stop
+        begun there (the shield's lag at the current along-track speed, then braking at the
+        guidance's acceleration at this level), plus ``clearance_m`` (d_s). The planner ends
+        every pass d_s and a margin short of the footprints it knows and the guidance stops at
+        the end, so an obstacle past it is none of the pass's business; shown, it started an
+        avoidance that crawled the pass at v_A with the pump off (measured at 100 % liquid on
+        Segment 3: the halves of a pass split between a pole and a box, each flown from one
+        toward the other). What is nearer stays, and the shield keeps its clearance from
+        everything remembered in every case. Other legs (and connections): the frame unchanged."""
+        if frame is None or not frame.targets or not self.is_patch_leg(leg) or self.is_connection(leg):
+            return frame
+        lg = flight.legs[leg]
+        along = (float(nav[0]) - lg[LT_AX]) * lg[LT_UX] + (float(nav[1]) - lg[LT_AY]) * lg[LT_UY]
+        v = max(0.0, float(nav[3]) * lg[LT_UX] + float(nav[4]) * lg[LT_UY])
+        acc = float(flight.gp[GP_ACC_FRAC] * flight.model[C_G] * flight.model[C_TAN_TILT])
+        if not acc > 0.0:
+            return frame
+        reach = max(0.0, lg[LT_L] - along) + v * float(flight.gp[GP_SH_LAG]) + v * v / (2.0 * acc) + clearance_m
+        keep = tuple(tg for tg in frame.targets if tg.forward_m + mount_forward_m <= reach)
+        return frame if len(keep) == len(frame.targets) else RadarFrame(frame.t_s, keep, frame.valid)
 
     def is_connection(self, leg: int) -> bool:
         """A patch leg that does not spray (a connection between passes)."""
