@@ -54,10 +54,8 @@ def main() -> None:
         out = args.out or Path(tmp)
         rep = run_campaign(out, seed=args.seed, quick=args.quick, workers=args.workers)
     after = probe()
-    sim = sum(g.get("sim_seconds", 0.0) for g in rep["groups"])
     rep = {
         "workers": args.workers or os.cpu_count() or 1,
-        "sim_seconds": sim,
         "probe_ns_per_step": {"before": round(before, 1), "after": round(after, 1)},
         **rep,
     }

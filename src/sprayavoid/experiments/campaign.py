@@ -286,7 +286,8 @@ def run_campaign(
     records = run_all(specs, out, workers=workers, resume=resume, progress=step)
     wall = time.perf_counter() - t0
     flown = [float(r["metrics"].get("wall_time_s") or 0.0) for r in records]
-    share = wall / sum(flown) if sum(flown) > 0 else 0.0
+    total_flown = sum(flown)
+    share = wall / total_flown if total_flown > 0 else 0.0
     reports, failed, start = [], [], 0
     for g in todo:
         mine = records[start : start + len(g.specs)]

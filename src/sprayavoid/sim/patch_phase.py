@@ -79,11 +79,17 @@ class PatchSettings:
     bounds: BaseGeometry | None = None  # the field grown by half a swath: the patch stays inside
 
 
+def track_acceleration(flight) -> float:
+    """The guidance's along-track acceleration and braking, ``GP_ACC_FRAC`` g tan θ_max at the
+    flight's liquid level, m/s²."""
+    return float(flight.gp[GP_ACC_FRAC] * flight.model[C_G] * flight.model[C_TAN_TILT])
+
+
 def run_up_m(flight, min_speed_mps: float, on_delay_s: float) -> float:
     """Dry start of a pass from a standstill: the distance to reach the pump's minimum speed at the
-    guidance's along-track acceleration (``GP_ACC_FRAC`` g tan θ_max at this liquid level), plus
-    the on delay at that speed and 0.3 m; 0.6 m at least, m."""
-    acc = float(flight.gp[GP_ACC_FRAC] * flight.model[C_G] * flight.model[C_TAN_TILT])
+    guidance's along-track acceleration (:func:`track_acceleration`), plus the on delay at that
+    speed and 0.3 m; 0.6 m at least, m."""
+    acc = track_acceleration(flight)
     if not acc > 0.0 or min_speed_mps <= 0.0:
         return 0.6
     return max(0.6, min_speed_mps**2 / (2.0 * acc) + min_speed_mps * on_delay_s + 0.3)
@@ -268,7 +274,7 @@ class PatchPhase:
         lg = flight.legs[leg]
         along = (float(nav[0]) - lg[LT_AX]) * lg[LT_UX] + (float(nav[1]) - lg[LT_AY]) * lg[LT_UY]
         v = max(0.0, float(nav[3]) * lg[LT_UX] + float(nav[4]) * lg[LT_UY])
-        acc = float(flight.gp[GP_ACC_FRAC] * flight.model[C_G] * flight.model[C_TAN_TILT])
+        acc = track_acceleration(flight)
         if not acc > 0.0:
             return frame
         reach = max(0.0, lg[LT_L] - along) + v * float(flight.gp[GP_SH_LAG]) + v * v / (2.0 * acc) + clearance_m

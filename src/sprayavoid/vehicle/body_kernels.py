@@ -368,4 +368,3 @@ def body_clearance_kernel(pos, euler, points, prims, reach, obs, edges):
                             if best == 0.0:
                                 return best, bi, bk, bp
     return best, bi, bk, bp
-    return best, bi, bk, bp
