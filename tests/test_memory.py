@@ -239,7 +239,7 @@ def test_the_shield_reads_the_depth_prior_except_while_sidestepping_and_passing(
     for i in range(2):
         scan(mem, 0.1 * i, [face(5.0, 0.8, -0.8)])
     policy = SimpleNamespace(engaged=engaged, state=state, avoided=lambda: None)
-    rows, _ = shield_input(mem, np.array([0.0, 0.0, 3.0]), 1.0, 1.0, policy, None)
+    rows, _, _ = shield_input(mem, np.array([0.0, 0.0, 3.0]), 1.0, 1.0, policy, None)
     seen = mem.shield_obstacles(np.zeros(3), 25.0, 1.0, prior=False)[0]
     assert (len(rows) > len(seen)) == with_prior
     assert (rows[:, 0].max() == pytest.approx(6.6, abs=1e-6)) == with_prior  # the prior's far side
@@ -343,3 +343,38 @@ def test_a_side_laser_return_stands_for_a_wall_across_its_beam():
     assert len(mem.side_walls(LaserFrame(0.3, 0.6, 5.0, 0.6, 5.0, 5.0), (True, False, True, False), origins, dirs,
                               1.1)[0]) == 0
     assert len(mem.side_walls(frame, (False, False, False, False), origins, dirs, 1.1)[0]) == 0
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_ticks_compiled_rows_are_the_views_composed(seed):
+    """MemoryViews.tick_rows (one compiled pass: points, round circles, unconfirmed returns,
+    walls, the relaxed track, the reach filter, the heading-hold question) gives exactly what
+    its reference composition gives: shield_obstacles, the walls stacked on, the margin lifted
+    from one track, rows_within, and hold_yaw's own question of the memory."""
+    from sprayavoid.control.shield import rows_within
+    from sprayavoid.sim.shield_input import _any_within
+
+    rng = np.random.default_rng(seed)
+    mem = ObstacleMemory(MemoryConfig(body_radius_m=0.7))
+    poles = [(rng.uniform(3.0, 20.0), rng.uniform(-6.0, 6.0), tid) for tid in range(4)]
+    for i in range(6):
+        seen = [target(f - 0.5 * i, lat + rng.normal(0.0, 0.05), tid) for f, lat, tid in poles]
+        seen.append(target(rng.uniform(1.0, 9.0), rng.uniform(-3.0, 3.0), tid=-1))  # unconfirmed
+        scan(mem, 0.1 * i, seen, pos=(0.5 * i, 0.0, 3.0))
+    assert mem.provisional and len(mem.threat_keys()) == 4
+    walls = np.array([[1003.0, 0.5, 1001.2], [-990.0, 2.0, 1001.2]])
+    wall_keys = np.array([1, -1], dtype=np.int64)
+    for _ in range(20):
+        pos = np.array([rng.uniform(0.0, 15.0), rng.uniform(-5.0, 5.0), 3.0])
+        keep, by, key = rng.uniform(0.5, 1.5), rng.uniform(0.0, 0.3), int(rng.integers(-1, 5))
+        prior, reach, near_m = bool(rng.integers(2)), rng.uniform(1.0, 12.0), rng.uniform(0.2, 6.0)
+        rows, keys, near = mem.tick_rows(pos, keep, prior, walls, wall_keys, key, by, reach, near_m)
+        ref, ref_keys = mem.shield_obstacles(pos, 25.0, keep, prior=prior)
+        ref, ref_keys = np.vstack((ref, walls)), np.concatenate((ref_keys, wall_keys))
+        if key >= 0 and by > 0.0:
+            ref = ref.copy()
+            ref[ref_keys == key, 2] -= by
+        ref, ref_keys = rows_within(ref, ref_keys, pos[0], pos[1], reach)
+        assert np.array_equal(rows, ref) and np.array_equal(keys, ref_keys)
+        ask = mem.shield_obstacles(pos, near_m, 0.0, prior=False)[0]
+        assert near == _any_within(ask, pos, near_m)

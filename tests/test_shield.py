@@ -168,15 +168,3 @@ def test_stop_enters_is_the_predicted_path_test(cvx, cvy, vx, vy, cx, cy, R):
         0.0, 0.0, cvx, cvy, vx, vy, cx, cy, R, T_R, A
     )
 
-
-def test_relax_rows_lifts_the_margin_from_one_track_only():
-    from sprayavoid.control.shield import relax_rows
-
-    rows = np.array([[0.0, 0.0, 1.2], [1.0, 0.0, 1.3], [2.0, 0.0, 1.4]])
-    keys = np.array([3, 5, 3])
-    out = relax_rows(rows, keys, 3, 0.1)
-    assert np.allclose(out[:, 2], [1.1, 1.3, 1.3]) and np.array_equal(out[:, :2], rows[:, :2])
-    assert rows[0, 2] == 1.2  # the input (the memory's cached rows) is not changed
-    assert relax_rows(rows, keys, 7, 0.1) is rows and relax_rows(rows, keys, 3, 0.0) is rows
-    laser = np.array([-1, -1, 3])
-    assert relax_rows(rows, laser, -1, 0.1) is rows  # no track: laser points keep the margin

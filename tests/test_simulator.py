@@ -110,7 +110,6 @@ def test_the_shield_keeps_its_margin_except_from_the_obstacle_being_avoided(seg1
     from the obstacle the machine avoids only d_s, the clearance its manoeuvre is planned at."""
     from types import SimpleNamespace
 
-    from sprayavoid.control.shield import rows_within
     from sprayavoid.sim.shield_input import shield_input
 
     sim = sa.simulator(seg1)
@@ -125,8 +124,8 @@ def test_the_shield_keeps_its_margin_except_from_the_obstacle_being_avoided(seg1
         nav = sim.observation.nav
         # the same rows with nothing being avoided: every row keeps the margin
         nobody = SimpleNamespace(engaged=sim.policy.engaged, state=sim.policy.state, avoided=lambda: None)
-        full, keys = shield_input(sim.omem, nav, sim._d_shield, d_s, nobody, sim._walls)
-        full, keys = rows_within(full, keys, nav[0], nav[1], sim.flight.shield_reach_m(sim.tick_dt))
+        full, keys, _ = shield_input(sim.omem, nav, sim._d_shield, d_s, nobody, sim._walls,
+                                     sim.flight.shield_reach_m(sim.tick_dt))
         flown = sim.flight.shield_obstacles
         mine = keys == avoided[3]
         assert np.array_equal(keys, sim._disc_keys)
@@ -140,7 +139,6 @@ def test_a_vehicle_held_still_gets_d_s_back_from_the_margin():
     """Held still by the shield for MARGIN_RELAX_AFTER_S, the shield keeps d_s instead of its
     margin for MARGIN_RELAX_FOR_S (the margin stands for what is not seen yet; it must not be
     what holds a vehicle between obstacles it could pass at d_s)."""
-    from sprayavoid.control.shield import rows_within
     from sprayavoid.sim.loop_config import MARGIN_RELAX_AFTER_S, MARGIN_RELAX_FOR_S
     from sprayavoid.sim.shield_input import shield_input
 
@@ -149,8 +147,7 @@ def test_a_vehicle_held_still_gets_d_s_back_from_the_margin():
 
     def rows_with(keep):
         nav = sim.observation.nav
-        rows, keys = shield_input(sim.omem, nav, keep, sim.d_s, sim.policy, sim._walls)
-        return rows_within(rows, keys, nav[0], nav[1], sim.flight.shield_reach_m(sim.tick_dt))[0]
+        return shield_input(sim.omem, nav, keep, sim.d_s, sim.policy, sim._walls, sim.flight.shield_reach_m(sim.tick_dt))[0]
 
     margin_seen = False
     while sim.held_s < MARGIN_RELAX_AFTER_S:

@@ -126,6 +126,69 @@ def shield_rows(x, y, r, tix, surf, n, threat, px, py, reach_m, clearance_m, wit
     return rows, idx
 
 
+@njit(cache=True, inline="always")
+def _put_row(rows, keys, k, x, y, big_r, key, relax_key, relax_by, px, py, reach_m):
+    """Append the disc (x, y, ``big_r``) of track ``key`` to rows[k] when its edge lies within
+    ``reach_m`` of (px, py) — after lifting ``relax_by`` from the discs of track ``relax_key``.
+    Returns the new row count."""
+    if key == relax_key and relax_key >= 0 and relax_by > 0.0:
+        big_r -= relax_by
+    dx, dy = x - px, y - py
+    if math.sqrt(dx * dx + dy * dy) - big_r <= reach_m:
+        rows[k, 0], rows[k, 1], rows[k, 2] = x, y, big_r
+        keys[k] = key
+        k += 1
+    return k
+
+
+@njit(cache=True)
+def tick_rows(x, y, r, tix, surf, n, threat, track_keys, discs, disc_keys, prov, prov_key, walls, wall_keys, px, py,
+              clearance_m, with_prior, relax_key, relax_by, reach_m, near_m):
+    """The shield's rows of one tick in one pass, and whether a threat lies near the centre.
+
+    Rows (K, 3) x, y, radius + ``clearance_m`` and their track keys (K,), in this order: the threat
+    tracks' points (the depth prior, ``PRIOR``, only ``with_prior``; ``track_keys``: track index →
+    key), the discs ``discs`` (M, 3) of radius R (round-obstacle circles) with keys ``disc_keys``,
+    the unconfirmed returns ``prov`` (P, 3: x, y, radius) with key ``prov_key``, and the walls
+    ``walls`` (W, 3; their radius already holds the clearance) with keys ``wall_keys``. The
+    rows of track ``relax_key`` (≥ 0) keep ``relax_by`` less (the margin beyond d_s lifted from the obstacle avoided);
+    only rows whose edge lies within ``reach_m`` of (px, py) are kept
+    (:func:`~sprayavoid.control.shield.rows_within`).
+
+    ``near``: whether a threat point (not of the prior), a disc or an unconfirmed return — at no
+    clearance — has its edge closer than ``near_m`` to (px, py) (the heading hold,
+    :func:`~sprayavoid.sim.shield_input.hold_yaw`)."""
+    cap = n + discs.shape[0] + prov.shape[0] + walls.shape[0]
+    rows = np.empty((cap, 3))
+    keys = np.empty(cap, dtype=np.int64)
+    k = 0
+    near = False
+    for i in range(n):
+        if not threat[tix[i]]:
+            continue
+        is_prior = surf[i] == PRIOR
+        if not is_prior:
+            dx, dy = x[i] - px, y[i] - py
+            if math.sqrt(dx * dx + dy * dy) - r[i] < near_m:
+                near = True
+        if with_prior or not is_prior:
+            k = _put_row(rows, keys, k, x[i], y[i], r[i] + clearance_m, track_keys[tix[i]], relax_key, relax_by, px, py,
+                         reach_m)
+    for group in range(2):
+        src = discs if group == 0 else prov
+        for i in range(src.shape[0]):
+            dx, dy = src[i, 0] - px, src[i, 1] - py
+            if math.sqrt(dx * dx + dy * dy) - src[i, 2] < near_m:
+                near = True
+            key = disc_keys[i] if group == 0 else prov_key
+            k = _put_row(rows, keys, k, src[i, 0], src[i, 1], src[i, 2] + clearance_m, key, relax_key, relax_by, px, py,
+                         reach_m)
+    for i in range(walls.shape[0]):
+        k = _put_row(rows, keys, k, walls[i, 0], walls[i, 1], walls[i, 2], wall_keys[i], relax_key, relax_by, px, py,
+                     reach_m)
+    return rows[:k], keys[:k], near
+
+
 @njit(cache=True)
 def track_views(x, y, tix, surf, n, n_tracks, px, py, c, s, mount_f, half_fov, max_range, behind_m, reach_m):
     """Per-track reductions of the points in the heading frame (forward f, lateral l from the

@@ -27,7 +27,7 @@ from .memory_config import (
     WALL_RADIUS_M,
     Track,
 )
-from .memory_kernels import blob_rows, round_rows, shield_rows, track_views
+from .memory_kernels import blob_rows, round_rows, shield_rows, tick_rows, track_views
 
 
 def laser_hits(frame, confirmed, origins_w: np.ndarray, directions_w: np.ndarray, lasers=(0, 1, 2, 3)):
@@ -118,6 +118,25 @@ class MemoryViews:
             rows = np.ascontiguousarray(np.vstack((rows, prov)))
             keys = np.concatenate((keys, np.full(len(prov), PROVISIONAL_KEY, dtype=np.int64)))
         return rows, keys
+
+    def tick_rows(
+        self, position_m, clearance_m: float, prior: bool, walls: np.ndarray, wall_keys: np.ndarray, relax_key: int,
+        relax_by_m: float, reach_m: float, near_m: float,
+    ) -> tuple[np.ndarray, np.ndarray, bool]:
+        """The rows of :meth:`shield_obstacles` (no blobs, unbounded reach), then ``walls`` (K, 3)
+        with ``wall_keys``, those of track ``relax_key`` keeping ``relax_by_m`` less, of which only
+        those whose edge lies within ``reach_m`` of ``position_m`` — computed afresh in one compiled
+        pass (:func:`~.memory_kernels.tick_rows`) — and whether a threat at no clearance (a
+        point, not of the depth prior; a round circle; an unconfirmed return) comes closer than
+        ``near_m``: the shield's input and the heading hold of one tick."""
+        discs = self._track_discs(self.threat_keys()) if self.round_discs else None
+        rounds, round_keys = (discs[2], discs[3]) if discs is not None else (np.zeros((0, 3)), np.zeros(0, np.int64))
+        prov = np.array(self.provisional, dtype=np.float64).reshape(-1, 3)
+        return tick_rows(
+            self.x, self.y, self.r, self.tix, self.surf, self.n, self._threat, self._keys, rounds, round_keys, prov,
+            PROVISIONAL_KEY, walls, wall_keys, float(position_m[0]), float(position_m[1]), float(clearance_m), bool(prior),
+            int(relax_key), float(relax_by_m), float(reach_m), float(near_m),
+        )
 
     def side_walls(self, frame, confirmed, origins_w: np.ndarray, directions_w: np.ndarray, clearance_m: float,
                    lasers=(1, 3)) -> tuple[np.ndarray, np.ndarray]:

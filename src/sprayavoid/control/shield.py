@@ -298,18 +298,3 @@ def retreat_velocity(px, py, obs):
     if n < 1e-3:
         return 0.0, 0.0
     return RETREAT_MPS * sx / n, RETREAT_MPS * sy / n
-
-
-def relax_rows(rows, keys, key, by_m):
-    """The rows (K, 3: x, y, R) with those of track ``key`` keeping ``by_m`` less clearance, m (a
-    copy when any changes; the shield's margin beyond d_s is lifted from the obstacle the avoidance
-    machine is avoiding, whose manoeuvre is planned to keep d_s from it). A negative ``key`` (no
-    radar track: laser points share key −1) relaxes nothing."""
-    if by_m <= 0.0 or key < 0 or len(rows) == 0:
-        return rows
-    mine = keys == key
-    if not mine.any():
-        return rows
-    out = rows.copy()
-    out[mine, 2] -= by_m
-    return out

@@ -62,7 +62,6 @@ from ..control.guidance import (
     PH_ALIGN,
     PH_TRACK,
 )
-from ..control.shield import rows_within
 from ..messages import LaserFrame, Perception, RadarFrame
 from ..sensors.laser import Lasers
 from ..sensors.radar import Radar
@@ -90,7 +89,7 @@ from .loop_config import (
 from .patch_phase import PatchPhase, SprayTracker
 from .policy import AvoidancePolicy, Observation, PaperMachine, PolicyStep
 from .result import RunResult, gather, goal_note, nearest_name
-from .shield_input import hold_yaw, laser_walls, shield_input
+from .shield_input import laser_walls, set_yaw_hold, shield_input, yaw_hold_reach_m
 from .sprayer import Sprayer
 from .watchdog import ProgressWatchdog
 
@@ -237,13 +236,14 @@ class Simulator:
         if self.held_s >= MARGIN_RELAX_AFTER_S:
             self._relaxed_until = t + MARGIN_RELAX_FOR_S
         keep = self._d_shield if t >= self._relaxed_until else min(self.d_s, self._d_shield)
-        all_discs, self._disc_keys = shield_input(omem, nav, keep, self.d_s, self.policy, self._walls)
-        if self.avoidance.shield:
-            # only the rows that can matter before the next tick (the shield skips the others)
-            discs, self._disc_keys = rows_within(all_discs, self._disc_keys, nav[0], nav[1],
-                                                 flight.shield_reach_m(self.tick_dt))
+        # with the shield, only the rows that can matter before the next tick (it skips the others)
+        shielded = self.avoidance.shield
+        reach = min(flight.shield_reach_m(self.tick_dt), SHIELD_REACH_M) if shielded else math.inf
+        discs, self._disc_keys, near = shield_input(omem, nav, keep, self.d_s, self.policy, self._walls, reach,
+                                                    yaw_hold_reach_m(omem))
+        if shielded:
             flight.shield_obstacles = discs
-            hold_yaw(flight.gs, omem, nav, all_discs)
+            set_yaw_hold(flight.gs, nav, near)
         if self.avoidance.plan_joins and phase == PH_ALIGN and leg >= 1:
             rows = omem.shield_obstacles(nav[:3], SHIELD_REACH_M, self.d_s, blobs=True)[0]
             self.join.update(flight, leg, nav, rows)

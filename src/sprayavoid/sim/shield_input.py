@@ -7,7 +7,7 @@ passed, q9–q10 — the sidestep and the pass plan with what was seen),
 and a wall through each confirmed side-laser return
 (:meth:`~sprayavoid.avoidance.memory_views.MemoryViews.side_walls`). All keep ``keep_m``, except
 the obstacle the machine is avoiding, whose manoeuvre is planned at d_s: its rows keep at most d_s
-(:func:`~sprayavoid.control.shield.relax_rows`).
+(:meth:`~sprayavoid.avoidance.memory_views.MemoryViews.tick_rows`).
 """
 
 from __future__ import annotations
@@ -18,8 +18,7 @@ import numpy as np
 
 from ..avoidance.table_spec import RETURN_STATES
 from ..control.guidance import GS_YAW_HOLD, GS_YAW_HOLD_ON
-from ..control.shield import any_row_within, relax_rows
-from .loop_config import SHIELD_REACH_M
+from ..control.shield import any_row_within
 
 
 def laser_walls(frame, confirmed: tuple[bool, ...], nav: np.ndarray, R: np.ndarray, lasers):
@@ -30,23 +29,29 @@ def laser_walls(frame, confirmed: tuple[bool, ...], nav: np.ndarray, R: np.ndarr
     return frame, confirmed, nav[:3] + lasers.positions_body_m @ R.T, lasers.directions_body @ R.T
 
 
-def shield_input(omem, nav: np.ndarray, keep_m: float, d_s: float, policy, lasers) -> tuple[np.ndarray, np.ndarray]:
-    """(rows (K, 3): x, y, radius + clearance, m; their track keys (K,)) for the shield at ``nav``.
+#: no walls (writable: a read-only array would be another type to the compiled kernel)
+_NO_WALLS, _NO_WALL_KEYS = np.zeros((0, 3)), np.zeros(0, dtype=np.int64)
+
+
+def shield_input(omem, nav: np.ndarray, keep_m: float, d_s: float, policy, lasers, reach_m: float = math.inf,
+                 near_m: float = 0.0) -> tuple[np.ndarray, np.ndarray, bool]:
+    """(rows (K, 3): x, y, radius + clearance, m; their track keys (K,); near) for the shield at ``nav``.
 
     ``lasers``: the last laser frame, its confirmed flags, the beams' world origins and
-    directions — (frame, confirmed, origins (4, 3), directions (4, 3)) — or None.
+    directions — (frame, confirmed, origins (4, 3), directions (4, 3)) — or None. Only the rows
+    whose edge lies within ``reach_m`` of the centre are returned (all by default). ``near``:
+    whether a remembered threat (not the depth prior) comes closer than ``near_m`` to the centre
+    (:func:`hold_yaw`).
     """
     # the depth prior outside manoeuvres and on the way back to the line (behind the obstacle
     # passed: its unseen side), not while sidestepping and passing by what was seen
     prior = not policy.engaged or policy.state in RETURN_STATES
-    rows, keys = omem.shield_obstacles(nav[:3], SHIELD_REACH_M, keep_m, prior=prior)
-    if lasers is not None:
-        walls, wall_keys = omem.side_walls(*lasers, keep_m)
-        if len(walls):
-            rows, keys = np.ascontiguousarray(np.vstack((rows, walls))), np.concatenate((keys, wall_keys))
-    if (avoided := policy.avoided()) is not None:
-        rows = relax_rows(rows, keys, avoided[3], keep_m - min(d_s, keep_m))
-    return rows, keys
+    walls, wall_keys = omem.side_walls(*lasers, keep_m) if lasers is not None else (_NO_WALLS, _NO_WALL_KEYS)
+    if not len(walls):
+        walls, wall_keys = _NO_WALLS, _NO_WALL_KEYS
+    avoided = policy.avoided()
+    relax_key = avoided[3] if avoided is not None else -1
+    return omem.tick_rows(nav[:3], keep_m, prior, walls, wall_keys, relax_key, keep_m - min(d_s, keep_m), reach_m, near_m)
 
 
 #: a remembered obstacle closer to the centre than the body's reach plus this holds the heading, m
@@ -62,14 +67,25 @@ def hold_yaw(gs: np.ndarray, omem, nav: np.ndarray, shield_rows: np.ndarray | No
     short of). The heading held is the one when the hold began; the shield's retreat moves the
     vehicle clear, and the turn then goes on. Returns whether it holds.
 
-    ``shield_rows``: this tick's :func:`shield_input` rows (before any reach filter), a superset
-    of the threats grown by a clearance ≥ 0: when none of them comes within the reach, no threat
-    does, and the memory is not asked again (the same answer, at a fraction of the cost)."""
-    reach = omem.config.body_radius_m + YAW_HOLD_MARGIN_M
+    ``shield_rows``: rows that are a superset of the threats grown by a clearance ≥ 0: when none
+    of them comes within the reach, no threat does, and the memory is not asked. The loop gets
+    the answer with its shield rows (:func:`shield_input`'s ``near``, at :func:`yaw_hold_reach_m`)
+    and sets it with :func:`set_yaw_hold`."""
+    reach = yaw_hold_reach_m(omem)
     near = False
     if shield_rows is None or _any_within(shield_rows, nav, reach):
         rows = omem.shield_obstacles(nav[:3], reach, 0.0, prior=False)[0]
         near = _any_within(rows, nav, reach)
+    return set_yaw_hold(gs, nav, near)
+
+
+def yaw_hold_reach_m(omem) -> float:
+    """Distance from the centre within which a remembered threat holds the heading, m."""
+    return omem.config.body_radius_m + YAW_HOLD_MARGIN_M
+
+
+def set_yaw_hold(gs: np.ndarray, nav: np.ndarray, near: bool) -> bool:
+    """Hold the heading at the current yaw when ``near`` begins a hold, release it otherwise; returns ``near``."""
     if near and gs[GS_YAW_HOLD_ON] == 0.0:
         qw, qx, qy, qz = nav[6], nav[7], nav[8], nav[9]
         gs[GS_YAW_HOLD] = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
