@@ -378,3 +378,32 @@ def test_the_ticks_compiled_rows_are_the_views_composed(seed):
         assert np.array_equal(rows, ref) and np.array_equal(keys, ref_keys)
         ask = mem.shield_obstacles(pos, near_m, 0.0, prior=False)[0]
         assert near == _any_within(ask, pos, near_m)
+
+
+def test_the_fits_memo_gives_the_fresh_answers():
+    """disc_rows memoises the blob and circle fits per track (kept while the track's surface
+    points are the same): along a memory that grows, merges and expires, every answer equals
+    the one computed with an empty memo, and a track whose points did not change is not fitted
+    again (its memo row is the one left from before)."""
+    from sprayavoid.avoidance.memory_kernels import disc_rows
+
+    rng = np.random.default_rng(11)
+    mem = ObstacleMemory(MemoryConfig(expiry_s=1.5))
+    T = mem.MAX_TRACKS
+    memo = (np.zeros(T, np.int64), np.full(T, -1, np.int64), np.zeros((0, 4)), np.zeros((T, 6)))
+    poles = [(rng.uniform(4.0, 15.0), rng.uniform(-5.0, 5.0), tid) for tid in range(3)]
+    reused = 0
+    for i in range(40):
+        seen = [target(f + rng.normal(0.0, 0.2), lat + rng.normal(0.0, 0.2), tid) for f, lat, tid in poles
+                if (i + tid) % 4]  # each pole missed every fourth scan
+        scan(mem, 0.1 * i, seen)
+        mem.expire(0.1 * i)
+        tix = np.array(sorted(mem._index[k] for k in mem.threat_keys() if k >= 0), dtype=np.int64)
+        args = (mem.x, mem.y, mem.r, mem.tix, mem.surf, mem.n, tix, 0.75, 0.05, 5)
+        before = memo[3].copy()
+        blobs, rounds, start, length, pts = disc_rows(*args, *memo)
+        fresh = disc_rows(*args, np.zeros(T, np.int64), np.full(T, -1, np.int64), np.zeros((0, 4)), np.zeros((T, 6)))
+        assert np.array_equal(blobs, fresh[0], equal_nan=True) and np.array_equal(rounds, fresh[1], equal_nan=True)
+        reused += sum(memo[1][t] == length[t] and np.array_equal(before[t], memo[3][t], equal_nan=True) for t in tix)
+        memo = (start, length, pts, memo[3])
+    assert reused > 0

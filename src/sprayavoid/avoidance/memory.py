@@ -109,6 +109,11 @@ class ObstacleMemory(MemoryViews):
         self._blob_cache: tuple | None = None
         self._discs: tuple = ()  # the last (blobs, blob keys, round circles, round keys) of _track_discs
         self._threat_cache: tuple | None = None
+        # the blob and circle fits per track index, kept while its surface points stay the same
+        self._memo_start = np.zeros(self.MAX_TRACKS, dtype=np.int64)
+        self._memo_len = np.full(self.MAX_TRACKS, -1, dtype=np.int64)
+        self._memo_pts = np.zeros((0, 4))
+        self._memo_out = np.zeros((self.MAX_TRACKS, 6))
 
     # --- updates ---------------------------------------------------------------------------
     def update_radar(self, frame: RadarFrame | None, position_m, heading_rad: float, t_s: float) -> None:

@@ -27,7 +27,7 @@ from .memory_config import (
     WALL_RADIUS_M,
     Track,
 )
-from .memory_kernels import blob_rows, round_rows, shield_rows, tick_rows, track_views
+from .memory_kernels import disc_rows, shield_rows, tick_rows, track_views
 
 
 def laser_hits(frame, confirmed, origins_w: np.ndarray, directions_w: np.ndarray, lasers=(0, 1, 2, 3)):
@@ -55,7 +55,8 @@ class MemoryViews:
     (``tracks``, ``_index``, ``_keys``, ``_threat``), its counters (``version``,
     ``_threat_version``, ``_touched``, ``_scan``), the last scan (``provisional``,
     ``_scan_keys``), ``round_discs``, and the caches it keeps (``_rows_cache``, ``_combined``,
-    ``_blob_cache``, ``_discs``, ``_threat_cache``; set up by the memory's ``__init__``).
+    ``_blob_cache``, ``_discs``, ``_threat_cache``, and the fits' memo ``_memo_start``, ``_memo_len``, ``_memo_pts``,
+    ``_memo_out`` of :func:`~.memory_kernels.disc_rows`; set up by the memory's ``__init__``).
     """
 
     def threat_keys(self) -> set[int]:
@@ -76,9 +77,9 @@ class MemoryViews:
         """The discs the shield must keep ``clearance_m`` from: (K, 3) rows (x, y, radius +
         clearance) within ``reach_m`` of the vehicle, threats only — every remembered point; the
         circle of each round obstacle (unless ``round_discs`` is off): a pole or tree seen from one
-        side, whose radar returns lie on one (:func:`~.memory_kernels.round_rows`), stands for
+        side, whose radar returns lie on one (:func:`~.memory_kernels.round_of`), stands for
         the whole obstacle, its unseen side included; with ``blobs`` also one disc per obstacle
-        over its points (:func:`~.memory_kernels.blob_rows`: centred on their centroid, reaching
+        over its points (:func:`~.memory_kernels.blob_of`: centred on their centroid, reaching
         the farthest of them, or the circle fitted to them when they lie on an arc — for a round
         or squat obstacle it covers the side not yet seen, a tree seen from one line and passed on
         the next; the join planner keeps off those); and the last scan's unconfirmed returns. And
@@ -174,10 +175,12 @@ class MemoryViews:
         elif cache is None or (cache[0] != touched and self._scan - cache[5] >= BLOB_REFRESH_SCANS):
             ids = np.array(sorted(k for k in keys if k >= 0), dtype=np.int64)
             tix = np.array([self._index[int(k)] for k in ids], dtype=np.int64)
-            blobs = blob_rows(self.x, self.y, self.r, self.tix, self.surf, self.n, tix, BLOB_FIT_MAX_RADIUS_PER_SPREAD)
+            # memoised per track: only a track whose surface points changed is fitted again
+            blobs, rounds, self._memo_start, self._memo_len, self._memo_pts = disc_rows(
+                self.x, self.y, self.r, self.tix, self.surf, self.n, tix, BLOB_FIT_MAX_RADIUS_PER_SPREAD, ROUND_MAX_RMS_M,
+                ROUND_MIN_POINTS, self._memo_start, self._memo_len, self._memo_pts, self._memo_out,
+            )
             ok = np.isfinite(blobs[:, 2])
-            rounds = round_rows(self.x, self.y, self.r, self.tix, self.surf, self.n, tix, ROUND_MAX_RMS_M,
-                                ROUND_MIN_POINTS)
             fit = np.isfinite(rounds[:, 2])
             self._blob_cache = cache = (touched, blobs[ok], ids[ok], rounds[fit], ids[fit], self._scan, self.version)
             self._discs = (cache[1], cache[2], cache[3], cache[4])
