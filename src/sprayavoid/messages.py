@@ -9,8 +9,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from operator import attrgetter
 
 from .frozen import fast_init
+
+#: a target's range (the key of :meth:`RadarFrame.nearest`)
+_RANGE = attrgetter("range_m")
 
 
 @fast_init
@@ -64,7 +68,7 @@ class RadarFrame:
         return len(self.targets) == 0
 
     def nearest(self) -> RadarTarget | None:
-        return min(self.targets, key=lambda tg: tg.range_m) if self.targets else None
+        return min(self.targets, key=_RANGE) if self.targets else None
 
 
 @fast_init

@@ -206,7 +206,8 @@ class MemoryViews:
         threat = self.threat_keys()
         if not threat:
             return RadarFrame(frame.t_s, (), frame.valid)
-        views = self._views(position_m, heading_rad, mount_forward_m, half_fov_rad, range_m, 0.0, 0.0)
+        # rows as Python floats: per-element reads of a small array cost more than the list
+        views = self._views(position_m, heading_rad, mount_forward_m, half_fov_rad, range_m, 0.0, 0.0).tolist()
         out: list[RadarTarget] = []
         seen: set[int] = set()
         for tg in frame.targets:
@@ -222,17 +223,17 @@ class MemoryViews:
             if math.isfinite(v[5]) and v[5] < d0 - NEARER_M:
                 # the memory knows a nearer part than this scan's nearest return (a low canopy whose
                 # near face is below the field of view while the rays still hit its top farther on)
-                d0, phi = float(v[5]), float(v[6])
-                lat, f, lat_min = d0 * math.sin(phi), d0 * math.cos(phi), min(lat_min, float(v[7]))
+                d0, phi = v[5], v[6]
+                lat, f, lat_min = d0 * math.sin(phi), d0 * math.cos(phi), min(lat_min, v[7])
             out.append(RadarTarget(d0, phi, lat, f, lat_min, tg.track_id, tg.outline_m, tg.top_m, ff))
         for key in threat - seen:
             v = views[self._index[key]]
             if not math.isfinite(v[5]):
                 continue
-            d0, phi = float(v[5]), float(v[6])
+            d0, phi = v[5], v[6]
             out.append(RadarTarget(
-                d0, phi, d0 * math.sin(phi), d0 * math.cos(phi), float(v[7]),
-                key if key >= 0 else -1, (), self.tracks[key].top_hi_m, float(v[0]),
+                d0, phi, d0 * math.sin(phi), d0 * math.cos(phi), v[7],
+                key if key >= 0 else -1, (), self.tracks[key].top_hi_m, v[0],
             ))  # fmt: skip
         out.sort(key=lambda tg: tg.range_m)
         return RadarFrame(frame.t_s, tuple(out), frame.valid)
@@ -243,14 +244,14 @@ class MemoryViews:
         ``reach_m`` sideways); the points lie on the surface, so their centres are the extent."""
         if self.n == 0:
             return ()
-        views = self._views(position_m, heading_rad, 0.0, 0.0, 0.0, behind_m, reach_m)
+        views = self._views(position_m, heading_rad, 0.0, 0.0, 0.0, behind_m, reach_m).tolist()
         out = []
         for key in sorted(self.threat_keys()):
             if key < 0:
                 continue
             v = views[self._index[key]]
             if math.isfinite(v[1]):
-                out.append(RememberedObstacle(key, float(v[1]), float(v[2]), float(v[3]), float(v[4])))
+                out.append(RememberedObstacle(key, v[1], v[2], v[3], v[4]))
         return tuple(out)
 
     def _key_of(self, tg: RadarTarget) -> int | None:

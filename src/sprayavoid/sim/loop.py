@@ -157,7 +157,7 @@ class Simulator:
         self.stopped = False
         self._dense_checked = 0
         self.timing = [0.0, 0.0, 0.0]  # sensing, avoidance, physics, s
-        self._last_pos: np.ndarray | None = None
+        self._last_pos: tuple[float, float] | None = None
         self._disc_keys = np.zeros(0, dtype=np.int64)
         # --- issue 11: the pump along the dense log, the live sprayed region and the patch phase
         self._fed_at = (-1, -1)  # (phase, leg) at the tracker's last feed
@@ -331,7 +331,7 @@ class Simulator:
             used = settings.drain_kg_per_m * dist + settings.drain_kg_per_s * self.tick_dt
             self.level = max(0.0, self.level - used / self.vehicle.tank.capacity_kg)
             flight.set_level(self.level)
-        self._last_pos = nav[:2].copy()
+        self._last_pos = (nv[0], nv[1])
 
     def _check(self, rc: int, nav: np.ndarray, leg: int) -> bool:
         """Step 6: the sprayer along the new rows, the body against the obstacles, and the stop

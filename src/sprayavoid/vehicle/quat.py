@@ -82,14 +82,18 @@ def quat_from_matrix(r00, r01, r02, r10, r11, r12, r20, r21, r22):
 
 def quat_to_matrix(q: np.ndarray) -> np.ndarray:
     """Rotation matrix (body → world) of a unit quaternion [w, x, y, z]."""
-    w, x, y, z = np.asarray(q, dtype=np.float64).tolist()  # Python floats: far faster arithmetic
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-        ]
-    )
+    return _quat_matrix(np.ascontiguousarray(q, dtype=np.float64))
+
+
+@njit(cache=True)
+def _quat_matrix(q):
+    """:func:`quat_to_matrix` compiled (a per-tick call: numpy's per-element cost would dominate)."""
+    w, x, y, z = q[0], q[1], q[2], q[3]
+    R = np.empty((3, 3))
+    R[0, 0], R[0, 1], R[0, 2] = 1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)
+    R[1, 0], R[1, 1], R[1, 2] = 2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)
+    R[2, 0], R[2, 1], R[2, 2] = 2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)
+    return R
 
 
 def quat_from_euler(roll: float, pitch: float, yaw: float) -> np.ndarray:
