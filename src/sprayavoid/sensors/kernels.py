@@ -91,6 +91,122 @@ def in_view(origin, dirs_w, n_el, max_range, cos_tilt, obs):
     return keep[:m]
 
 
+#: an obstacle's angular extent, seen from the radar, is widened by this much on each side before a
+#: column of rays is left out for it (rounding is ~1e-15 rad: any miss it decides is a clear miss), rad
+CULL_MARGIN_RAD = 1e-3
+#: no column culling where the horizontal trace of a column's rays comes closer than this to the
+#: vertical (a nearly vertical ray has no meaningful azimuth), — (unit: the trace at cos(elevation) = 1)
+CULL_MIN_TRACE = 0.2
+
+
+@njit(cache=True, error_model="numpy")
+def _column_span(dirs_b, dirs_w, i0, i1, bx, by):
+    """Azimuths (lo, hi) relative to the boresight (bx, by) of the horizontal directions of the rays
+    of one column, from its end rays ``i0`` and ``i1``, and whether they bound the column.
+
+    The rays of a column share a body azimuth; their world directions are cos e · h + sin e · z
+    (h, z: the column's body-horizontal direction and the body z axis in the world), so their
+    horizontal traces, scaled by 1 / cos e, lie on the segment between the end rays' — and the
+    azimuth along a segment that stays clear of the origin is monotonic: the end rays bound it."""
+    c0 = math.sqrt(dirs_b[i0, 0] * dirs_b[i0, 0] + dirs_b[i0, 1] * dirs_b[i0, 1])
+    c1 = math.sqrt(dirs_b[i1, 0] * dirs_b[i1, 0] + dirs_b[i1, 1] * dirs_b[i1, 1])
+    if c0 < 1e-6 or c1 < 1e-6:
+        return 0.0, 0.0, False
+    x0, y0 = dirs_w[i0, 0] / c0, dirs_w[i0, 1] / c0
+    x1, y1 = dirs_w[i1, 0] / c1, dirs_w[i1, 1] / c1
+    # distance from the origin to the segment (x0, y0)–(x1, y1)
+    ex, ey = x1 - x0, y1 - y0
+    ee = ex * ex + ey * ey
+    u = 0.0 if ee == 0.0 else min(1.0, max(0.0, -(x0 * ex + y0 * ey) / ee))
+    qx, qy = x0 + u * ex, y0 + u * ey
+    if qx * qx + qy * qy < CULL_MIN_TRACE * CULL_MIN_TRACE:
+        return 0.0, 0.0, False
+    a0 = math.atan2(bx * y0 - by * x0, bx * x0 + by * y0)
+    a1 = math.atan2(bx * y1 - by * x1, bx * x1 + by * y1)
+    return min(a0, a1), max(a0, a1), True
+
+
+@njit(cache=True, error_model="numpy")
+def cast_by_columns(origin, dirs_b, dirs_w, n_el, max_range, cos_tilt, obs, sel, edges, dist, hit):
+    """:func:`~sprayavoid.world.kernels.cast_rays_kernel` of the radar's rays (azimuth-major,
+    ``n_el`` per column) against the obstacles ``sel`` (indices into ``obs``, ascending), each
+    column against only those whose angular extent seen from the radar (bounding circle, widened by
+    ``CULL_MARGIN_RAD``) overlaps the column's azimuths (:func:`_column_span`): the same hits, bit
+    for bit — an obstacle left out for a column cannot be hit by its rays, and the others are
+    tried in the same order. ``hit`` holds indices into ``obs``. Tilted more than 40° (``cos_tilt``
+    = R[2, 2] below ``VIEW_MAX_TILT_COS``), with a nearly vertical ray, or for a column whose
+    trace passes near the vertical, every obstacle of ``sel`` is tried."""
+    n_rays = dirs_w.shape[0]
+    n_az = n_rays // n_el
+    m = sel.shape[0]
+    sub = obs[sel]
+    mid = (n_az // 2) * n_el + n_el // 2
+    bx, by = dirs_w[mid, 0], dirs_w[mid, 1]
+    bn = math.sqrt(bx * bx + by * by)
+    if m == 0 or cos_tilt < VIEW_MAX_TILT_COS or bn < CULL_MIN_TRACE or n_az * n_el != n_rays:
+        cast_rays_kernel(origin, dirs_w, max_range, sub, edges, dist, hit)
+        for i in range(n_rays):
+            if hit[i] >= 0:
+                hit[i] = sel[hit[i]]
+        return
+    bx /= bn
+    by /= bn
+    ox, oy = origin[0, 0], origin[0, 1]
+    lo = np.empty(m)
+    hi = np.empty(m)
+    for j in range(m):
+        dx, dy, r = sub[j, 1] - ox, sub[j, 2] - oy, sub[j, 3]
+        dc = math.sqrt(dx * dx + dy * dy)
+        if dc <= r + 1e-6:
+            lo[j], hi[j] = -np.inf, np.inf  # the radar within (or at) its circle: every column
+            continue
+        a = math.atan2(bx * dy - by * dx, bx * dx + by * dy)
+        half = math.asin(min(1.0, r / dc))
+        lo[j], hi[j] = a - half - CULL_MARGIN_RAD, a + half + CULL_MARGIN_RAD
+    mask = np.zeros(m, dtype=np.bool_)
+    run_mask = np.zeros(m, dtype=np.bool_)
+    run_start = 0
+    for c in range(n_az + 1):
+        if c < n_az:
+            clo, chi, bounded = _column_span(dirs_b, dirs_w, c * n_el, c * n_el + n_el - 1, bx, by)
+            for j in range(m):
+                mask[j] = (not bounded) or (hi[j] >= clo and lo[j] <= chi)
+            if c > 0:
+                same = True
+                for j in range(m):
+                    if mask[j] != run_mask[j]:
+                        same = False
+                        break
+                if same:
+                    continue
+        if c > 0:
+            # cast the run of columns run_start .. c - 1 against its obstacles
+            a0, a1 = run_start * n_el, c * n_el
+            k = 0
+            for j in range(m):
+                if run_mask[j]:
+                    k += 1
+            if k == 0:
+                for i in range(a0, a1):
+                    dist[i] = np.inf
+                    hit[i] = -1
+            else:
+                idx = np.empty(k, dtype=np.int64)
+                k = 0
+                for j in range(m):
+                    if run_mask[j]:
+                        idx[k] = sel[j]
+                        k += 1
+                cast_rays_kernel(origin, dirs_w[a0:a1], max_range, obs[idx], edges, dist[a0:a1], hit[a0:a1])
+                for i in range(a0, a1):
+                    if hit[i] >= 0:
+                        hit[i] = idx[hit[i]]
+        if c < n_az:
+            run_start = c
+            for j in range(m):
+                run_mask[j] = mask[j]
+
+
 @njit(cache=True, error_model="numpy")
 def radar_kernel(
     dirs_b, az_b, R, position, mount, cos_psi, sin_psi, max_range, obs, edges, n_el=1, el_step=0.0, prefilter=True
@@ -109,8 +225,10 @@ def radar_kernel(
     obs, edges: packed world
     n_el: rays per azimuth column (the grid is azimuth-major); the last one is the top row
     el_step: elevation spacing of the rows, rad (for the top estimate)
-    prefilter: cast the rays only against the obstacles :func:`in_view` keeps (the same result,
-        faster: most of a field's obstacles are out of range or outside the field of view)
+    prefilter: cast the rays only against the obstacles :func:`in_view` keeps, each column of rays
+        only against those it can reach (:func:`cast_by_columns`) — the same result, faster: most
+        of a field's obstacles are out of range or outside the field of view, and each fills a few
+        columns of it
 
     Returns
     -------
@@ -135,11 +253,11 @@ def radar_kernel(
             dirs_w[i, r] = R[r, 0] * bx + R[r, 1] * by + R[r, 2] * bz
     dist = np.empty(n_rays)
     hit = np.empty(n_rays, dtype=np.int64)
-    sel = in_view(origin, dirs_w, n_el, max_range, R[2, 2], obs) if prefilter else np.arange(obs.shape[0])
-    cast_rays_kernel(origin, dirs_w, max_range, obs[sel], edges, dist, hit)
-    for i in range(n_rays):
-        if hit[i] >= 0:
-            hit[i] = sel[hit[i]]
+    if prefilter:
+        sel = in_view(origin, dirs_w, n_el, max_range, R[2, 2], obs)
+        cast_by_columns(origin, dirs_b, dirs_w, n_el, max_range, R[2, 2], obs, sel, edges, dist, hit)
+    else:
+        cast_rays_kernel(origin, dirs_w, max_range, obs, edges, dist, hit)
 
     n = obs.shape[0]
     d0 = np.full(n, np.inf)
