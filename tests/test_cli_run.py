@@ -166,12 +166,12 @@ def test_run_json_prints_the_summary_and_the_files(tmp_path):
 
 @pytest.mark.parametrize("cached", [False, True])
 def test_the_first_run_says_it_compiles_the_simulator(tmp_path, monkeypatch, cached):
-    from sprayavoid.sim.core import fly
+    from sprayavoid.sim.core import fly_steps
 
-    index = tmp_path / "core.fly.nbi"
+    index = tmp_path / "core.fly_steps.nbi"
     if cached:
         index.write_text("")
-    monkeypatch.setattr(fly._cache._cache_file, "_index_path", str(index))
+    monkeypatch.setattr(fly_steps._cache._cache_file, "_index_path", str(index))
     r = invoke("run", "demo", "--out", str(tmp_path / "o"), "--no-figures")
     assert r.exit_code == 0, r.output
     assert ("first run: compiling the simulator" in r.output) is not cached

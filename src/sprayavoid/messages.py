@@ -100,7 +100,8 @@ class LaserFrame:
         mx = self.max_range_m
         if not self.valid:
             return (False, False, False, False)
-        return tuple(math.isfinite(d) and 0.0 <= d < mx for d in (self.d1_m, self.d2_m, self.d3_m, self.d4_m))  # type: ignore[return-value]
+        d1, d2, d3, d4 = self.d1_m, self.d2_m, self.d3_m, self.d4_m  # (a NaN reading fails both comparisons)
+        return (0.0 <= d1 < mx, 0.0 <= d2 < mx, 0.0 <= d3 < mx, 0.0 <= d4 < mx)
 
 
 @fast_init

@@ -40,9 +40,9 @@ def compile_notice() -> None:
     from pathlib import Path
 
     try:
-        from ..sim.core import fly
+        from ..sim.core import fly_steps
 
-        index = Path(fly._cache._cache_file._index_path)  # numba's cache index of the core
+        index = Path(fly_steps._cache._cache_file._index_path)  # numba's cache index of the core
     except (AttributeError, ImportError):  # another numba layout: say nothing rather than guess
         return
     if not index.exists():

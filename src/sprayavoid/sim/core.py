@@ -113,8 +113,7 @@ class FlightStep(NamedTuple):
     step0: int  #: global index of the first step (log decimation and the guidance rate)
 
 
-@njit(cache=True, error_model="numpy")
-def fly(arrays, step):
+def fly(arrays: FlightArrays, step: FlightStep) -> tuple[int, int, int]:
     """Run up to ``step.n_steps`` physics steps from time ``step.t0`` on ``arrays``
     (:class:`FlightArrays`, updated in place).
 
@@ -122,12 +121,18 @@ def fly(arrays, step):
     when guidance started a new leg (the caller may need to react), ``RC_DONE`` when the mission
     completed, or a divergence code (``RC_NAN``, ``RC_GROUND``, ``RC_ATTITUDE``). The collision
     shield's rows ``arrays.shield_obstacles`` are held for the call.
+
+    The compiled loop, :func:`fly_steps`, takes the fields of both as positional arguments: a call
+    with two named tuples costs numba ≈ 7 µs to type them (the fifteen arrays one by one, in
+    Python), as much as ten physics steps; positional, ≈ 1.5 µs.
     """
-    x, plant, model, mixer, gains, ctrl_mem = arrays.x, arrays.plant, arrays.model, arrays.mixer, arrays.gains, arrays.ctrl_mem
-    wp, legs, gp, gs, cmd, log = arrays.waypoints, arrays.legs, arrays.gp, arrays.gs, arrays.cmd, arrays.log
-    nav, u, sh_obs = arrays.nav, arrays.u, arrays.shield_obstacles
-    mode, t0, n_steps, dt = step.mode, step.t0, step.n_steps, step.dt
-    log_row, log_every, step0 = step.log_row, step.log_every, step.step0
+    return fly_steps(*arrays, *step)
+
+
+@njit(cache=True, error_model="numpy")
+def fly_steps(x, plant, model, mixer, gains, ctrl_mem, wp, legs, gp, gs, cmd, log, nav, u, sh_obs, mode, t0, n_steps, dt,
+              log_row, log_every, step0):
+    """:func:`fly` compiled, with the fields of :class:`FlightArrays` and :class:`FlightStep` in order."""
     comz = plant[P_COMZ]
     g = model[C_G]
     tan_tilt = model[C_TAN_TILT]

@@ -220,8 +220,8 @@ class Simulator:
         if new_radar:
             omem.update_radar(self.radar_frame, nav[:3], heading, t)
         if new_laser and self.laser_frame is not None:
-            raw = self.laser_frame.hits()
-            confirmed = tuple(a and b for a, b in zip(raw, self._prev_laser_hits, strict=True))
+            raw, p = self.laser_frame.hits(), self._prev_laser_hits
+            confirmed = (raw[0] and p[0], raw[1] and p[1], raw[2] and p[2], raw[3] and p[3])
             self._prev_laser_hits = raw
             self._walls = laser_walls(self.laser_frame, confirmed, nav, R, self.lasers)
             if self._walls is not None:
