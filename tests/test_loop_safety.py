@@ -109,10 +109,41 @@ def test_an_obstacle_just_at_the_threat_height_seen_in_the_climb_overshoot_is_av
     assert s["min_body_clearance_m"] > 0.25
 
 
+NOISE = ("sensor_noise.radar_range_sigma_m=0.1", "sensor_noise.radar_azimuth_sigma_deg=1.0",
+         "sensor_noise.laser_range_sigma_m=0.02", "sensor_noise.dropout_prob=0.02", "sensor_noise.false_return_prob=0.01")
+
+
 def test_noisy_segment3_has_no_collision_and_counts_the_shield():
-    noise = ("sensor_noise.radar_range_sigma_m=0.1", "sensor_noise.radar_azimuth_sigma_deg=1.0",
-             "sensor_noise.laser_range_sigma_m=0.02", "sensor_noise.dropout_prob=0.02", "sensor_noise.false_return_prob=0.01")
+    noise = NOISE
     for seed in (11, 12):
         s = fly(SEG3, *noise, f"seed={seed}")
         assert s["collisions"] == 0 and s["status"] == "completed"
         assert isinstance(s["shield_interventions"], int) and s["shield_interventions"] >= 0
+
+
+def test_two_false_laser_returns_in_a_row_are_not_remembered():
+    """Campaign seed 20261241, Segment 3 with noise, mission 184: two false returns of one laser in
+    a row at takeoff (0.3 m away, ranges far apart) were remembered as an obstacle point for the
+    memory's 600 s expiry; the shield held the vehicle beside it until the mission was blocked
+    12.6 m from any obstacle. The memory now takes a laser return only when two readings agree."""
+    s = fly(SEG3, *NOISE, "seed=20261241003184", liquid=0.1)
+    assert s["status"] == "completed" and s["collisions"] == 0
+
+
+def test_laser_confirmation_and_agreement():
+    """sim.shield_input.laser_confirmation: confirmed = a return now and before (the shield's
+    walls); agreed = confirmed with the two readings within LASER_AGREE_M plus the distance flown
+    (the obstacle memory)."""
+    from sprayavoid.messages import LaserFrame
+    from sprayavoid.sim.shield_input import LASER_AGREE_M, laser_confirmation
+
+    before = LaserFrame(0.0, 2.0, 0.4, 5.0, 3.0, 5.0)
+    now = LaserFrame(0.1, 2.1, 3.9, 1.0, 5.0, 5.0)  # S1 agrees, S2 jumps (a false return), S3 new, S4 gone
+    assert laser_confirmation(now, None, 0.0) == ((False,) * 4, (False,) * 4)
+    confirmed, agreed = laser_confirmation(now, before, 0.0)
+    assert confirmed == (True, True, False, False) and agreed == (True, False, False, False)
+    jump = 3.9 - 0.4 - LASER_AGREE_M
+    assert laser_confirmation(now, before, jump + 0.01)[1] == (True, True, False, False)  # flown that far
+    assert laser_confirmation(now, before, jump - 0.01)[1] == (True, False, False, False)
+    invalid = LaserFrame(0.1, 2.1, 0.4, 1.0, 3.0, 5.0, valid=False)
+    assert laser_confirmation(invalid, before, 0.0) == ((False,) * 4, (False,) * 4)

@@ -16,7 +16,8 @@ return, a beam-width radius, merging of nearby points, expiry after a timeout):
 - **Points**: each confirmed target adds its outline (nearest, leftmost, rightmost and
   farthest-forward returns, and the chords between them) placed in the world with the
   navigation estimate, plus a shadow point ``shadow_depth_m`` behind the nearest return along
-  its ray (the obstacle's unseen depth); a confirmed laser return adds its hit point. A point
+  its ray (the obstacle's unseen depth); a confirmed laser return (two readings in a row that agree,
+  :func:`sprayavoid.sim.shield_input.laser_confirmation`) adds its hit point. A point
   within ``merge_m`` of a point of the same track refreshes it without moving it.
 - **Depth prior** (for the shield only): a target wider than ``shadow_depth_m`` is assumed as
   deep as it is seen wide (a square footprint, at most ``prior_depth_max_m``), filled with points

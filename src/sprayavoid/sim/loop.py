@@ -89,7 +89,7 @@ from .loop_config import (
 from .patch_phase import PatchPhase, SprayTracker
 from .policy import AvoidancePolicy, Observation, PaperMachine, PolicyStep
 from .result import RunResult, gather, goal_note, nearest_name
-from .shield_input import laser_walls, set_yaw_hold, shield_input, yaw_hold_reach_m
+from .shield_input import laser_confirmation, laser_walls, set_yaw_hold, shield_input, yaw_hold_reach_m
 from .sprayer import Sprayer
 from .watchdog import ProgressWatchdog
 
@@ -144,7 +144,7 @@ class Simulator:
         self.d_s = avoidance.safe_distance_m
         self._d_shield = avoidance.shield_clearance_fraction * self.d_s  # kept from what is remembered
         self._relaxed_until = -math.inf  # d_s only (no margin) until then, s (MARGIN_RELAX_AFTER_S)
-        self._prev_laser_hits = (False, False, False, False)
+        self._prev_laser: LaserFrame | None = None  # the previous laser frame (confirmation)
         self._walls = None  # the last laser frame, its confirmed hits, beam origins and directions (world)
         self.join = JoinPhase()
         self.held_s = 0.0
@@ -220,12 +220,12 @@ class Simulator:
         if new_radar:
             omem.update_radar(self.radar_frame, nav[:3], heading, t)
         if new_laser and self.laser_frame is not None:
-            raw, p = self.laser_frame.hits(), self._prev_laser_hits
-            confirmed = (raw[0] and p[0], raw[1] and p[1], raw[2] and p[2], raw[3] and p[3])
-            self._prev_laser_hits = raw
+            moved = math.hypot(nav[3], nav[4]) * self._laser_dt
+            confirmed, agreed = laser_confirmation(self.laser_frame, self._prev_laser, moved)
+            self._prev_laser = self.laser_frame
             self._walls = laser_walls(self.laser_frame, confirmed, nav, R, self.lasers)
-            if self._walls is not None:
-                omem.update_lasers(*self._walls, t)
+            if self._walls is not None and any(agreed):  # remembered only when two readings agree
+                omem.update_lasers(self._walls[0], agreed, *self._walls[2:], t)
         omem.expire(t, nav)
         # the 3-D rule at the lower of the current and the planned altitude (a climb may overshoot)
         omem.classify(min(float(nav[2]), float(flight.waypoints[min(leg + 1, len(flight.waypoints) - 1), 2])))

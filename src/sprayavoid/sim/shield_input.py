@@ -20,6 +20,35 @@ from ..avoidance.table_spec import RETURN_STATES
 from ..control.guidance import GS_YAW_HOLD, GS_YAW_HOLD_ON
 from ..control.shield import any_row_within
 
+#: two consecutive readings of one laser agree when they differ by at most this plus the distance
+#: flown between them, m (the readings' noise is a few cm; a false return lands anywhere in range)
+LASER_AGREE_M = 0.3
+
+_NO_HITS = (False, False, False, False)
+
+
+def laser_confirmation(frame, previous, moved_m: float) -> tuple[tuple[bool, ...], tuple[bool, ...]]:
+    """(confirmed, agreed) for the lasers S1..S4 of ``frame``, given the ``previous`` frame (or None)
+    and the distance flown between them, ``moved_m``.
+
+    *Confirmed*: a return now and in the previous reading — what the shield's side walls use
+    (one spurious echo moves nothing). *Agreed*: confirmed, and the two readings within
+    ``LASER_AGREE_M`` + ``moved_m`` of each other — what the obstacle memory remembers: two false
+    returns in a row rarely agree (measured: a pair of them, 0.3 m from the vehicle at takeoff,
+    stayed in the memory for its 600 s expiry and held the vehicle until it was blocked)."""
+    raw = frame.hits()
+    if previous is None:
+        return _NO_HITS, _NO_HITS
+    p = previous.hits()
+    confirmed = (raw[0] and p[0], raw[1] and p[1], raw[2] and p[2], raw[3] and p[3])
+    if not (confirmed[0] or confirmed[1] or confirmed[2] or confirmed[3]):
+        return confirmed, _NO_HITS
+    gate = LASER_AGREE_M + moved_m
+    now = (frame.d1_m, frame.d2_m, frame.d3_m, frame.d4_m)
+    before = (previous.d1_m, previous.d2_m, previous.d3_m, previous.d4_m)
+    agreed = tuple(confirmed[i] and abs(now[i] - before[i]) <= gate for i in range(4))
+    return confirmed, agreed
+
 
 def laser_walls(frame, confirmed: tuple[bool, ...], nav: np.ndarray, R: np.ndarray, lasers):
     """(frame, confirmed, the beams' world origins (4, 3), directions (4, 3)) of a laser frame with
