@@ -69,7 +69,7 @@ FULL_SIZES = {"sparse": 1000, "clusters": 200, "noise": 200, "wind": 100}
 QUICK_SIZES = {"sparse": 10, "clusters": 6, "noise": 8, "wind": 4}
 
 #: Field size of the field groups, m: 30 × 30 m (10 lines of 30 m at the 3 m gap) halves the
-#: campaign's flight time (it takes ≈ 23 min on two cores; the goal is 20) while each field
+#: campaign's flight time (28–31 min on two cores of the session-11 VM; the goal is 20) while each field
 #: has as many obstacles (5–8) as the 40 × 40 m fields the issue measured on: denser, so no easier.
 FIELD_SIZE_M = 30.0
 SPARSE = FieldOptions(

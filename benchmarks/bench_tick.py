@@ -1,0 +1,100 @@
+"""Where a 10 Hz tick of the closed loop goes, on campaign fields (the safety campaign's time).
+
+Flies a few of the safety campaign's random fields (``experiments.campaign.SPARSE`` and
+``CLUSTERS`` options, fixed seed) at P_LQ 0.1 and 1.0 with a timer around each part of
+:class:`~sprayavoid.sim.loop.Simulator`'s tick — sensing (radar, lasers), the obstacle memory's
+updates and views, the shield's rows, the avoidance machine, the log, the checks and the compiled
+flight — and prints the microseconds per tick of each (inclusive; the timers add ≈ 0.3 µs a call,
+so the parts are a little high). This is the map of what a faster per-tick pipeline must take on
+(docs/campaign.md, session 11): figures, no targets.
+
+    python benchmarks/bench_tick.py [--fields 3] [--json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import functools
+import json
+import tempfile
+import time
+from collections import Counter
+from pathlib import Path
+
+from sprayavoid.app.run import run_scenario
+from sprayavoid.avoidance import memory, memory_views
+from sprayavoid.experiments.campaign import CLUSTERS, SPARSE
+from sprayavoid.mission.fields import field_toml
+from sprayavoid.mission.scenario import load_scenario
+from sprayavoid.sensors import laser, radar
+from sprayavoid.sim import flight, join_phase, loop, patch_phase, policy
+
+#: (owner, method, label) of the parts timed
+PARTS = (
+    (loop.Simulator, "step", "tick"),
+    (loop.Simulator, "_sense", "sense (1-3)"),
+    (radar.Radar, "scan", "  radar scan"),
+    (laser.Lasers, "read", "  laser read"),
+    (memory.ObstacleMemory, "update_radar", "  memory: radar update"),
+    (memory.ObstacleMemory, "update_lasers", "  memory: laser update"),
+    (memory.ObstacleMemory, "expire", "  memory: expiry"),
+    (memory_views.MemoryViews, "machine_frame", "  memory: machine's frame"),
+    (memory_views.MemoryViews, "tick_rows", "  memory: shield's rows"),
+    (join_phase.JoinPhase, "update", "  join planner"),
+    (loop.Simulator, "_act", "act (4)"),
+    (memory_views.MemoryViews, "extents", "  memory: extents"),
+    (policy.PaperMachine, "act", "  avoidance machine"),
+    (loop.Simulator, "_log", "log (5)"),
+    (flight.Flight, "advance", "compiled flight (5)"),
+    (loop.Simulator, "_check", "checks (6)"),
+    (patch_phase.SprayTracker, "feed", "  sprayer tracker"),
+)
+
+
+def _timed(f, label: str, acc: Counter):
+    @functools.wraps(f)
+    def wrapper(*args, **kwargs):
+        t0 = time.perf_counter()
+        try:
+            return f(*args, **kwargs)
+        finally:
+            acc[label] += time.perf_counter() - t0
+
+    return wrapper
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--fields", type=int, default=3, help="fields of each kind (sparse, clusters)")
+    ap.add_argument("--seed", type=int, default=4242)
+    ap.add_argument("--json", action="store_true")
+    args = ap.parse_args()
+    with tempfile.TemporaryDirectory() as tmp:
+        paths = []
+        for k, options in enumerate((SPARSE, CLUSTERS)):
+            for i in range(args.fields):
+                path = Path(tmp) / f"field_{k}_{i}.toml"
+                path.write_text(field_toml(args.seed + k, i, options), encoding="utf-8")
+                paths.append(path)
+        missions = [load_scenario(p, liquid=level) for p in paths for level in (0.1, 1.0)]
+        run_scenario(missions[0], overlap=False)  # JIT warm-up
+        acc: Counter = Counter()
+        for owner, name, label in PARTS:
+            setattr(owner, name, _timed(getattr(owner, name), label, acc))
+        ticks, sim_s = 0, 0.0
+        for sc in missions:
+            out = run_scenario(sc, overlap=False)
+            ticks += len(out.result.ticks["t"])
+            sim_s += out.result.sim_time_s
+    per_tick = {label: 1e6 * acc[label] / ticks for _, _, label in PARTS}
+    report = {"missions": len(missions), "ticks": ticks, "sim_seconds": sim_s, "us_per_tick": per_tick}
+    if args.json:
+        print(json.dumps(report, indent=2))
+        return
+    print(f"{len(missions)} campaign missions, {ticks} ticks ({sim_s:.0f} s simulated); µs per 10 Hz tick:")
+    for label, us in per_tick.items():
+        print(f"  {label:30s} {us:7.1f}")
+
+
+if __name__ == "__main__":
+    main()
