@@ -46,6 +46,8 @@ def laser_hits(frame, confirmed, origins_w: np.ndarray, directions_w: np.ndarray
 _NO_ROWS = np.zeros((0, 3))
 _NO_KEYS = np.zeros(0, dtype=np.int64)
 _NO_ROWS.flags.writeable = _NO_KEYS.flags.writeable = False
+#: the same for the compiled kernels, to which a read-only array is another type (they never write them)
+_KERNEL_NO_ROWS, _KERNEL_NO_KEYS = np.zeros((0, 3)), np.zeros(0, dtype=np.int64)
 
 
 class MemoryViews:
@@ -121,17 +123,19 @@ class MemoryViews:
         return rows, keys
 
     def tick_rows(
-        self, position_m, clearance_m: float, prior: bool, walls: np.ndarray, wall_keys: np.ndarray, relax_key: int,
-        relax_by_m: float, reach_m: float, near_m: float,
+        self, position_m, clearance_m: float, prior: bool, walls: np.ndarray | None, wall_keys: np.ndarray | None,
+        relax_key: int, relax_by_m: float, reach_m: float, near_m: float,
     ) -> tuple[np.ndarray, np.ndarray, bool]:
         """The rows of :meth:`shield_obstacles` (no blobs, unbounded reach), then ``walls`` (K, 3)
         with ``wall_keys``, those of track ``relax_key`` keeping ``relax_by_m`` less, of which only
         those whose edge lies within ``reach_m`` of ``position_m`` — computed afresh in one compiled
         pass (:func:`~.memory_kernels.tick_rows`) — and whether a threat at no clearance (a
         point, not of the depth prior; a round circle; an unconfirmed return) comes closer than
-        ``near_m``: the shield's input and the heading hold of one tick."""
+        ``near_m``: the shield's input and the heading hold of one tick. ``walls`` None: none."""
         discs = self._track_discs(self.threat_keys()) if self.round_discs else None
-        rounds, round_keys = (discs[2], discs[3]) if discs is not None else (np.zeros((0, 3)), np.zeros(0, np.int64))
+        rounds, round_keys = (discs[2], discs[3]) if discs is not None else (_KERNEL_NO_ROWS, _KERNEL_NO_KEYS)
+        if walls is None or not len(walls):
+            walls, wall_keys = _KERNEL_NO_ROWS, _KERNEL_NO_KEYS
         prov = np.array(self.provisional, dtype=np.float64).reshape(-1, 3)
         return tick_rows(
             self.x, self.y, self.r, self.tix, self.surf, self.n, self._threat, self._keys, rounds, round_keys, prov,

@@ -181,26 +181,13 @@ def cast_by_columns(origin, dirs_b, dirs_w, n_el, max_range, cos_tilt, obs, sel,
                     continue
         if c > 0:
             # cast the run of columns run_start .. c - 1 against its obstacles
+            # (no obstacle for the run: the cast writes misses)
             a0, a1 = run_start * n_el, c * n_el
-            k = 0
-            for j in range(m):
-                if run_mask[j]:
-                    k += 1
-            if k == 0:
-                for i in range(a0, a1):
-                    dist[i] = np.inf
-                    hit[i] = -1
-            else:
-                idx = np.empty(k, dtype=np.int64)
-                k = 0
-                for j in range(m):
-                    if run_mask[j]:
-                        idx[k] = sel[j]
-                        k += 1
-                cast_rays_kernel(origin, dirs_w[a0:a1], max_range, obs[idx], edges, dist[a0:a1], hit[a0:a1])
-                for i in range(a0, a1):
-                    if hit[i] >= 0:
-                        hit[i] = idx[hit[i]]
+            idx = sel[run_mask]
+            cast_rays_kernel(origin, dirs_w[a0:a1], max_range, obs[idx], edges, dist[a0:a1], hit[a0:a1])
+            for i in range(a0, a1):
+                if hit[i] >= 0:
+                    hit[i] = idx[hit[i]]
         if c < n_az:
             run_start = c
             for j in range(m):

@@ -58,10 +58,6 @@ def laser_walls(frame, confirmed: tuple[bool, ...], nav: np.ndarray, R: np.ndarr
     return frame, confirmed, nav[:3] + lasers.positions_body_m @ R.T, lasers.directions_body @ R.T
 
 
-#: no walls (writable: a read-only array would be another type to the compiled kernel)
-_NO_WALLS, _NO_WALL_KEYS = np.zeros((0, 3)), np.zeros(0, dtype=np.int64)
-
-
 def shield_input(omem, nav: np.ndarray, keep_m: float, d_s: float, policy, lasers, reach_m: float = math.inf,
                  near_m: float = 0.0) -> tuple[np.ndarray, np.ndarray, bool]:
     """(rows (K, 3): x, y, radius + clearance, m; their track keys (K,); near) for the shield at ``nav``.
@@ -75,9 +71,7 @@ def shield_input(omem, nav: np.ndarray, keep_m: float, d_s: float, policy, laser
     # the depth prior outside manoeuvres and on the way back to the line (behind the obstacle
     # passed: its unseen side), not while sidestepping and passing by what was seen
     prior = not policy.engaged or policy.state in RETURN_STATES
-    walls, wall_keys = omem.side_walls(*lasers, keep_m) if lasers is not None else (_NO_WALLS, _NO_WALL_KEYS)
-    if not len(walls):
-        walls, wall_keys = _NO_WALLS, _NO_WALL_KEYS
+    walls, wall_keys = omem.side_walls(*lasers, keep_m) if lasers is not None else (None, None)
     avoided = policy.avoided()
     relax_key = avoided[3] if avoided is not None else -1
     return omem.tick_rows(nav[:3], keep_m, prior, walls, wall_keys, relax_key, keep_m - min(d_s, keep_m), reach_m, near_m)
