@@ -164,8 +164,14 @@ class Scenario:
         return list(self._mission.keep_out)
 
     def obstacle_footprints(self) -> list[tuple[Polygon, float]]:
-        """``(footprint, height m)`` per obstacle, for :mod:`sprayavoid.metrics.safety`."""
-        return [(obstacle_footprint(o), o.height_m) for o in self.spec.obstacles]
+        """``(footprint, height m)`` per obstacle, for :mod:`sprayavoid.metrics.safety` (built once
+        per scenario: the metrics, the record and the figures of a run each ask; shapely's
+        polygons are immutable, so the list handed out is a fresh one over the same pairs)."""
+        cached = self.__dict__.get("_footprints")
+        if cached is None:
+            cached = tuple((obstacle_footprint(o), o.height_m) for o in self.spec.obstacles)
+            object.__setattr__(self, "_footprints", cached)
+        return list(cached)
 
     def field_polygon(self) -> Polygon:
         return Polygon(self.field.boundary_m)
