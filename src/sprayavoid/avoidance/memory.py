@@ -84,6 +84,7 @@ class ObstacleMemory(MemoryViews):
         self.config = config if config is not None else MemoryConfig()
         self.round_discs = round_discs  # the shield also keeps off the circle of round obstacles
         cap = self.config.capacity
+        self._tan_half_beam = math.tan(self.config.beam_width_rad / 2.0)  # a point's radius per metre of range
         self.x = np.zeros(cap)
         self.y = np.zeros(cap)
         self.r = np.zeros(cap)
@@ -95,6 +96,7 @@ class ObstacleMemory(MemoryViews):
         self._index: dict[int, int] = {}  # track key → track index
         self._keys = np.zeros(self.MAX_TRACKS, dtype=np.int64)  # track index → key
         self._threat = np.zeros(self.MAX_TRACKS, dtype=np.bool_)  # track index → confirmed threat
+        self._threat_flags = [False] * self.MAX_TRACKS  # the same as Python bools (read per target and scan)
         self._scan = 0
         self._next_anon = _FIRST_ANON_KEY
         self.provisional: list[tuple[float, float, float]] = []  # unconfirmed returns of the last scan
@@ -139,12 +141,14 @@ class ObstacleMemory(MemoryViews):
             # a return without a radar track id confirms only with one more sighting in a gate half
             # as wide (anything spurious, a false echo, is far less likely to repeat in place)
             anon = track.key < PROVISIONAL_KEY
-            gate = cfg.gate_m / 2.0 if anon else cfg.gate_m
             need = cfg.confirm_m + 1 if anon else cfg.confirm_m
-            jumped = track.seen and math.hypot(wx - track.last_xy[0], wy - track.last_xy[1]) > gate
-            if jumped and not track.confirmed:
-                track.seen = []  # inconsistent position: the count starts again
-            track.seen = [i for i in track.seen if i > self._scan - max(cfg.confirm_n, need)] + [self._scan]
+            if track.confirmed:
+                track.seen = [self._scan]  # confirmed for good: only the last sighting is read
+            else:
+                gate = cfg.gate_m / 2.0 if anon else cfg.gate_m
+                if track.seen and math.hypot(wx - track.last_xy[0], wy - track.last_xy[1]) > gate:
+                    track.seen = []  # inconsistent position: the count starts again
+                track.seen = [i for i in track.seen if i > self._scan - max(cfg.confirm_n, need)] + [self._scan]
             track.last_xy = (wx, wy)
             if tg.top_m < track.top_hi_m:
                 track.top_hi_m = tg.top_m
@@ -152,7 +156,7 @@ class ObstacleMemory(MemoryViews):
             if not track.confirmed and len(track.seen) >= need:
                 track.confirmed = True
                 self._classify_band = _RECLASSIFY
-            radius = max(cfg.min_radius_m, tg.range_m * math.tan(cfg.beam_width_rad / 2.0))
+            radius = max(cfg.min_radius_m, tg.range_m * self._tan_half_beam)
             if not track.confirmed:
                 self.provisional.append((wx, wy, radius))
                 continue
@@ -160,7 +164,7 @@ class ObstacleMemory(MemoryViews):
             self._set_threat(track)
             self.n, changed = insert_outline(
                 self.x, self.y, self.r, self.t, self.tix, self.surf, self.n, np.array(outline, dtype=np.float64),
-                px, py, c, s, radius, self._index[track.key], t_s, cfg.merge_m, cfg.shadow_depth_m,
+                px, py, c, s, radius, track.index, t_s, cfg.merge_m, cfg.shadow_depth_m,
                 cfg.prior_depth_max_m,
             )
             self.version += changed
@@ -237,14 +241,15 @@ class ObstacleMemory(MemoryViews):
             raise RuntimeError(f"obstacle memory: more than {self.MAX_TRACKS} tracks")
         tr = self.tracks[key] = Track(key)
         self._classify_band = _RECLASSIFY
-        i = self._index[key] = len(self._index)
+        i = self._index[key] = tr.index = len(self._index)
         self._keys[i] = key
         return tr
 
     def _set_threat(self, track: Track) -> None:
-        i = self._index[track.key]
+        i = track.index
         flag = track.confirmed and track.threat
-        if self._threat[i] != flag:
+        if self._threat_flags[i] != flag:
+            self._threat_flags[i] = flag
             self._threat[i] = flag
             self.version += 1
             self._threat_version += 1
@@ -280,7 +285,7 @@ class ObstacleMemory(MemoryViews):
             surface = np.full(len(xs), RETURN, dtype=np.int8)
         self.n, changed = insert_points(
             self.x, self.y, self.r, self.t, self.tix, self.surf, self.n, np.ascontiguousarray(xs, dtype=np.float64),
-            np.ascontiguousarray(ys, dtype=np.float64), r, self._index[track.key], t_s, self.config.merge_m, surface,
+            np.ascontiguousarray(ys, dtype=np.float64), r, track.index, t_s, self.config.merge_m, surface,
         )
         self.version += changed
         self._touched += 1

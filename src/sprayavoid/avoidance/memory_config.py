@@ -71,13 +71,15 @@ class Track:
     Attributes
     ----------
     key: the radar track id (≥ 0), or a negative key for returns without an id
-    seen: indices of the valid scans it was seen in (the last ``confirm_n`` at most)
+    seen: indices of the valid scans it was seen in (the last ``confirm_n`` at most; once
+        confirmed, the last only)
     last_xy: world position of its last nearest return, m
     confirmed: passed the M-of-N test (stays confirmed)
     top_hi_m: tightest upper bound on its top height seen so far, m (inf: unknown)
     threat: the 3-D threat rule's current answer (with hysteresis)
     laser_seen: a laser in the rotor plane has returned from it
     classified: the rule has had a finite bound on its top (until then it is a threat)
+    index: its row in the memory's per-track arrays (set when the memory files it)
     """
 
     key: int
@@ -88,6 +90,7 @@ class Track:
     threat: bool = True
     laser_seen: bool = False
     classified: bool = False
+    index: int = -1
 
 
 #: track key of laser returns that match no radar track
