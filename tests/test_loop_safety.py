@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
 from sprayavoid.app.run import run_scenario
@@ -147,3 +148,30 @@ def test_laser_confirmation_and_agreement():
     assert laser_confirmation(now, before, jump - 0.01)[1] == (True, False, False, False)
     invalid = LaserFrame(0.1, 2.1, 0.4, 1.0, 3.0, 5.0, valid=False)
     assert laser_confirmation(invalid, before, 0.0) == ((False,) * 4, (False,) * 4)
+
+
+@pytest.mark.parametrize("carving", [True, False])
+def test_a_phantom_laser_point_before_a_hovering_vehicle_is_seen_through(carving):
+    """A laser-only point remembered 1 m ahead of S1 (as two agreeing false returns would leave it)
+    while the vehicle holds after its climb in open space: with free-space carving the next two
+    readings through it (maximum range) forget it; without, it stays for the memory's expiry."""
+    from sprayavoid.app.run import simulator
+    from sprayavoid.avoidance.memory_config import LASER_KEY
+    from sprayavoid.sim.shield_input import laser_beams
+    from sprayavoid.vehicle.quat import quat_to_matrix
+
+    sim = simulator(load_scenario(SEG1, overrides=[f"avoidance.laser_carving={str(carving).lower()}", "obstacles=[]"]))
+    while sim.t < 4.0:  # the climb is over; the takeoff hold lasts 5 s
+        assert sim.step()
+    nav = sim.flight.nav()
+    origins, dirs = laser_beams(nav, quat_to_matrix(nav[6:10]), sim.lasers)
+    reading = sim.laser_frame
+    assert reading.d1_m >= reading.max_range_m  # open space: S1 reads its maximum
+    phantom = type(reading)(sim.t, 1.0, reading.d2_m, reading.d3_m, reading.d4_m, reading.max_range_m)
+    sim.omem.update_lasers(phantom, (True, False, False, False), origins, dirs, sim.t)
+    key = sim.omem._index[LASER_KEY]
+    assert int(np.sum(sim.omem.tix[: sim.omem.n] == key)) == 1
+    for _ in range(3):
+        assert sim.step()
+    left = int(np.sum(sim.omem.tix[: sim.omem.n] == key))
+    assert left == (0 if carving else 1)

@@ -10,6 +10,7 @@ import pytest
 
 from sprayavoid.avoidance.memory import PROVISIONAL_KEY, MemoryConfig, ObstacleMemory
 from sprayavoid.avoidance.memory_kernels import PRIOR
+from sprayavoid.avoidance.memory_outline import LASER_CARVE_MARGIN_M, LASER_CARVE_RADIUS_M
 from sprayavoid.messages import LaserFrame, RadarFrame, RadarTarget
 from sprayavoid.mission.scenario import load_scenario
 from sprayavoid.sensors.radar import Radar
@@ -407,3 +408,55 @@ def test_the_fits_memo_gives_the_fresh_answers():
         reused += sum(memo[1][t] == length[t] and np.array_equal(before[t], memo[3][t], equal_nan=True) for t in tix)
         memo = (start, length, pts, memo[3])
     assert reused > 0
+
+
+# --- free-space carving of laser-only points ---------------------------------------------------
+_ORIGINS = np.array([[0.3, 0.3, 3.0], [-0.3, 0.3, 3.0], [0.3, -0.3, 3.0], [-0.3, -0.3, 3.0]])
+_DIRS = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
+
+
+def _phantom(config: MemoryConfig | None = None) -> ObstacleMemory:
+    """A memory holding one laser-only point 1.0 m ahead of S1 (a false return remembered)."""
+    mem = ObstacleMemory(config or MemoryConfig())
+    mem.update_lasers(LaserFrame(0.1, 1.0, 5.0, 5.0, 5.0, 5.0), (True, False, False, False), _ORIGINS, _DIRS, 0.1)
+    assert mem.n == 1 and mem.carves() == mem.config.carve_lasers
+    return mem
+
+
+def _carve(mem, now, before, beams=(_ORIGINS, _DIRS), before_beams=(_ORIGINS, _DIRS), t=0.3):
+    mem.carve_lasers(now, before, beams, before_beams)
+    mem.expire(t)
+    return mem.n
+
+
+def test_two_laser_readings_through_a_laser_only_point_forget_it():
+    """Free-space carving: S1 reads past its remembered point twice in a row (its maximum range,
+    or a return farther on) — the point is gone; once is not enough, nor a reading that stops at it."""
+    free, far = LaserFrame(0.3, 5.0, 5.0, 5.0, 5.0, 5.0), LaserFrame(0.2, 3.0, 5.0, 5.0, 5.0, 5.0)
+    assert _carve(_phantom(), free, far) == 0
+    at_it = LaserFrame(0.2, 1.0 + LASER_CARVE_MARGIN_M / 2, 5.0, 5.0, 5.0, 5.0)  # the surface is there
+    assert _carve(_phantom(), free, at_it) == 1
+    invalid = LaserFrame(0.2, 5.0, 5.0, 5.0, 5.0, 5.0, valid=False)  # a dropout says nothing
+    assert _carve(_phantom(), free, invalid) == 1
+    # the previous beam pointed elsewhere (the vehicle turned): one look through it only
+    turned = np.tile([0.0, 1.0, 0.0], (4, 1))
+    assert _carve(_phantom(), free, far, before_beams=(_ORIGINS, turned)) == 1
+    # a beam passing beside it, farther than the carving radius
+    beside = _ORIGINS + np.array([0.0, LASER_CARVE_RADIUS_M + 0.01, 0.0])
+    assert _carve(_phantom(), free, far, beams=(beside, _DIRS), before_beams=(beside, _DIRS)) == 1
+    # a tilted beam (pitched 10°) passes over or under what stands there
+    tilted = np.tile([math.cos(0.17), 0.0, -math.sin(0.17)], (4, 1))
+    assert _carve(_phantom(), free, far, beams=(_ORIGINS, tilted), before_beams=(_ORIGINS, tilted)) == 1
+
+
+def test_carving_leaves_radar_tracks_and_can_be_turned_off():
+    free = LaserFrame(0.3, 5.0, 5.0, 5.0, 5.0, 5.0)
+    assert _carve(_phantom(MemoryConfig(carve_lasers=False)), free, free) == 1
+    # a laser return beside a confirmed radar track's point joins that track: the radar's, not carved
+    mem = ObstacleMemory()
+    for i in range(2):
+        scan(mem, 0.1 * i, [target(1.55, 0.3, tid=0)])
+    n = mem.n
+    mem.update_lasers(LaserFrame(0.2, 1.2, 5.0, 5.0, 5.0, 5.0), (True, False, False, False), _ORIGINS, _DIRS, 0.2)
+    assert not mem.carves()
+    assert _carve(mem, free, free) == mem.n >= n

@@ -60,9 +60,9 @@ class AvoidanceConfig:
         (beyond the paper), its stop model (response lag, s; braking as a fraction of
         g tan θ_max) and the clearance it keeps, as a fraction of d_s (1.1: a margin for what
         the sensors have not seen yet; from the obstacle the machine avoids at most d_s)
-    obstacle_memory, confirm_m, confirm_n, memory_expiry_s, vertical_margin_m: the obstacle
-        memory (beyond the paper): M-of-N radar confirmation, expiry, s, and the 3-D threat
-        rule's vertical margin, m
+    obstacle_memory, confirm_m, confirm_n, memory_expiry_s, laser_carving, vertical_margin_m: the
+        obstacle memory (beyond the paper): M-of-N radar confirmation, expiry, s, free-space carving
+        of laser-only points, and the 3-D threat rule's vertical margin, m
     plan_joins: plan leg joins around remembered obstacles (beyond the paper)
     blocked_after_s: the run ends ``blocked`` after the shield has held the vehicle this long, s
     corridor_hysteresis_m: [safety] in q1 a threat stays one within this much beyond the corridor's
@@ -117,6 +117,7 @@ class AvoidanceConfig:
     confirm_m: int = 2
     confirm_n: int = 3
     memory_expiry_s: float = 600.0
+    laser_carving: bool = True
     vertical_margin_m: float = 0.25
     plan_joins: bool = False
     blocked_after_s: float = 10.0
@@ -200,6 +201,7 @@ class AvoidanceConfig:
             confirm_m=opts.confirm_m,
             confirm_n=opts.confirm_n,
             memory_expiry_s=opts.memory_expiry_s,
+            laser_carving=opts.laser_carving,
             vertical_margin_m=0.25 * d_s if opts.vertical_margin_m is None else opts.vertical_margin_m,
             plan_joins=opts.plan_joins,
             blocked_after_s=opts.blocked_after_s,

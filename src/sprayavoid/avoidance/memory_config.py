@@ -41,6 +41,8 @@ class MemoryConfig:
     body_radius_m: horizontal reach of the vehicle body from its centre, m: depth-prior points
         within it of the vehicle are dropped (the vehicle is there: free space); 0 keeps them
     capacity: most points remembered (the oldest are dropped first)
+    carve_lasers: forget a point of the laser-only track (``LASER_KEY``) that two laser readings in
+        a row see through (:meth:`~sprayavoid.avoidance.memory.ObstacleMemory.carve_lasers`)
     """
 
     confirm_m: int = 2
@@ -58,6 +60,7 @@ class MemoryConfig:
     prior_depth_max_m: float = 2.0
     body_radius_m: float = 0.0
     capacity: int = 4096
+    carve_lasers: bool = True
 
     def __post_init__(self) -> None:
         if not (1 <= self.confirm_m <= self.confirm_n):

@@ -1,6 +1,7 @@
 """Compiled (numba) kernels of a radar target's outline in the obstacle memory
 (:mod:`sprayavoid.avoidance.memory`): its returns, chords and shadow point, and the depth prior —
-the unseen footprint guessed behind it for the shield, dropped where a later look sees through it.
+the unseen footprint guessed behind it for the shield, dropped where a later look sees through it;
+and the free space the lasers see through (:func:`carve_beams`).
 """
 
 from __future__ import annotations
@@ -14,6 +15,15 @@ from .memory_kernels import CHORD, PRIOR, RETURN, SHADOW, insert_points, take_ro
 
 #: a carved shadow point must lie this much nearer than the target's nearest return, m
 CARVE_MARGIN_M = 0.1
+#: a laser beam sees through a remembered point when it passes within this of the point (the
+#: point's radius, ``MemoryConfig.min_radius_m`` by default)…, m
+LASER_CARVE_RADIUS_M = 0.05
+#: …and reads at least this much farther (the readings' noise is a few cm; a point refreshed by a
+#: later return stays where the surface was first seen, on that surface), m
+LASER_CARVE_MARGIN_M = 0.15
+#: only a beam this close to horizontal carves (|vertical component| of its unit direction): the
+#: points are horizontal positions, and a tilted beam passes over or under what stands there
+LASER_CARVE_MAX_SLOPE = 0.1
 #: largest spacing of the prior's shadow points, m; a shadow point this close to one the track
 #: already has only refreshes it
 PRIOR_SPACING_M = 0.5
@@ -204,4 +214,32 @@ def clear_prior_around(x, y, t, surf, n, px, py, radius_m):
             if dx * dx + dy * dy < r2:
                 t[i] = -math.inf
                 dropped = 1
+    return dropped
+
+
+@njit(cache=True)
+def carve_beams(x, y, t, tix, n, ti, beams, radius_m):
+    """Free space the lasers see through: a point of track ``ti`` lying within ``radius_m`` of both
+    segments of one row of ``beams`` (K, 10) — a laser's horizontal beam now (origin x, y, unit
+    direction x, y, free length) and the same laser's at its previous reading — is dropped (time set
+    to −inf, removed by the next :func:`~.memory_kernels.expire_points`). Returns 1 if any was."""
+    r2 = radius_m * radius_m
+    dropped = 0
+    for i in range(n):
+        if tix[i] != ti or t[i] == -math.inf:
+            continue
+        for k in range(beams.shape[0]):
+            inside = True
+            for j in (0, 5):
+                ox, oy, ux, uy, reach = beams[k, j], beams[k, j + 1], beams[k, j + 2], beams[k, j + 3], beams[k, j + 4]
+                dx, dy = x[i] - ox, y[i] - oy
+                s = min(max(dx * ux + dy * uy, 0.0), reach)
+                ex, ey = dx - s * ux, dy - s * uy
+                if ex * ex + ey * ey > r2:
+                    inside = False
+                    break
+            if inside:
+                t[i] = -math.inf
+                dropped = 1
+                break
     return dropped

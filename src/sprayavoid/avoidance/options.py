@@ -71,6 +71,11 @@ class AvoidanceOptions(StrictModel):
     memory_expiry_s: float = Field(
         600.0, gt=0.0, le=3600.0, description="a remembered obstacle point not seen for this long is forgotten, s"
     )
+    laser_carving: StrictBool = Field(
+        True,
+        description="forget a point only a laser has seen when two laser readings in a row see through it "
+        "(free-space carving, beyond the paper: removes phantoms of false laser returns before their expiry)",
+    )
     vertical_margin_m: float | None = Field(
         None, ge=0.0, le=10.0,
         description="an obstacle is a threat when its top may reach above the body's lowest point (or the centre "

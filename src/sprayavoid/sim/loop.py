@@ -6,30 +6,28 @@ Per outer tick (default 10 Hz, the sensors' rate):
 2. sample each sensor whose time has come (radar S0 and lasers S1–S4, at their own rates),
    through the optional seeded noise/fault model;
 3. in every phase of flight, update the obstacle memory (beyond the paper: confirmed radar and laser returns placed
-   in the world with the navigation estimate, M-of-N radar confirmation, the 3-D threat rule;
+   in the world with the navigation estimate, M-of-N radar confirmation, the 3-D threat rule, laser free-space carving;
    :mod:`sprayavoid.avoidance.memory`) and hand the collision shield its obstacle rows (keeping
    ``shield_clearance_fraction`` · d_s, d_s from the obstacle the machine is avoiding: its own plan keeps d_s);
    at a leg's alignment, plan the join around what is remembered (:mod:`sprayavoid.mission.join`);
-4. if the vehicle is on a spray leg (or an avoidance is under way), build the perception (the
-   radar as the memory confirms it) and step the pure avoidance machine; its decision selects
-   who commands the vehicle: mission guidance (q0) or the machine's heading-frame velocity
-   command (q1–q10). Either way the shield limits the command inside the compiled core, at the
-   guidance rate (500 Hz), in every phase;
+4. if the vehicle is on a spray leg (or an avoidance is under way), build the perception (the radar as the memory
+   confirms it) and step the pure avoidance machine; its decision selects who commands the vehicle: mission guidance
+   (q0) or the machine's heading-frame velocity command (q1–q10). Either way the shield limits the command inside the
+   compiled core, at the guidance rate (500 Hz), in every phase;
 5. log one row (the run log) and fly the compiled 1 kHz core (physics + guidance + shield +
    cascade) until the next tick;
-6. check the body of the dense trajectory flown since the last tick against the obstacles;
-   stop with a status: ``completed``, ``collision``, ``diverged``, ``blocked`` (a clean stop
-   with a reason: no safe motion or no join for ``blocked_after_s``, or no progress along the
-   leg, :mod:`sprayavoid.sim.watchdog`) or ``timeout``. Controllers never see the truth.
+6. check the body of the dense trajectory flown since the last tick against the obstacles; stop with a status: ``completed``,
+   ``collision``, ``diverged``, ``blocked`` (a clean stop with a reason: no safe motion or no join for ``blocked_after_s``,
+   or no progress along the leg, :mod:`sprayavoid.sim.watchdog`) or ``timeout``. Controllers never see the truth.
 
-Beyond the paper (issue 11, :mod:`sprayavoid.sim.patch_phase`): the sprayer's pump is stepped along the new dense-log rows
-(off below its minimum speed, with delays) and the sprayed region grows; after the last leg, with ``mission.patch = "end"``,
-the patch route over the missed pieces is appended and flown on (a leg the vehicle is held on is given up; a pass's
-machine is not shown what lies past its end).
+Beyond the paper (issue 11, :mod:`sprayavoid.sim.patch_phase`): the pump is stepped along the new dense-log rows (off below
+its minimum speed, with delays) and the sprayed region grows; after the last leg, with ``mission.patch = "end"``, the patch
+route over the missed pieces is appended and flown on (a leg the vehicle is held on is given up; a pass's machine is not
+shown what lies past its end).
 
 :class:`Simulator` is the loop step by step (``reset()``, ``step()``, the tick's ``observation`` and the policy's ``action``),
-with a pluggable avoidance policy (:mod:`sprayavoid.sim.policy`; the paper's machine by default); :func:`simulate` flies
-it to the end. Per tick, :meth:`Simulator.step` runs ``_sense`` (1–3), ``_act`` (4), ``_log`` and the flight (5), ``_check`` (6).
+with a pluggable avoidance policy (:mod:`sprayavoid.sim.policy`; the paper's machine by default); :func:`simulate` flies it to
+the end. Per tick, :meth:`Simulator.step` runs ``_sense`` (1–3), ``_act`` (4), ``_log`` and the flight (5), ``_check`` (6).
 """
 
 from __future__ import annotations
@@ -89,7 +87,7 @@ from .loop_config import (
 from .patch_phase import PatchPhase, SprayTracker
 from .policy import AvoidancePolicy, Observation, PaperMachine, PolicyStep
 from .result import RunResult, gather, goal_note, nearest_name
-from .shield_input import laser_confirmation, laser_walls, set_yaw_hold, shield_input, yaw_hold_reach_m
+from .shield_input import laser_beams, laser_confirmation, laser_walls, set_yaw_hold, shield_input, yaw_hold_reach_m
 from .sprayer import Sprayer
 from .watchdog import ProgressWatchdog
 
@@ -144,7 +142,7 @@ class Simulator:
         self.d_s = avoidance.safe_distance_m
         self._d_shield = avoidance.shield_clearance_fraction * self.d_s  # kept from what is remembered
         self._relaxed_until = -math.inf  # d_s only (no margin) until then, s (MARGIN_RELAX_AFTER_S)
-        self._prev_laser: LaserFrame | None = None  # the previous laser frame (confirmation)
+        self._prev_laser, self._prev_beams = None, None  # the previous laser frame, its beams (confirmation, carving)
         self._walls = None  # the last laser frame, its confirmed hits, beam origins and directions (world)
         self.join = JoinPhase()
         self.held_s = 0.0
@@ -222,10 +220,13 @@ class Simulator:
         if new_laser and self.laser_frame is not None:
             moved = math.hypot(nav[3], nav[4]) * self._laser_dt
             confirmed, agreed = laser_confirmation(self.laser_frame, self._prev_laser, moved)
-            self._prev_laser = self.laser_frame
-            self._walls = laser_walls(self.laser_frame, confirmed, nav, R, self.lasers)
+            beams = laser_beams(nav, R, self.lasers) if (any(confirmed) or omem.carves()) else None
+            self._walls = laser_walls(self.laser_frame, confirmed, nav, R, self.lasers, beams)
             if self._walls is not None and any(agreed):  # remembered only when two readings agree
                 omem.update_lasers(self._walls[0], agreed, *self._walls[2:], t)
+            if beams is not None and self._prev_beams is not None:  # what two readings see through is free
+                omem.carve_lasers(self.laser_frame, self._prev_laser, beams, self._prev_beams)
+            self._prev_laser, self._prev_beams = self.laser_frame, beams
         omem.expire(t, nav)
         # the 3-D rule at the lower of the current and the planned altitude (a climb may overshoot)
         omem.classify(min(float(nav[2]), float(flight.waypoints[min(leg + 1, len(flight.waypoints) - 1), 2])))
@@ -233,8 +234,7 @@ class Simulator:
                                            self._radar_range)
         if self.patch is not None and not self.policy.engaged:  # a patch pass stops short of what lies past its end
             machine_radar = self.patch.pass_view(machine_radar, flight, leg, nav, self._mount_f, self.d_s)
-        if self.held_s >= MARGIN_RELAX_AFTER_S:
-            self._relaxed_until = t + MARGIN_RELAX_FOR_S
+        self._relaxed_until = t + MARGIN_RELAX_FOR_S if self.held_s >= MARGIN_RELAX_AFTER_S else self._relaxed_until
         keep = self._d_shield if t >= self._relaxed_until else min(self.d_s, self._d_shield)
         # with the shield, only the rows that can matter before the next tick (it skips the others)
         shielded = self.avoidance.shield

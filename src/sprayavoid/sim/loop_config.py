@@ -78,6 +78,7 @@ def obstacle_memory(vehicle: Vehicle, avoidance: AvoidanceConfig) -> ObstacleMem
         vertical_margin_m=avoidance.vertical_margin_m,
         keep_above_m=avoidance.safe_distance_m,
         body_radius_m=vehicle.frame.arm_length_m + vehicle.body.rotor_radius_m,
+        carve_lasers=avoidance.laser_carving,
     ))  # fmt: skip
 
 

@@ -50,12 +50,19 @@ def laser_confirmation(frame, previous, moved_m: float) -> tuple[tuple[bool, ...
     return confirmed, agreed
 
 
-def laser_walls(frame, confirmed: tuple[bool, ...], nav: np.ndarray, R: np.ndarray, lasers):
+def laser_beams(nav: np.ndarray, R: np.ndarray, lasers) -> tuple[np.ndarray, np.ndarray]:
+    """The lasers' beams in the world for the navigation estimate ``nav`` and attitude ``R``:
+    origins (4, 3), m, and unit directions (4, 3)."""
+    return nav[:3] + lasers.positions_body_m @ R.T, lasers.directions_body @ R.T
+
+
+def laser_walls(frame, confirmed: tuple[bool, ...], nav: np.ndarray, R: np.ndarray, lasers, beams=None):
     """(frame, confirmed, the beams' world origins (4, 3), directions (4, 3)) of a laser frame with
-    a confirmed return — what the memory and the side walls read — or None without one."""
+    a confirmed return — what the memory and the side walls read — or None without one
+    (``beams``: :func:`laser_beams` when already known)."""
     if not any(confirmed):
         return None
-    return frame, confirmed, nav[:3] + lasers.positions_body_m @ R.T, lasers.directions_body @ R.T
+    return (frame, confirmed, *(beams if beams is not None else laser_beams(nav, R, lasers)))
 
 
 def shield_input(omem, nav: np.ndarray, keep_m: float, d_s: float, policy, lasers, reach_m: float = math.inf,
