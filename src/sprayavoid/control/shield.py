@@ -223,7 +223,8 @@ def reach_bound_m(speed_cap, t_r, a, horizon_s):
     distance flown meanwhile. Rows beyond it can be left out of the shield's input for that time
     without changing its answer (it skips them itself)."""
     s = speed_cap + SPEED_ALLOWANCE_MPS
-    return s * t_r + stop_distance(s, t_r, a) + s * s / a + s * horizon_s
+    # (called per tick from Python: the plain function, the compiled one's arithmetic, without its dispatch)
+    return s * t_r + stop_distance.py_func(s, t_r, a) + s * s / a + s * horizon_s
 
 
 @njit(cache=True)

@@ -25,6 +25,7 @@ from ..control.cascade import C_G, C_TAN_TILT, control_step
 from ..control.guidance import GS_LEG, GS_PHASE, guidance_step
 from ..control.phases import EV_DONE, EV_NEW_LEG, EV_NONE, PH_DONE
 from ..vehicle.dynamics import P_COMZ, rk4_step
+from ..vehicle.quat import _quat_matrix
 
 # return codes of fly()
 RC_OK, RC_EVENT, RC_DONE, RC_NAN, RC_GROUND, RC_ATTITUDE = 0, 1, 2, 3, 4, 5
@@ -78,6 +79,14 @@ def navigation(x, comz, nav):
     nav[5] = x[5] + b1z * cx + b2z * cy
     for i in range(7):
         nav[6 + i] = x[6 + i]
+
+
+@njit(cache=True)
+def estimate(x, comz, nav):
+    """The navigation estimate (written into ``nav`` and returned as a copy) and its attitude as
+    the rotation matrix body → world (:func:`sprayavoid.vehicle.quat.quat_to_matrix`), per tick."""
+    navigation(x, comz, nav)
+    return nav.copy(), _quat_matrix(nav[6:10])
 
 
 class FlightArrays(NamedTuple):

@@ -28,7 +28,7 @@ from ..control.shield import reach_bound_m
 from ..vehicle.dynamics import hover_state, plant_params
 from ..vehicle.params import Vehicle
 from ..vehicle.rotors import mixer_matrix
-from .core import LOG_COLUMNS, N_LOG, N_NAV, RC_DONE, RC_EVENT, RC_OK, FlightArrays, FlightStep, fly, navigation
+from .core import LOG_COLUMNS, N_LOG, N_NAV, RC_DONE, RC_EVENT, RC_OK, estimate, fly_steps, navigation
 
 #: dense-log rows allocated at the start (60 s at the default 200 Hz); the log doubles as needed
 LOG_START_ROWS = 12_000
@@ -117,16 +117,21 @@ class Flight:
         """Distance beyond which no obstacle row can matter to the shield in the next
         ``horizon_s`` (:func:`~sprayavoid.control.shield.reach_bound_m` at the larger of the
         mission speed and the current speed, and the shield's braking at this level), m."""
-        speed = max(self.speed_mps, math.hypot(self._nav[3], self._nav[4]))
-        a = self.gp[GP_SH_ACC_FRAC] * self.model[C_G] * self.model[C_TAN_TILT]
+        nav, gp, model = self._nav, self.gp, self.model
+        speed = max(self.speed_mps, math.hypot(float(nav[3]), float(nav[4])))
+        a = float(gp[GP_SH_ACC_FRAC]) * float(model[C_G]) * float(model[C_TAN_TILT])
         if not a > 0.0:
             return math.inf
-        return reach_bound_m(speed, self.gp[GP_SH_LAG], a, horizon_s)
+        return reach_bound_m(speed, float(gp[GP_SH_LAG]), a, horizon_s)
 
     def nav(self) -> np.ndarray:
         """Navigation estimate [x, y, z, vx, vy, vz, qw, qx, qy, qz, p, q, r] of the drone centre."""
         navigation(self.x, self.plant[5], self._nav)
         return self._nav.copy()
+
+    def nav_and_attitude(self) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`nav` and its attitude as the rotation matrix body → world (3, 3), in one compiled call."""
+        return estimate(self.x, self.plant[5], self._nav)
 
     def start_track(self, leg: int = 1) -> None:
         """Skip takeoff and alignment: put guidance in the track phase of ``leg`` (tests, sysid)."""
@@ -143,12 +148,13 @@ class Flight:
         self._reserve(remaining // self.log_every + 2)
         rc = RC_OK
         while remaining > 0:
-            arrays = FlightArrays(
+            # fly_steps takes the fields of FlightArrays and FlightStep in order (core.fly): built
+            # here as plain arguments, not the two named tuples, at every 10 Hz tick
+            rc, done, self.log_row = fly_steps(
                 self.x, self.plant, self.model, self.mixer, self.gains, self.ctrl_mem, self.waypoints, self.legs,
                 self.gp, self.gs, self.cmd, self.log, self._nav, self._u, self.shield_obstacles,
+                int(self.mode), float(self.t), remaining, float(self.dt), self.log_row, self.log_every, self.step,
             )
-            step = FlightStep(int(self.mode), float(self.t), remaining, float(self.dt), self.log_row, self.log_every, self.step)
-            rc, done, self.log_row = fly(arrays, step)
             self.step += done
             self.t = self.step * self.dt
             remaining -= done

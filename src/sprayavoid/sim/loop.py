@@ -65,7 +65,7 @@ from ..sensors.laser import Lasers
 from ..sensors.radar import Radar
 from ..vehicle.body import body_contact, body_model
 from ..vehicle.params import Vehicle
-from ..vehicle.quat import euler_scalar, quat_to_matrix
+from ..vehicle.quat import euler_scalar
 from ..world.world import World
 from .core import RC_DONE, RC_OK
 from .flight import Flight
@@ -197,10 +197,9 @@ class Simulator:
         the shield's rows and the join plan. Returns (nav, R, leg, phase, the radar frame the
         policy sees)."""
         flight, omem, t = self.flight, self.omem, self.flight.t
-        nav = flight.nav()
-        R = quat_to_matrix(nav[6:10])
+        nav, R = flight.nav_and_attitude()
         leg = int(flight.gs[GS_LEG])
-        psi = flight.legs[leg][LT_PSI] if leg >= 1 else None
+        psi = float(flight.legs[leg, LT_PSI]) if leg >= 1 else None
         new_radar = new_laser = False
         if t + 1e-9 >= self._next_radar:
             self.radar_frame = self.radar.scan(self.world, nav[:3], R, t, rng=self.rng, noise=self.noise,

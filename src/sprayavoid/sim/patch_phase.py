@@ -148,7 +148,7 @@ class SprayTracker:
         self.command_rows.append(cmd)
         xy = rows[:, L_X:L_Y + 1]
         # split into runs; a run that ends inside this chunk is closed and merged
-        edges = np.flatnonzero(np.diff(on.view(np.int8))) + 1
+        edges = np.flatnonzero(on[1:] != on[:-1]) + 1
         bounds = [0, *edges.tolist(), len(on)]
         for a, b in zip(bounds[:-1], bounds[1:], strict=True):
             if on[a]:
