@@ -413,6 +413,16 @@ def test_the_fits_memo_gives_the_fresh_answers():
 # --- free-space carving of laser-only points ---------------------------------------------------
 _ORIGINS = np.array([[0.3, 0.3, 3.0], [-0.3, 0.3, 3.0], [0.3, -0.3, 3.0], [-0.3, -0.3, 3.0]])
 _DIRS = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
+_MOUNTS = _ORIGINS - np.array([0.0, 0.0, 3.0])  # in the body frame, about the drone centre at (0, 0, 3)
+
+
+def _pose(x=0.0, y=0.0, yaw=0.0, pitch=0.0):
+    """(navigation estimate, rotation body → world) of the drone centre at (x, y, 3)."""
+    cy, sy, cp, sp = math.cos(yaw), math.sin(yaw), math.cos(pitch), math.sin(pitch)
+    R = np.array([[cy * cp, -sy, cy * sp], [sy * cp, cy, sy * sp], [-sp, 0.0, cp]])
+    nav = np.zeros(13)
+    nav[:3] = (x, y, 3.0)
+    return nav, R
 
 
 def _phantom(config: MemoryConfig | None = None) -> ObstacleMemory:
@@ -423,8 +433,8 @@ def _phantom(config: MemoryConfig | None = None) -> ObstacleMemory:
     return mem
 
 
-def _carve(mem, now, before, beams=(_ORIGINS, _DIRS), before_beams=(_ORIGINS, _DIRS), t=0.3):
-    mem.carve_lasers(now, before, beams, before_beams)
+def _carve(mem, now, before, pose=None, before_pose=None, t=0.3):
+    mem.carve_lasers(now, before, pose or _pose(), before_pose or _pose(), _MOUNTS, _DIRS)
     mem.expire(t)
     return mem.n
 
@@ -439,14 +449,15 @@ def test_two_laser_readings_through_a_laser_only_point_forget_it():
     invalid = LaserFrame(0.2, 5.0, 5.0, 5.0, 5.0, 5.0, valid=False)  # a dropout says nothing
     assert _carve(_phantom(), free, invalid) == 1
     # the previous beam pointed elsewhere (the vehicle turned): one look through it only
-    turned = np.tile([0.0, 1.0, 0.0], (4, 1))
-    assert _carve(_phantom(), free, far, before_beams=(_ORIGINS, turned)) == 1
-    # a beam passing beside it, farther than the carving radius
-    beside = _ORIGINS + np.array([0.0, LASER_CARVE_RADIUS_M + 0.01, 0.0])
-    assert _carve(_phantom(), free, far, beams=(beside, _DIRS), before_beams=(beside, _DIRS)) == 1
+    assert _carve(_phantom(), free, far, before_pose=_pose(yaw=0.5 * math.pi)) == 1
+    # the beams passing beside it, farther than the carving radius; nearer than it, they carve
+    beside = _pose(y=LASER_CARVE_RADIUS_M + 0.01)
+    assert _carve(_phantom(), free, far, pose=beside, before_pose=beside) == 1
+    near = _pose(y=LASER_CARVE_RADIUS_M - 0.01)
+    assert _carve(_phantom(), free, far, pose=near, before_pose=near) == 0
     # a tilted beam (pitched 10°) passes over or under what stands there
-    tilted = np.tile([math.cos(0.17), 0.0, -math.sin(0.17)], (4, 1))
-    assert _carve(_phantom(), free, far, beams=(_ORIGINS, tilted), before_beams=(_ORIGINS, tilted)) == 1
+    tilted = _pose(pitch=math.radians(10.0))
+    assert _carve(_phantom(), free, far, pose=tilted, before_pose=tilted) == 1
 
 
 def test_carving_leaves_radar_tracks_and_can_be_turned_off():

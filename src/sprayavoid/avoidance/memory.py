@@ -200,7 +200,8 @@ class ObstacleMemory(MemoryViews):
         """Whether :meth:`carve_lasers` has anything to do: carving on and a laser-only point remembered."""
         return self.config.carve_lasers and self.n > 0 and LASER_KEY in self._index
 
-    def carve_lasers(self, frame: LaserFrame | None, previous: LaserFrame | None, beams, previous_beams) -> None:
+    def carve_lasers(self, frame: LaserFrame | None, previous: LaserFrame | None, pose, previous_pose, mounts_b,
+                     directions_b) -> None:
         """Free-space carving (beyond the paper; ArduPilot's proximity database likewise drops what
         a new reading contradicts): a point of the laser-only track (``LASER_KEY``: returns no radar
         track was near) that a laser's beam passes within ``LASER_CARVE_RADIUS_M`` of, reading at
@@ -208,27 +209,17 @@ class ObstacleMemory(MemoryViews):
         this reading and in the one before, is forgotten — a phantom of false returns is gone once
         the lasers look through it again, instead of holding the vehicle until it expires. Points
         of radar tracks are left to the radar; a tilted beam carves nothing (a point is a
-        horizontal position). ``beams``, ``previous_beams``: (origins (4, 3), directions (4, 3)) of
-        the beams in the world at each reading. Dropped points leave at the next :meth:`expire`."""
+        horizontal position). ``pose``, ``previous_pose``: (navigation estimate, rotation body →
+        world) at each reading; ``mounts_b``, ``directions_b``: the lasers' (4, 3) positions and unit
+        directions in the body frame. Dropped points leave at the next :meth:`expire`."""
         if not self.carves() or frame is None or previous is None or not (frame.valid and previous.valid):
             return
-        rows = []
-        for i, (d_now, d_before) in enumerate(zip((frame.d1_m, frame.d2_m, frame.d3_m, frame.d4_m),
-                                                  (previous.d1_m, previous.d2_m, previous.d3_m, previous.d4_m),
-                                                  strict=True)):
-            row = []
-            for (origins, dirs), d in ((beams, d_now), (previous_beams, d_before)):
-                ux, uy, uz = float(dirs[i, 0]), float(dirs[i, 1]), float(dirs[i, 2])
-                h = math.hypot(ux, uy)
-                reach = (d - LASER_CARVE_MARGIN_M) * h
-                if not (math.isfinite(d) and abs(uz) <= LASER_CARVE_MAX_SLOPE and reach > 0.0 and h > 0.0):
-                    break
-                row += [float(origins[i, 0]), float(origins[i, 1]), ux / h, uy / h, reach]
-            else:
-                rows.append(row)
-        if rows:
-            carve_beams(self.x, self.y, self.t, self.tix, self.n, self._index[LASER_KEY],
-                        np.array(rows, dtype=np.float64), LASER_CARVE_RADIUS_M)
+        carve_beams(
+            self.x, self.y, self.t, self.tix, self.n, self._index[LASER_KEY], mounts_b, directions_b, pose[0], pose[1],
+            np.array((frame.d1_m, frame.d2_m, frame.d3_m, frame.d4_m)), previous_pose[0], previous_pose[1],
+            np.array((previous.d1_m, previous.d2_m, previous.d3_m, previous.d4_m)), LASER_CARVE_MARGIN_M,
+            LASER_CARVE_MAX_SLOPE, LASER_CARVE_RADIUS_M,
+        )
 
     def expire(self, t_s: float, position_m=None) -> None:
         """Forget points not seen for ``expiry_s`` (and, with the vehicle's ``position_m``, the

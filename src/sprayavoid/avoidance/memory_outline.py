@@ -217,21 +217,42 @@ def clear_prior_around(x, y, t, surf, n, px, py, radius_m):
     return dropped
 
 
+@njit(cache=True, inline="always")
+def _beam(pos_b, dirs_b, nav, R, k, reading, margin, max_slope):
+    """Laser ``k``'s horizontal beam in the world at pose (``nav``, ``R``) with its reading: origin
+    x, y, unit direction x, y and the free length before the reading less ``margin`` (≤ 0: none)."""
+    ox = nav[0] + R[0, 0] * pos_b[k, 0] + R[0, 1] * pos_b[k, 1] + R[0, 2] * pos_b[k, 2]
+    oy = nav[1] + R[1, 0] * pos_b[k, 0] + R[1, 1] * pos_b[k, 1] + R[1, 2] * pos_b[k, 2]
+    ux = R[0, 0] * dirs_b[k, 0] + R[0, 1] * dirs_b[k, 1] + R[0, 2] * dirs_b[k, 2]
+    uy = R[1, 0] * dirs_b[k, 0] + R[1, 1] * dirs_b[k, 1] + R[1, 2] * dirs_b[k, 2]
+    uz = R[2, 0] * dirs_b[k, 0] + R[2, 1] * dirs_b[k, 1] + R[2, 2] * dirs_b[k, 2]
+    h = math.sqrt(ux * ux + uy * uy)
+    if not (math.isfinite(reading) and abs(uz) <= max_slope and h > 0.0):
+        return ox, oy, 1.0, 0.0, -1.0
+    return ox, oy, ux / h, uy / h, (reading - margin) * h
+
+
 @njit(cache=True)
-def carve_beams(x, y, t, tix, n, ti, beams, radius_m):
-    """Free space the lasers see through: a point of track ``ti`` lying within ``radius_m`` of both
-    segments of one row of ``beams`` (K, 10) — a laser's horizontal beam now (origin x, y, unit
-    direction x, y, free length) and the same laser's at its previous reading — is dropped (time set
-    to −inf, removed by the next :func:`~.memory_kernels.expire_points`). Returns 1 if any was."""
+def carve_beams(x, y, t, tix, n, ti, pos_b, dirs_b, nav, R, readings, prev_nav, prev_R, prev_readings, margin, max_slope,
+                radius_m):
+    """Free space the lasers see through: a point of track ``ti`` lying within ``radius_m`` of laser
+    k's beam both now (pose ``nav``, ``R``, its reading ``readings[k]``) and at its previous reading
+    (``prev_*``) — each beam level within ``max_slope`` and taken up to its reading less ``margin``
+    (horizontal; ``pos_b``, ``dirs_b``: the lasers' mounts and unit directions in the body frame) —
+    is dropped (time set to −inf, removed by the next :func:`~.memory_kernels.expire_points`).
+    Returns 1 if any was."""
     r2 = radius_m * radius_m
     dropped = 0
-    for i in range(n):
-        if tix[i] != ti or t[i] == -math.inf:
+    for k in range(pos_b.shape[0]):
+        now = _beam(pos_b, dirs_b, nav, R, k, readings[k], margin, max_slope)
+        before = _beam(pos_b, dirs_b, prev_nav, prev_R, k, prev_readings[k], margin, max_slope)
+        if not (now[4] > 0.0 and before[4] > 0.0):
             continue
-        for k in range(beams.shape[0]):
+        for i in range(n):
+            if tix[i] != ti or t[i] == -math.inf:
+                continue
             inside = True
-            for j in (0, 5):
-                ox, oy, ux, uy, reach = beams[k, j], beams[k, j + 1], beams[k, j + 2], beams[k, j + 3], beams[k, j + 4]
+            for ox, oy, ux, uy, reach in (now, before):
                 dx, dy = x[i] - ox, y[i] - oy
                 s = min(max(dx * ux + dy * uy, 0.0), reach)
                 ex, ey = dx - s * ux, dy - s * uy
@@ -241,5 +262,4 @@ def carve_beams(x, y, t, tix, n, ti, beams, radius_m):
             if inside:
                 t[i] = -math.inf
                 dropped = 1
-                break
     return dropped

@@ -87,7 +87,7 @@ from .loop_config import (
 from .patch_phase import PatchPhase, SprayTracker
 from .policy import AvoidancePolicy, Observation, PaperMachine, PolicyStep
 from .result import RunResult, gather, goal_note, nearest_name
-from .shield_input import laser_beams, laser_confirmation, laser_walls, set_yaw_hold, shield_input, yaw_hold_reach_m
+from .shield_input import laser_confirmation, laser_walls, set_yaw_hold, shield_input, yaw_hold_reach_m
 from .sprayer import Sprayer
 from .watchdog import ProgressWatchdog
 
@@ -142,7 +142,7 @@ class Simulator:
         self.d_s = avoidance.safe_distance_m
         self._d_shield = avoidance.shield_clearance_fraction * self.d_s  # kept from what is remembered
         self._relaxed_until = -math.inf  # d_s only (no margin) until then, s (MARGIN_RELAX_AFTER_S)
-        self._prev_laser, self._prev_beams = None, None  # the previous laser frame, its beams (confirmation, carving)
+        self._prev_laser, self._prev_pose = None, None  # the previous laser frame and pose (confirmation, carving)
         self._walls = None  # the last laser frame, its confirmed hits, beam origins and directions (world)
         self.join = JoinPhase()
         self.held_s = 0.0
@@ -219,13 +219,13 @@ class Simulator:
         if new_laser and self.laser_frame is not None:
             moved = math.hypot(nav[3], nav[4]) * self._laser_dt
             confirmed, agreed = laser_confirmation(self.laser_frame, self._prev_laser, moved)
-            beams = laser_beams(nav, R, self.lasers) if (any(confirmed) or omem.carves()) else None
-            self._walls = laser_walls(self.laser_frame, confirmed, nav, R, self.lasers, beams)
+            self._walls = laser_walls(self.laser_frame, confirmed, nav, R, self.lasers)
             if self._walls is not None and any(agreed):  # remembered only when two readings agree
                 omem.update_lasers(self._walls[0], agreed, *self._walls[2:], t)
-            if beams is not None and self._prev_beams is not None:  # what two readings see through is free
-                omem.carve_lasers(self.laser_frame, self._prev_laser, beams, self._prev_beams)
-            self._prev_laser, self._prev_beams = self.laser_frame, beams
+            if self._prev_pose is not None:  # what two readings in a row see through is free
+                omem.carve_lasers(self.laser_frame, self._prev_laser, (nav, R), self._prev_pose,
+                                  self.lasers.positions_body_m, self.lasers.directions_body)
+            self._prev_laser, self._prev_pose = self.laser_frame, (nav, R)
         omem.expire(t, nav)
         # the 3-D rule at the lower of the current and the planned altitude (a climb may overshoot)
         omem.classify(min(float(nav[2]), float(flight.waypoints[min(leg + 1, len(flight.waypoints) - 1), 2])))

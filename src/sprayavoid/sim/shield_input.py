@@ -56,13 +56,12 @@ def laser_beams(nav: np.ndarray, R: np.ndarray, lasers) -> tuple[np.ndarray, np.
     return nav[:3] + lasers.positions_body_m @ R.T, lasers.directions_body @ R.T
 
 
-def laser_walls(frame, confirmed: tuple[bool, ...], nav: np.ndarray, R: np.ndarray, lasers, beams=None):
+def laser_walls(frame, confirmed: tuple[bool, ...], nav: np.ndarray, R: np.ndarray, lasers):
     """(frame, confirmed, the beams' world origins (4, 3), directions (4, 3)) of a laser frame with
-    a confirmed return — what the memory and the side walls read — or None without one
-    (``beams``: :func:`laser_beams` when already known)."""
+    a confirmed return — what the memory and the side walls read — or None without one."""
     if not any(confirmed):
         return None
-    return (frame, confirmed, *(beams if beams is not None else laser_beams(nav, R, lasers)))
+    return (frame, confirmed, *laser_beams(nav, R, lasers))
 
 
 def shield_input(omem, nav: np.ndarray, keep_m: float, d_s: float, policy, lasers, reach_m: float = math.inf,
