@@ -37,6 +37,7 @@ PARTS = (
     (laser.Lasers, "read", "  laser read"),
     (memory.ObstacleMemory, "update_radar", "  memory: radar update"),
     (memory.ObstacleMemory, "update_lasers", "  memory: laser update"),
+    (memory.ObstacleMemory, "carve_lasers", "  memory: laser carving"),
     (memory.ObstacleMemory, "expire", "  memory: expiry"),
     (memory_views.MemoryViews, "machine_frame", "  memory: machine's frame"),
     (memory_views.MemoryViews, "tick_rows", "  memory: shield's rows"),
