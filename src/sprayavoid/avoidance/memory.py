@@ -18,7 +18,9 @@ return, a beam-width radius, merging of nearby points, expiry after a timeout):
   navigation estimate, plus a shadow point ``shadow_depth_m`` behind the nearest return along
   its ray (the obstacle's unseen depth); a confirmed laser return (two readings in a row that agree,
   :func:`sprayavoid.sim.shield_input.laser_confirmation`) adds its hit point. A point
-  within ``merge_m`` of a point of the same track refreshes it without moving it.
+  within ``merge_m`` of a point of the same track refreshes it without moving it. A point of the
+  laser-only track (``LASER_KEY``) that two laser readings in a row see through is forgotten
+  (free-space carving, :meth:`ObstacleMemory.carve_lasers`).
 - **Depth prior** (for the shield only): a target wider than ``shadow_depth_m`` is assumed as
   deep as it is seen wide (a square footprint, at most ``prior_depth_max_m``), filled with points
   of kind ``PRIOR`` behind it, so a box met later from a side not seen is not closer than
