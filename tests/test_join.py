@@ -58,3 +58,34 @@ def test_planned_joins_never_cross_a_disc(discs):
         assert segment_clear(prev, p, d)  # never through a disc itself
         prev = p
     assert path[-1] == goal
+
+
+def _flight_on_track(leg: int):
+    from sprayavoid.control.guidance import GS_LEG, GS_PHASE, PH_TRACK
+    from sprayavoid.sim.flight import Flight
+    from sprayavoid.vehicle.params import default_vehicle
+
+    wp = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 3.0], [10.0, 0.0, 3.0], [10.0, 3.0, 3.0], [0.0, 3.0, 3.0]])
+    f = Flight(default_vehicle(), 0.1, wp, 3.5)
+    f.gs[GS_PHASE], f.gs[GS_LEG] = PH_TRACK, leg
+    return f
+
+
+def test_a_leg_end_inside_a_kept_disc_is_given_up():
+    """sim.join_phase.JoinPhase.give_up_leg_end: the shield holds the vehicle short of its leg's end
+    and a kept disc covers that end (a remembered obstacle's assumed depth, say) — the leg ends
+    there: on to the next leg's alignment, or after the last leg the end of the mission."""
+    from sprayavoid.control.guidance import GS_LEG, GS_PHASE, GS_TGT_ON, PH_ALIGN, PH_DONE, PH_TRACK
+    from sprayavoid.sim.join_phase import JoinPhase
+
+    join, f = JoinPhase(), _flight_on_track(1)  # leg 1: (0, 0) → (10, 0)
+    beside = np.array([[10.0, 1.5, 1.4]])  # its edge 0.1 m short of the end: reachable
+    assert not join.give_up_leg_end(f, 1, beside) and f.gs[GS_PHASE] == PH_TRACK
+    over = np.array([[10.3, 0.9, 1.05]])  # the end (10, 0) lies inside
+    f.gs[GS_TGT_ON] = 1.0
+    assert join.give_up_leg_end(f, 1, over)
+    assert (f.gs[GS_PHASE], f.gs[GS_LEG], f.gs[GS_TGT_ON]) == (PH_ALIGN, 2, 0.0) and join.ends_given_up == 1
+    assert not join.give_up_leg_end(f, 2, over)  # aligning, not on the leg: nothing to give up
+    last = _flight_on_track(3)  # the last leg: (10, 3) → (0, 3)
+    assert join.give_up_leg_end(last, 3, np.array([[0.0, 3.5, 1.0]])) and last.gs[GS_PHASE] == PH_DONE
+    assert "2 leg end(s) given up" in join.note()

@@ -206,6 +206,7 @@ def outcome(scenario: Scenario, sim: Simulator, overlap: bool = True) -> RunOutc
         "joins_planned": int(result.shield.get("joins_planned", 0)),
         "leg_starts_moved": int(result.shield.get("leg_starts_moved", 0)),
         "legs_skipped": int(result.shield.get("legs_skipped", 0)),
+        "leg_ends_given_up": int(result.shield.get("leg_ends_given_up", 0)),
         "flown_over": flown_over_report(result, world, scenario, vehicle),
         "sim_time_s": result.sim_time_s,
         "wall_time_s": result.wall_time_s,

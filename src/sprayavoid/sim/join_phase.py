@@ -22,7 +22,9 @@ from ..control.guidance import (
     LT_L,
     LT_UX,
     LT_UY,
+    PH_ALIGN,
     PH_DONE,
+    PH_TRACK,
 )
 from ..mission.join import PLAN_MARGIN_M, free_leg_start, plan_join, point_free, segment_clear
 from .flight import Flight
@@ -48,6 +50,7 @@ class JoinPhase:
         self.planned = 0
         self.moved = 0
         self.skipped = 0
+        self.ends_given_up = 0
         self.no_path_s = 0.0
         self._last_t = None
 
@@ -79,6 +82,39 @@ class JoinPhase:
             gs[GS_TGT_ON] = 1.0
             gs[GS_TGT_X], gs[GS_TGT_Y] = pos
             gs[GS_TGT_FINAL] = 0.0
+
+    def give_up_leg_end(self, flight: Flight, leg: int, discs: np.ndarray) -> bool:
+        """The end of the spray leg the vehicle is held on lies within what the shield keeps clear
+        (``discs``: its rows x, y, radius + clearance, m — a remembered obstacle, often its assumed
+        unseen depth, reaches over the end): it cannot be reached, so the leg ends where the
+        vehicle is, and the join to the next leg is planned as usual (its start moved out of the
+        discs); after the last leg the mission ends. Returns whether it was given up (counted in
+        ``ends_given_up``). Measured (safety campaign, seed 20261244): every one of six blocked
+        missions examined was held by depth-prior discs over its leg's end, 1.3–2.7 m from the
+        true obstacle."""
+        gs = flight.gs
+        if leg < 1 or int(gs[GS_PHASE]) != PH_TRACK or len(discs) == 0:
+            return False
+        lg = flight.legs[leg]
+        ex, ey = float(lg[LT_AX] + lg[LT_UX] * lg[LT_L]), float(lg[LT_AY] + lg[LT_UY] * lg[LT_L])
+        if not np.any(np.hypot(discs[:, 0] - ex, discs[:, 1] - ey) < discs[:, 2]):
+            return False
+        self.ends_given_up += 1
+        if leg + 2 < len(flight.waypoints):
+            gs[GS_PHASE] = PH_ALIGN
+            gs[GS_LEG] = leg + 1
+            gs[GS_TGT_ON] = 0.0
+        else:
+            gs[GS_PHASE] = PH_DONE
+            gs[GS_DONE_T] = flight.t
+        return True
+
+    def note(self) -> str:
+        """What the completed mission's reason adds about legs skipped and leg ends given up."""
+        out = f" but {self.skipped} skipped (within an obstacle's safe distance)" if self.skipped else ""
+        if self.ends_given_up:
+            out += f"; {self.ends_given_up} leg end(s) given up (within a remembered obstacle's clearance)"
+        return out
 
     def _goal_free(self, discs: np.ndarray) -> bool:
         return self.goal is not None and point_free(self.goal, discs, PLAN_MARGIN_M)

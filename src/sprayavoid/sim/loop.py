@@ -359,15 +359,14 @@ class Simulator:
             return False  # the lines are done: the patch route was appended, fly on
         if rc == RC_DONE:
             self.status, self.reason = "completed", "all legs flown"
-            if self.join.skipped:
-                self.reason += f" but {self.join.skipped} skipped (within an obstacle's safe distance)"
-            self.reason += goal_note(world, settings.waypoints[-1], flight.nav(), self.d_s)
+            self.reason += self.join.note() + goal_note(world, settings.waypoints[-1], flight.nav(), self.d_s)
             return True
         held = int(flight.gs[GS_SH_KIND]) != 0 and math.hypot(nav[3], nav[4]) < HELD_SPEED_MPS
         self.held_s = self.held_s + self.tick_dt if held else 0.0
         stuck = self.held_s >= avoidance.blocked_after_s or self.join.no_path_s >= avoidance.blocked_after_s
-        if stuck and self.patch is not None and self.patch.skip_leg(flight, leg):
-            self.held_s = 0.0  # a patch leg the vehicle cannot fly is given up, not the mission (issue 11)
+        if stuck and ((self.patch is not None and self.patch.skip_leg(flight, leg)) or (
+                not self.policy.engaged and self.join.give_up_leg_end(flight, leg, flight.shield_obstacles))):
+            self.held_s = 0.0  # a patch leg, or a leg end, the vehicle cannot reach is given up, not the mission
             self.join.no_path_s = 0.0
             return False
         if stuck or self.watchdog.stalled(flight.t, leg, flight.legs[leg], nav):

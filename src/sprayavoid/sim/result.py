@@ -110,6 +110,7 @@ def gather(sim, tick_columns: tuple[str, ...]) -> RunResult:
             "joins_planned": join.planned,
             "leg_starts_moved": join.moved,
             "legs_skipped": join.skipped,
+            "leg_ends_given_up": join.ends_given_up,
         },
         flown_over=flown_over(sim.omem, sim.world),
         spray=spray_record(sim.tracker, sim.patch, flight, mission_time),
