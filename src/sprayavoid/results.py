@@ -130,7 +130,7 @@ class Summary:
     joins_planned: int = 0  #: joins planned around remembered obstacles
     leg_starts_moved: int = 0  #: leg starts moved out of an obstacle's safe distance
     legs_skipped: int = 0  #: legs lying wholly within obstacles' safe distance
-    leg_ends_given_up: int = 0  #: spray legs ended early: their end lay within a remembered obstacle's clearance
+    leg_ends_given_up: int = 0  #: legs ended early: their end lay within a remembered obstacle's clearance
     flown_over: tuple[Mapping[str, Any], ...] = ()  #: obstacles judged lower than the body
     sim_time_s: float = 0.0  #: simulated time, s
     wall_time_s: float = 0.0  #: wall-clock time of the flight, s

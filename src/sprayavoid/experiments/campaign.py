@@ -208,7 +208,7 @@ def group_report(group: Group, records: Sequence[dict[str, Any]], wall_seconds: 
         "timeouts": status.get("timeout", 0),
         "diverged": status.get("diverged", 0),
         "completed": status.get("completed", 0),
-        # missions that ended a spray leg short of its end, held off it by a remembered obstacle
+        # missions that ended a leg short of its end, held off it by a remembered obstacle
         "leg_ends_given_up": sum(1 for m in metrics if (m.get("leg_ends_given_up") or 0) > 0),
         "safe_distance_m": ds[0] if ds and all(d == ds[0] for d in ds) else None,
         "clearance_m": _percentiles(clear),

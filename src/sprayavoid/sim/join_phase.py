@@ -84,7 +84,7 @@ class JoinPhase:
             gs[GS_TGT_FINAL] = 0.0
 
     def give_up_leg_end(self, flight: Flight, leg: int, discs: np.ndarray) -> bool:
-        """The end of the spray leg the vehicle is held on lies within what the shield keeps clear
+        """The end of the leg (a line or a connection) the vehicle is held on lies within what the shield keeps clear
         (``discs``: its rows x, y, radius + clearance, m — a remembered obstacle, often its assumed
         unseen depth, reaches over the end): it cannot be reached, so the leg ends where the
         vehicle is, and the join to the next leg is planned as usual (its start moved out of the
