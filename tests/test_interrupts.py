@@ -79,11 +79,12 @@ def test_an_interrupted_sweep_resumes_to_the_same_results(tmp_path, reference, s
 
 def test_an_interrupted_run_exits_130_and_leaves_no_temporary(tmp_path):
     out = tmp_path / "o"
-    # the heaviest paper mission with its patch route: ≈ 4 s of flight and metrics after the lock
-    # is taken (the lines alone end ≈ 2 s after it on a fast machine)
+    # the heaviest paper mission with its patch route: ≈ 3 s of flight and metrics after the lock
+    # is taken on a fast machine (session 12: the lines alone end ≈ 0.8 s after it; a 1 s wait
+    # here once let the run finish first)
     p = start("run", "paper/segment3_gap2", "--out", out, "--liquid", "1.0", "--set", 'mission.patch="end"')
     wait_for(lambda: (out / ".sprayavoid.lock").exists() or p.poll() is not None)
-    time.sleep(1.0)  # in flight
+    time.sleep(0.3)  # in flight
     assert p.poll() is None, "the run ended before it could be interrupted"
     p.send_signal(signal.SIGINT)
     rc = p.wait(timeout=60)
