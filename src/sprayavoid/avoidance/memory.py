@@ -105,7 +105,6 @@ class ObstacleMemory(MemoryViews):
         self._index: dict[int, int] = {}  # track key → track index
         self._keys = np.zeros(self.MAX_TRACKS, dtype=np.int64)  # track index → key
         self._threat = np.zeros(self.MAX_TRACKS, dtype=np.bool_)  # track index → confirmed threat
-        self._threat_flags = [False] * self.MAX_TRACKS  # the same as Python bools (read per target and scan)
         self._scan = 0
         self._next_anon = _FIRST_ANON_KEY
         self.provisional: list[tuple[float, float, float]] = []  # unconfirmed returns of the last scan
@@ -282,8 +281,7 @@ class ObstacleMemory(MemoryViews):
     def _set_threat(self, track: Track) -> None:
         i = track.index
         flag = track.confirmed and track.threat
-        if self._threat_flags[i] != flag:
-            self._threat_flags[i] = flag
+        if self._threat[i] != flag:
             self._threat[i] = flag
             self.version += 1
             self._threat_version += 1

@@ -95,9 +95,7 @@ class JoinPhase:
         gs = flight.gs
         if leg < 1 or int(gs[GS_PHASE]) != PH_TRACK or len(discs) == 0:
             return False
-        lg = flight.legs[leg]
-        ex, ey = float(lg[LT_AX] + lg[LT_UX] * lg[LT_L]), float(lg[LT_AY] + lg[LT_UY] * lg[LT_L])
-        if not np.any(np.hypot(discs[:, 0] - ex, discs[:, 1] - ey) < discs[:, 2]):
+        if point_free(flight.waypoints[leg + 1], discs):  # the leg's end: its waypoint
             return False
         self.ends_given_up += 1
         if leg + 2 < len(flight.waypoints):

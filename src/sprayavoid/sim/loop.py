@@ -233,7 +233,8 @@ class Simulator:
                                            self._radar_range)
         if self.patch is not None and not self.policy.engaged:  # a patch pass stops short of what lies past its end
             machine_radar = self.patch.pass_view(machine_radar, flight, leg, nav, self._mount_f, self.d_s)
-        self._relaxed_until = t + MARGIN_RELAX_FOR_S if self.held_s >= MARGIN_RELAX_AFTER_S else self._relaxed_until
+        if self.held_s >= MARGIN_RELAX_AFTER_S:
+            self._relaxed_until = t + MARGIN_RELAX_FOR_S
         keep = self._d_shield if t >= self._relaxed_until else min(self.d_s, self._d_shield)
         # with the shield, only the rows that can matter before the next tick (it skips the others)
         shielded = self.avoidance.shield
