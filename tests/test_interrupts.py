@@ -155,3 +155,41 @@ def test_two_runs_into_one_folder_one_refuses(tmp_path):
         assert first.returncode == 0
         assert json.loads((out / "summary.json").read_text())["scenario"]["name"] == "paper-segment3-gap2"
     assert not (out / ".sprayavoid.lock").exists()
+
+
+def test_an_interrupt_that_numba_wraps_still_exits_130(capsys):
+    """A Ctrl-C that lands while numba loads a cached compiled function surfaces as a SystemError
+    caused by the KeyboardInterrupt (CI, session 12); the command still reports an interruption."""
+    import click
+
+    from sprayavoid.cli.main import Cli, interrupted
+
+    def wrapped() -> SystemError:
+        try:
+            try:
+                raise KeyboardInterrupt
+            except KeyboardInterrupt as ki:
+                raise SystemError("CPUDispatcher(<function estimate>) returned a result with an exception set") from ki
+        except SystemError as exc:
+            return exc
+
+    assert interrupted(wrapped()) and interrupted(KeyboardInterrupt())
+    assert not interrupted(SystemError("no interrupt")) and not interrupted(ValueError("x"))
+
+    @click.group(cls=Cli)
+    def group() -> None:
+        pass
+
+    @group.command()
+    def fly() -> None:
+        raise wrapped()
+
+    @group.command()
+    def fail() -> None:
+        raise SystemError("a real fault")
+
+    with pytest.raises(SystemExit) as stop:
+        group.main(["fly"], prog_name="sprayavoid")
+    assert stop.value.code == 130 and "interrupted" in capsys.readouterr().err
+    with pytest.raises(SystemError, match="a real fault"):  # any other fault is not hidden
+        group.main(["fail"], prog_name="sprayavoid")

@@ -41,6 +41,11 @@ class Cli(click.Group):
             # atomically; 130 = 128 + SIGINT
             click.echo("interrupted", err=True)
             sys.exit(EXIT_INTERRUPTED)
+        except Exception as exc:
+            if not interrupted(exc):
+                raise
+            click.echo("interrupted", err=True)
+            sys.exit(EXIT_INTERRUPTED)
         finally:
             release_logging()
         sys.exit(rv if isinstance(rv, int) else 0)
@@ -53,6 +58,19 @@ class Cli(click.Group):
 def cli(verbose: int, quiet_all: bool) -> None:
     """sprayavoid: data-driven obstacle avoidance for sprayer quadrotors."""
     configure_logging(verbose, quiet_all)
+
+
+def interrupted(exc: BaseException) -> bool:
+    """Whether ``exc`` came of a Ctrl-C: a KeyboardInterrupt that arrives while numba loads a
+    compiled function from its cache surfaces as a ``SystemError`` whose cause is the interrupt."""
+    seen: set[int] = set()
+    cur: BaseException | None = exc
+    while cur is not None and id(cur) not in seen:
+        if isinstance(cur, KeyboardInterrupt):
+            return True
+        seen.add(id(cur))
+        cur = cur.__cause__ or cur.__context__
+    return False
 
 
 def configure_logging(verbose: int = 0, quiet: bool = False) -> None:
