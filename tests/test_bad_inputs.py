@@ -326,3 +326,14 @@ def test_a_route_too_large_to_fly_is_refused_up_front_with_the_numbers(tmp_path,
     r = CliRunner().invoke(cli, ["run", str(p), "--out", str(tmp_path / "o"), "--quiet"])
     assert r.exit_code == 2 and "spray lines" in r.output and "km" in r.output and "path_gap_m" in r.output, r.output
     assert time.perf_counter() - t0 < 10.0  # refused, not planned
+
+
+@pytest.mark.parametrize("value", ['"sometimes"', "1.5", "true"])
+def test_a_bad_run_up_names_the_field_and_its_values(tmp_path, no_flight, value):
+    p = tmp_path / "f.toml"
+    text = FIELD_SCENARIO.format(boundary="[[0, 0], [10, 0], [10, 10], [0, 10]]")
+    p.write_text(text.replace("altitude_m = 3.0\n", f"altitude_m = 3.0\nrun_up = {value}\n"), encoding="utf-8")
+    r = CliRunner().invoke(cli, ["run", str(p), "--out", str(tmp_path / "o"), "--quiet"])
+    assert r.exit_code == 2 and "mission.boustrophedon.run_up" in r.output and "auto" in r.output, r.output
+    assert str(p.name) in r.output and "Traceback" not in r.output
+    assert len(r.output.strip().splitlines()) == 1

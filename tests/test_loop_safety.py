@@ -181,12 +181,14 @@ def test_a_leg_end_held_off_by_an_assumed_depth_is_given_up_not_the_mission(tmp_
     """Safety campaign seed 20261244, sparse field 553 at P_LQ 0.1: the shield held the vehicle
     1.2 m short of leg 19's end, at the edge of the depth prior assumed behind a 2.7 m box the
     memory had seen from one side, 2.7 m from the box itself, until the mission was blocked. The
-    leg's end lay inside the prior's discs: the leg now ends there and the mission goes on."""
+    leg's end lay inside the prior's discs: the leg now ends there and the mission goes on. (Flown
+    as it was then, without run-ups: they move the leg ends 0.6 m out, and this one is not reached
+    the same way.)"""
     from sprayavoid.experiments.campaign import SPARSE, group_seed
     from sprayavoid.mission.fields import field_toml
 
     path = tmp_path / "field.toml"
     path.write_text(field_toml(group_seed(20261244, 0), 553, SPARSE), encoding="utf-8")
-    s = run_scenario(load_scenario(path, liquid=0.1)).summary
+    s = run_scenario(load_scenario(path, liquid=0.1, overrides=['mission.boustrophedon.run_up="off"'])).summary
     assert s["status"] == "completed" and s["collisions"] == 0 and s["leg_ends_given_up"] == 1
     assert s["min_clearance_m"] >= 0.9

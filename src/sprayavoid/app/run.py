@@ -17,12 +17,14 @@ from ..errors import ConfigError
 from ..io.tables import write_json, write_table
 from ..metrics.summary import scenario_metrics
 from ..metrics.trajectory import Trajectory
+from ..mission.boustrophedon import run_up_route
 from ..mission.scenario import Scenario
 from ..mission.waypoints import Mission
 from ..sim.core import L_LEG, L_PHASE, L_POS, L_QUAT, L_T
 from ..sim.loop import LoopSettings, RunResult, Simulator
 from ..sim.patch_phase import PatchSettings
 from ..sim.policy import AvoidancePolicy, PaperMachine
+from ..sim.run_up import dry_start_m, level_acceleration
 from ..sim.sprayer import Sprayer
 from ..sysid.profile import Profile, default_profile, load_profile
 from ..vehicle.params import Vehicle
@@ -98,8 +100,12 @@ def loop_settings(scenario: Scenario) -> LoopSettings:
         else:
             # dose × swath: litres per metre of spray line
             drain_kg_per_m = sim.application_rate_l_per_ha * m.path_gap_m / 10_000.0 * sim.liquid_density_kg_per_l
+    waypoints = np.asarray(m.waypoints, dtype=float)
+    extension = run_up_extension_m(scenario)
+    if extension > 0.0:
+        waypoints = run_up_route(waypoints, extension)
     return LoopSettings(
-        waypoints=np.asarray(m.waypoints, dtype=float),
+        waypoints=waypoints,
         speed_mps=m.speed_mps,
         liquid_level=scenario.liquid_level,
         time_limit_s=scenario.time_limit_s,
@@ -115,6 +121,20 @@ def loop_settings(scenario: Scenario) -> LoopSettings:
         swath_width_m=m.path_gap_m,
         patch=patch_settings(scenario),
     )
+
+
+def run_up_extension_m(scenario: Scenario) -> float:
+    """How far each spray line is flown past its ends (``mission.boustrophedon.run_up = "auto"``,
+    :func:`~sprayavoid.mission.boustrophedon.run_up_route`): the dry start at the scenario's liquid
+    level (:func:`~sprayavoid.sim.run_up.dry_start_m`), so the pump runs from where the line
+    begins; 0 without a run-up (``"off"``, the sprayer rule ``"legs"``, a waypoint route, or a
+    field planned in cells, whose lines are not run up yet), m."""
+    b = scenario.spec.mission.boustrophedon
+    sprayer = scenario.sprayer
+    if b is None or b.run_up == "off" or sprayer.rule != "speed" or b.needs_cells():
+        return 0.0
+    acc = level_acceleration(scenario.vehicle, scenario.liquid_level)
+    return dry_start_m(acc, sprayer.min_speed_mps, sprayer.on_delay_s)
 
 
 #: the patch route keeps this far inside the field grown by half a swath (overshoot at pass ends), m

@@ -60,7 +60,7 @@ METRIC_KEYS = ("status", "reason", *SUMMARY_KEYS, "sim_time_s", "wall_time_s", "
 OPTIONAL_METRIC_KEYS = (
     "shield_interventions", "sprayable_coverage_pct", "sprayable_coverage_before_patch_pct", "missed_near_obstacles_m2",
     "missed_slivers_m2", "lines_time_s", "patch_time_s", "patch_time_pct", "patch_length_m", "patch_passes",
-    "patch_unreachable_m2", "leg_ends_given_up",
+    "patch_unreachable_m2", "leg_ends_given_up", "sprayed_outside_m2",
 )
 
 

@@ -10,7 +10,10 @@
 - ``overlap_m2``: area inside the ideal region sprayed by two passes or more, a pass being one
   leg's stretch of a spraying run (consecutive samples with the pump on): the dose there is
   doubled. The corners of a boustrophedon route count too: the short connection legs between
-  lines, sprayed under the paper's rule, lie inside the lines' square caps.
+  lines, sprayed under the paper's rule, lie inside the lines' square caps;
+- ``sprayed_outside_m2``: area sprayed outside the ideal region — onto the headland beyond the
+  field's swath, and past it with run-ups (``mission.boustrophedon.run_up``): spray that may
+  drift onto a neighbour's ground.
 """
 
 from __future__ import annotations
@@ -100,9 +103,9 @@ def overlap_area(swaths: list[BaseGeometry], ideal: BaseGeometry) -> float:
 #: the summary keys of :func:`spray_metrics`, in order
 SPRAY_KEYS = (
     "sprayable_coverage_pct", "sprayable_area_m2", "missed_near_obstacles_m2", "missed_slivers_m2", "overlap_m2",
-    "patch", "coverage_before_patch_pct", "sprayable_coverage_before_patch_pct", "missed_near_obstacles_before_patch_m2",
-    "missed_slivers_before_patch_m2", "lines_time_s", "patch_time_s", "patch_time_pct", "patch_length_m",
-    "patch_pieces", "patch_passes", "patch_unreachable_m2",
+    "sprayed_outside_m2", "patch", "coverage_before_patch_pct", "sprayable_coverage_before_patch_pct",
+    "missed_near_obstacles_before_patch_m2", "missed_slivers_before_patch_m2", "lines_time_s", "patch_time_s",
+    "patch_time_pct", "patch_length_m", "patch_pieces", "patch_passes", "patch_unreachable_m2",
 )
 
 
@@ -129,9 +132,10 @@ def spray_metrics(traj, ideal: BaseGeometry, footprints, *, safe_distance_m: flo
         "missed_near_obstacles_m2": after.missed_near_obstacles_m2,
         "missed_slivers_m2": after.missed_slivers_m2,
         "overlap_m2": twice,
+        "sprayed_outside_m2": float(shapely.difference(sprayed, ideal).area),
         "patch": "off",
     }
-    out.update(dict.fromkeys(SPRAY_KEYS[6:], None))
+    out.update(dict.fromkeys(SPRAY_KEYS[7:], None))
     if patch is not None and patch.get("mode") == "end" and patch.get("lines_time_s") is not None:
         t_lines = float(patch["lines_time_s"])
         before = traj.until(t_lines)

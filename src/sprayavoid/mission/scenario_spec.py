@@ -60,6 +60,10 @@ class BoustrophedonSpec(StrictModel):
     edge_offset_m: float = Field(
         0.0, ge=0.0, le=1000.0, description="headland: first/last line distance from the field's outer edge, m"
     )
+    run_up: Literal["auto", "off"] = Field(
+        "auto", description="\"auto\": lines flown past both ends, turns outside the field, so the pump is at speed "
+        "where the swath begins (sprayer rule \"speed\", convex fields); \"off\": turns at the line ends (the paper)"
+    )
 
     @field_validator("start_corner", mode="before")
     @classmethod

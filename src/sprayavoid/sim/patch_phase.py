@@ -23,9 +23,7 @@ import shapely
 from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
-from ..control.cascade import C_G, C_TAN_TILT
 from ..control.guidance import (
-    GP_ACC_FRAC,
     GP_POS_TOL,
     GP_SH_LAG,
     GP_SPEED,
@@ -48,6 +46,7 @@ from ..mission.patch import PatchPlan, plan_patch
 from ..mission.swath import DEFAULT_TOLERANCE_M, swath
 from ..mission.waypoints import leg_flag_table, sprayer_on, sprayer_on_log
 from .core import L_LEG, L_PHASE, L_T, L_VX, L_VY, L_X, L_Y, RC_OK
+from .run_up import along_track_acceleration, dry_start_m
 from .sprayer import Sprayer
 
 #: alignment tolerances of the patch legs (position m, heading deg)
@@ -80,19 +79,14 @@ class PatchSettings:
 
 
 def track_acceleration(flight) -> float:
-    """The guidance's along-track acceleration and braking, ``GP_ACC_FRAC`` g tan θ_max at the
-    flight's liquid level, m/s²."""
-    return float(flight.gp[GP_ACC_FRAC] * flight.model[C_G] * flight.model[C_TAN_TILT])
+    """The guidance's along-track acceleration and braking at the flight's liquid level
+    (:func:`~sprayavoid.sim.run_up.along_track_acceleration`), m/s²."""
+    return along_track_acceleration(flight.gp, flight.model)
 
 
 def run_up_m(flight, min_speed_mps: float, on_delay_s: float) -> float:
-    """Dry start of a pass from a standstill: the distance to reach the pump's minimum speed at the
-    guidance's along-track acceleration (:func:`track_acceleration`), plus the on delay at that
-    speed and 0.3 m; 0.6 m at least, m."""
-    acc = track_acceleration(flight)
-    if not acc > 0.0 or min_speed_mps <= 0.0:
-        return 0.6
-    return max(0.6, min_speed_mps**2 / (2.0 * acc) + min_speed_mps * on_delay_s + 0.3)
+    """Dry start of a pass from a standstill at the flight's level (:func:`~sprayavoid.sim.run_up.dry_start_m`), m."""
+    return dry_start_m(track_acceleration(flight), min_speed_mps, on_delay_s)
 
 
 class SprayTracker:
