@@ -229,7 +229,7 @@ def run_up_route(waypoints, extension_m: float) -> np.ndarray:
     vehicle turns outside the field and is at the sprayer's minimum speed, its pump on, where the
     line begins — as sprayer pilots fly headland turns. The legs spray as before (the lines, and
     the connections of a plain boustrophedon, Eq 30): the swath now spills up to ``extension_m``
-    further past the field's edge (reported as ``outside_ideal_m2``).
+    further past the field's edge (reported as ``sprayed_outside_m2``).
 
     >>> run_up_route([(0, 0, 0), (0, 0, 3), (10, 0, 3), (10, 3, 3), (0, 3, 3)], 1.5)[:, 0].tolist()
     [-1.5, -1.5, 11.5, 11.5, -1.5]
