@@ -148,11 +148,13 @@ def test_two_runs_into_one_folder_one_refuses(tmp_path):
         first.send_signal(signal.SIGINT)
         first.communicate(timeout=60)
     # The first may have finished before the signal reached it (a fast machine): then the folder
-    # holds its summary, never the second's; interrupted, it holds no summary at all.
+    # holds its summary, never the second's; interrupted, it holds no summary at all. A signal
+    # that lands while the finished process is shutting down ends it by the signal itself (-2,
+    # seen once): its work was done and written by then.
     if first.returncode == 130:
         assert not (out / "summary.json").exists()
     else:
-        assert first.returncode == 0
+        assert first.returncode in (0, -signal.SIGINT)
         assert json.loads((out / "summary.json").read_text())["scenario"]["name"] == "paper-segment3-gap2"
     assert not (out / ".sprayavoid.lock").exists()
 

@@ -6,12 +6,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from shapely.geometry import box
+from shapely.geometry import LineString, box
 
 from sprayavoid.app.run import loop_settings, run_scenario, run_up_extension_m
 from sprayavoid.metrics.missed import spray_metrics
 from sprayavoid.metrics.trajectory import Trajectory
-from sprayavoid.mission.boustrophedon import boustrophedon_waypoints, rectangle, run_up_route
+from sprayavoid.mission.boustrophedon import boustrophedon_waypoints, rectangle
+from sprayavoid.mission.run_up import line_legs, run_up_route
 from sprayavoid.mission.scenario import load_scenario, scenario_from_dict, shipped_scenario_path
 from sprayavoid.sim.run_up import dry_start_m, level_acceleration
 
@@ -52,6 +53,27 @@ def test_run_up_route_extends_the_lines_and_moves_connections_and_takeoff_out():
         run_up_route(wp, -1.0)
     with pytest.raises(ValueError, match="waypoints"):
         run_up_route(wp[:2], 1.0)
+
+
+def test_a_run_up_never_reaches_into_a_keep_out_zone_nor_past_a_line_that_goes_on():
+    """A cell route's lines (flagged legs): an end facing a keep-out zone grown by d_s is moved only
+    as far as the stretch moved over and the connection that meets it stay clear of it, and where
+    one line goes on into the next (two flagged legs in a row) the shared end stays."""
+    # takeoff, line 1 east to x = 10, connection north, line 3 west to x = 0, then two flagged legs
+    # in a row (line 5 east to x = 5, line 6 on to x = 10)
+    wp = np.array([(0, 0, 0), (0, 0, 3), (10, 0, 3), (10, 3, 3), (0, 3, 3), (0, 6, 3), (5, 6, 3), (10, 6, 3)], float)
+    spray = (True, False, True, False, True, True)
+    assert line_legs(6, spray) == [1, 3, 5, 6] and line_legs(5, None) == [1, 3, 5]
+    zone = box(10.6, 2.5, 12.0, 3.5)  # east of line 3's start (x = 10, y = 3), 0.6 m from it
+    out = run_up_route(wp, 1.0, line_legs(6, spray), forbidden=zone)
+    assert out[1, 0] == pytest.approx(-1.0) and out[0, 0] == pytest.approx(-1.0)  # line 1's start, takeoff
+    assert out[2, 0] == pytest.approx(11.0)  # line 1's end: its connection north passes the zone's south
+    assert out[3, 0] == pytest.approx(10.5)  # line 3's start: half the run-up, the full one reaches the zone
+    assert out[4, 0] == pytest.approx(-1.0) and out[5, 0] == pytest.approx(-1.0)
+    assert out[6].tolist() == wp[6].tolist()  # where line 5 goes on into line 6
+    assert out[7, 0] == pytest.approx(11.0)
+    for k in range(1, len(out) - 1):
+        assert not LineString([tuple(out[k, :2]), tuple(out[k + 1, :2])]).intersects(zone), k
 
 
 def test_auto_run_up_only_for_a_speed_ruled_sprayer_and_its_length_follows_the_level():

@@ -217,7 +217,9 @@ def test_box_distance_matches_shapely(cx, cy, w, ln, yaw, h, px, py, pz):
 
 @settings(max_examples=200, deadline=None)
 @given(
-    pts=st.lists(st.tuples(coord, coord), min_size=3, max_size=8),
+    # vertices on a micrometre grid: GEOS's convex hull of points 1e-101 and 1e-285 m apart came out
+    # with a reflex vertex (not a hull), which no convex footprint can match
+    pts=st.lists(st.tuples(coord, coord).map(lambda p: (round(p[0], 6), round(p[1], 6))), min_size=3, max_size=8),
     h=st.floats(0.5, 8.0),
     px=coord,
     py=coord,

@@ -11,13 +11,14 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import shapely
 
 from ..avoidance.config import AvoidanceConfig
 from ..errors import ConfigError
 from ..io.tables import write_json, write_table
 from ..metrics.summary import scenario_metrics
 from ..metrics.trajectory import Trajectory
-from ..mission.boustrophedon import run_up_route
+from ..mission.run_up import line_legs, run_up_route
 from ..mission.scenario import Scenario
 from ..mission.waypoints import Mission
 from ..sim.core import L_LEG, L_PHASE, L_POS, L_QUAT, L_T
@@ -103,7 +104,9 @@ def loop_settings(scenario: Scenario) -> LoopSettings:
     waypoints = np.asarray(m.waypoints, dtype=float)
     extension = run_up_extension_m(scenario)
     if extension > 0.0:
-        waypoints = run_up_route(waypoints, extension)
+        keep_out = list(scenario.keep_out_polygons())
+        forbidden = shapely.union_all([z.buffer(scenario.safe_distance_m) for z in keep_out]) if keep_out else None
+        waypoints = run_up_route(waypoints, extension, line_legs(len(waypoints) - 2, m.spray_legs), forbidden)
     return LoopSettings(
         waypoints=waypoints,
         speed_mps=m.speed_mps,
@@ -127,11 +130,12 @@ def run_up_extension_m(scenario: Scenario) -> float:
     """How far each spray line is flown past its ends (``mission.boustrophedon.run_up = "auto"``,
     :func:`~sprayavoid.mission.boustrophedon.run_up_route`): the dry start at the scenario's liquid
     level (:func:`~sprayavoid.sim.run_up.dry_start_m`), so the pump runs from where the line
-    begins; 0 without a run-up (``"off"``, the sprayer rule ``"legs"``, a waypoint route, or a
-    field planned in cells, whose lines are not run up yet), m."""
+    begins; 0 without a run-up (``"off"``, the sprayer rule ``"legs"``, a waypoint route), m. A
+    field planned in cells runs its lines up too, each end only as far as it stays d_s from the
+    keep-out zones (:func:`~sprayavoid.mission.run_up.run_up_route`)."""
     b = scenario.spec.mission.boustrophedon
     sprayer = scenario.sprayer
-    if b is None or b.run_up == "off" or sprayer.rule != "speed" or b.needs_cells():
+    if b is None or b.run_up == "off" or sprayer.rule != "speed":
         return 0.0
     acc = level_acceleration(scenario.vehicle, scenario.liquid_level)
     return dry_start_m(acc, sprayer.min_speed_mps, sprayer.on_delay_s)

@@ -221,32 +221,3 @@ def boustrophedon_mission(
     )
     return Mission(wp, speed_mps=speed_mps, path_gap_m=path_gap_m, takeoff_hold_s=takeoff_hold_s)
 
-
-def run_up_route(waypoints, extension_m: float) -> np.ndarray:
-    """A boustrophedon route (:func:`boustrophedon_waypoints`) with its spray lines run up outside
-    the field: each line (the odd legs 1, 3, …) flown ``extension_m`` past both of its ends, the
-    connections moved out with them and the takeoff with the first line's start, so that the
-    vehicle turns outside the field and is at the sprayer's minimum speed, its pump on, where the
-    line begins — as sprayer pilots fly headland turns. The legs spray as before (the lines, and
-    the connections of a plain boustrophedon, Eq 30): the swath now spills up to ``extension_m``
-    further past the field's edge (reported as ``sprayed_outside_m2``).
-
-    >>> run_up_route([(0, 0, 0), (0, 0, 3), (10, 0, 3), (10, 3, 3), (0, 3, 3)], 1.5)[:, 0].tolist()
-    [-1.5, -1.5, 11.5, 11.5, -1.5]
-    """
-    wp = np.array(waypoints, dtype=float)
-    if wp.ndim != 2 or wp.shape[0] < 3 or wp.shape[1] != 3:
-        raise ValueError(f"a route needs (N >= 3, 3) waypoints, got shape {wp.shape}")
-    if not extension_m >= 0.0:
-        raise ValueError(f"extension_m must be >= 0, got {extension_m!r}")
-    original = wp.copy()
-    for k in range(1, len(wp) - 1, 2):  # the lines
-        d = original[k + 1, :2] - original[k, :2]
-        length = float(np.hypot(*d))
-        if length < _MIN_LINE_M:
-            raise ValueError(f"leg {k} has no length")
-        u = d / length
-        wp[k, :2] = original[k, :2] - extension_m * u
-        wp[k + 1, :2] = original[k + 1, :2] + extension_m * u
-    wp[0, :2] = wp[1, :2]  # the takeoff below the first line's new start
-    return wp
