@@ -104,7 +104,7 @@ def loop_settings(scenario: Scenario) -> LoopSettings:
     waypoints = np.asarray(m.waypoints, dtype=float)
     extension = run_up_extension_m(scenario)
     if extension > 0.0:
-        keep_out = list(scenario.keep_out_polygons())
+        keep_out = scenario.keep_out_polygons()
         forbidden = shapely.union_all([z.buffer(scenario.safe_distance_m) for z in keep_out]) if keep_out else None
         waypoints = run_up_route(waypoints, extension, line_legs(len(waypoints) - 2, m.spray_legs), forbidden)
     return LoopSettings(
@@ -128,7 +128,7 @@ def loop_settings(scenario: Scenario) -> LoopSettings:
 
 def run_up_extension_m(scenario: Scenario) -> float:
     """How far each spray line is flown past its ends (``mission.boustrophedon.run_up = "auto"``,
-    :func:`~sprayavoid.mission.boustrophedon.run_up_route`): the dry start at the scenario's liquid
+    :func:`~sprayavoid.mission.run_up.run_up_route`): the dry start at the scenario's liquid
     level (:func:`~sprayavoid.sim.run_up.dry_start_m`), so the pump runs from where the line
     begins; 0 without a run-up (``"off"``, the sprayer rule ``"legs"``, a waypoint route), m. A
     field planned in cells runs its lines up too, each end only as far as it stays d_s from the

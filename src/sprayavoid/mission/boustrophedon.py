@@ -220,4 +220,3 @@ def boustrophedon_mission(
         edge_offset_m=edge_offset_m,
     )
     return Mission(wp, speed_mps=speed_mps, path_gap_m=path_gap_m, takeoff_hold_s=takeoff_hold_s)
-

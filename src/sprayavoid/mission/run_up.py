@@ -52,7 +52,7 @@ def run_up_route(waypoints, extension_m: float, lines: Sequence[int] | None = No
     if not extension_m >= 0.0:
         raise ValueError(f"extension_m must be >= 0, got {extension_m!r}")
     n_legs = len(wp) - 2
-    lines = list(range(1, n_legs + 1, 2)) if lines is None else sorted(set(lines))
+    lines = line_legs(n_legs, None) if lines is None else sorted(set(lines))
     is_line = set(lines)
     blocked = shapely.prepared.prep(forbidden) if forbidden is not None and not forbidden.is_empty else None
     original = wp.copy()
@@ -75,9 +75,9 @@ def _move(wp: np.ndarray, i: int, j: int | None, u: np.ndarray, extension_m: flo
     leg to its other neighbour ``j`` (None: the route's end, or the takeoff) stay clear of
     ``blocked`` and that leg keeps a length."""
     p = wp[i, :2].copy()
+    other = wp[j, :2] if j is not None else None
     for f in _TRIES:
         q = p + f * extension_m * u
-        other = wp[j, :2] if j is not None else None
         if other is not None and float(np.hypot(*(other - q))) < _MIN_LEG_M:
             continue
         if blocked is not None:

@@ -62,7 +62,8 @@ class BoustrophedonSpec(StrictModel):
     )
     run_up: Literal["auto", "off"] = Field(
         "auto", description="\"auto\": lines flown past both ends, turns outside the field, so the pump is at speed "
-        "where the swath begins (sprayer rule \"speed\", convex fields); \"off\": turns at the line ends (the paper)"
+        "where the swath begins (sprayer rule \"speed\"; in cells kept d_s from the keep-out zones); \"off\": "
+        "turns at the line ends (the paper)"
     )
 
     @field_validator("start_corner", mode="before")

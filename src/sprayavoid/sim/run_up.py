@@ -6,7 +6,7 @@ vehicle needs to reach that speed at the guidance's along-track acceleration
 (:func:`along_track_acceleration`, ``GP_ACC_FRAC`` g tan θ_max at the liquid level, Eq 18) plus the
 on delay at that speed: :func:`dry_start_m`. The patch route adds it to its passes, the
 boustrophedon's lines are run up by it outside the field (``mission.boustrophedon.run_up``,
-:func:`~sprayavoid.mission.boustrophedon.run_up_route`).
+:func:`~sprayavoid.mission.run_up.run_up_route`).
 """
 
 from __future__ import annotations
