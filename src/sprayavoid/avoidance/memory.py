@@ -280,8 +280,8 @@ class ObstacleMemory(MemoryViews):
 
     def _set_threat(self, track: Track) -> None:
         i = track.index
-        flag = track.confirmed and track.threat
-        if self._threat[i] != flag:
+        flag = bool(track.confirmed and track.threat)
+        if bool(self._threat[i]) != flag:  # Python bools: numpy's bool_ != bool costs ≈ 1.5 µs
             self._threat[i] = flag
             self.version += 1
             self._threat_version += 1

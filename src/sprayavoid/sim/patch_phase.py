@@ -44,8 +44,8 @@ from ..control.guidance import (
 from ..messages import RadarFrame
 from ..mission.patch import PatchPlan, plan_patch
 from ..mission.swath import DEFAULT_TOLERANCE_M, swath
-from ..mission.waypoints import leg_flag_table, sprayer_on, sprayer_on_log
-from .core import L_LEG, L_PHASE, L_T, L_VX, L_VY, L_X, L_Y, RC_OK
+from ..mission.waypoints import SPRAY_PHASES, leg_flag_table, sprayer_on, sprayer_on_log
+from .core import L_LEG, L_X, L_Y, RC_OK
 from .run_up import along_track_acceleration, dry_start_m
 from .sprayer import Sprayer
 
@@ -136,13 +136,11 @@ class SprayTracker:
         self.fed = len(dense)
         if len(rows) == 0:
             return
-        cmd = self.commands(rows[:, L_PHASE], rows[:, L_LEG])
-        on = self.sprayer.update(rows[:, L_T], np.hypot(rows[:, L_VX], rows[:, L_VY]), cmd)
+        cmd, on, edges = self.sprayer.update_log(rows, self._table, SPRAY_PHASES)
         self.pump.append(on)
         self.command_rows.append(cmd)
         xy = rows[:, L_X:L_Y + 1]
         # split into runs; a run that ends inside this chunk is closed and merged
-        edges = np.flatnonzero(on[1:] != on[:-1]) + 1
         bounds = [0, *edges.tolist(), len(on)]
         for a, b in zip(bounds[:-1], bounds[1:], strict=True):
             if on[a]:

@@ -22,8 +22,12 @@ Rule ``"legs"`` is the paper's assumption (docs/method.md §8): the pump follows
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
+
+from .core import L_LEG, L_PHASE, L_T, L_VX, L_VY
 
 
 class Sprayer:
@@ -65,6 +69,59 @@ class Sprayer:
         self._over_since = None if np.isnan(state[1]) else float(state[1])
         self._under_since = None if np.isnan(state[2]) else float(state[2])
         return out
+
+    def update_log(self, rows: np.ndarray, table: np.ndarray, spray_phases: tuple[int, int]) -> tuple[np.ndarray, ...]:
+        """:meth:`update` on dense-log rows (columns ``sim.core.LOG_COLUMNS``), with the mission's command
+        of each row worked out too: its phase one of ``spray_phases`` and its leg's flag in ``table``
+        (:func:`~sprayavoid.mission.waypoints.sprayer_on_log`). Returns (command, pump, the rows where
+        the pump changes) from one compiled pass (:func:`log_pump`): per 10 Hz tick, the numpy
+        version's dozen array operations cost more than the pass."""
+        n = rows.shape[0]
+        cmd, out, edges = np.empty(n, dtype=np.bool_), np.empty(n, dtype=np.bool_), np.empty(n, dtype=np.int64)
+        state = np.array([
+            1.0 if self.on else 0.0,
+            np.nan if self._over_since is None else self._over_since,
+            np.nan if self._under_since is None else self._under_since,
+        ])  # fmt: skip
+        m = log_pump(np.ascontiguousarray(rows), table, int(spray_phases[0]), int(spray_phases[1]), self.rule == "speed",
+                     self.min_speed_mps, self.on_delay_s, self.off_delay_s, state, cmd, out, edges)
+        if self.rule == "legs":
+            self.on = bool(cmd[-1]) if n else self.on
+        else:
+            self.on = bool(state[0])
+            self._over_since = None if np.isnan(state[1]) else float(state[1])
+            self._under_since = None if np.isnan(state[2]) else float(state[2])
+        return cmd, out, edges[:m]
+
+
+@njit(cache=True)
+def log_pump(rows, table, phase_a, phase_b, speed_rule, min_speed_mps, on_delay_s, off_delay_s, state, cmd, out, edges):
+    """Compiled :meth:`Sprayer.update_log`: writes each row's command ``cmd`` and pump ``out``
+    (the ``"speed"`` rule of :func:`pump_states` when ``speed_rule``, else the command), and into
+    ``edges`` the rows i ≥ 1 where the pump differs from row i − 1; returns how many."""
+    n = rows.shape[0]
+    last = table.shape[0] - 1
+    for i in range(n):
+        ph = rows[i, L_PHASE]
+        k = int(rows[i, L_LEG])
+        k = 0 if k < 0 else (last if k > last else k)
+        cmd[i] = (ph == phase_a or ph == phase_b) and table[k]
+    if speed_rule:
+        t = np.empty(n)
+        fast = np.empty(n, dtype=np.bool_)
+        for i in range(n):
+            t[i] = rows[i, L_T]
+            fast[i] = math.hypot(rows[i, L_VX], rows[i, L_VY]) >= min_speed_mps
+        pump_states(t, fast, cmd, on_delay_s, off_delay_s, state, out)
+    else:
+        for i in range(n):
+            out[i] = cmd[i]
+    m = 0
+    for i in range(1, n):
+        if out[i] != out[i - 1]:
+            edges[m] = i
+            m += 1
+    return m
 
 
 @njit(cache=True)
