@@ -18,6 +18,8 @@ from sprayavoid.metrics.missed import SPRAY_KEYS, spray_metrics
 from sprayavoid.metrics.trajectory import Trajectory
 from sprayavoid.mission.patch import TRACK_TOL_M, pass_swath, plan_patch, unreachable_region
 from sprayavoid.mission.scenario import SprayerSpec, scenario_from_dict
+from sprayavoid.mission.waypoints import SPRAY_PHASES, leg_flag_table, sprayer_on_log
+from sprayavoid.sim.core import L_LEG, L_PHASE, L_T, L_VX, L_VY, N_LOG
 from sprayavoid.sim.sprayer import Sprayer, pump_states
 
 
@@ -86,6 +88,34 @@ def test_compiled_pump_rule_equals_its_python_reference(seed, on_delay, off_dela
     assert np.array_equal(outs[0], outs[1])
     np.testing.assert_array_equal(states[0][1], states[1][1])
     assert not outs[0][~cmd].any()  # the command stops the pump at once
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.sampled_from(["speed", "legs"]))
+def test_log_pass_equals_the_array_rule_in_chunks(seed, rule):
+    """``Sprayer.update_log`` (one compiled pass over dense-log rows) against the array version it
+    replaced in the loop: ``sprayer_on_log`` for the command, ``update`` for the pump, the edges
+    from numpy — over random rows fed in random chunks, the pump's state carried over."""
+    rng = np.random.default_rng(seed)
+    n = 600
+    rows = np.zeros((n, N_LOG))
+    rows[:, L_T] = np.cumsum(rng.uniform(0.001, 0.02, n))
+    rows[:, L_VX], rows[:, L_VY] = rng.normal(0.0, 1.2, n), rng.normal(0.0, 0.6, n)
+    rows[:, L_PHASE] = rng.integers(0, 4, n)
+    rows[:, L_LEG] = rng.integers(-1, 9, n)
+    flags = tuple(bool(f) for f in rng.random(6) < 0.7)
+    table = leg_flag_table(flags)
+    fast_s, ref_s = Sprayer(rule, 1.0, 0.1, 0.5), Sprayer(rule, 1.0, 0.1, 0.5)
+    cuts = np.sort(rng.choice(np.arange(1, n), 12, replace=False))
+    for a, b in zip([0, *cuts], [*cuts, n], strict=True):
+        chunk = rows[a:b]
+        cmd, on, edges = fast_s.update_log(chunk, table, SPRAY_PHASES)
+        ref_cmd = sprayer_on_log(chunk[:, L_PHASE], chunk[:, L_LEG], flags, table)
+        ref_on = ref_s.update(chunk[:, L_T], np.hypot(chunk[:, L_VX], chunk[:, L_VY]), ref_cmd)
+        assert np.array_equal(cmd, ref_cmd)
+        assert np.array_equal(on, ref_on)
+        assert np.array_equal(edges, np.flatnonzero(ref_on[1:] != ref_on[:-1]) + 1)
+        assert fast_s.on == ref_s.on
 
 
 # --- the patch planner -----------------------------------------------------------------------
