@@ -34,7 +34,10 @@ from ..control.guidance import (
     GS_TGT_ON,
     LT_AX,
     LT_AY,
+    LT_COS,
     LT_L,
+    LT_PSI,
+    LT_SIN,
     LT_UX,
     LT_UY,
     PH_ALIGN,
@@ -55,6 +58,10 @@ PATCH_YAW_TOL_DEG = 5.0
 #: the shield's response lag on patch legs at least this, s (its stop prediction, 0.5 s lag and
 #: braking at the tilt limit, fell 0.2 m short on short connections ending toward an obstacle)
 PATCH_SHIELD_LAG_S = 0.8
+#: a connection between passes no longer than this is flown at the heading of the pass it leads
+#: to (sideways or backwards), m: the turn to the pass is made once, at the connection's start,
+#: instead of a turn to face the connection and another to the pass at its end
+CRAB_MAX_M = 12.0
 #: the patch legs' speed limit, m/s (the passes rarely reach it; the connections end near obstacles)
 PATCH_SPEED_MPS = 2.5
 # dense-log columns used here (sprayavoid.sim.core.LOG_COLUMNS)
@@ -87,6 +94,32 @@ def track_acceleration(flight) -> float:
 def run_up_m(flight, min_speed_mps: float, on_delay_s: float) -> float:
     """Dry start of a pass from a standstill at the flight's level (:func:`~sprayavoid.sim.run_up.dry_start_m`), m."""
     return dry_start_m(track_acceleration(flight), min_speed_mps, on_delay_s)
+
+
+def hold_pass_headings(legs: np.ndarray, first_leg: int, spray, max_m: float) -> int:
+    """Give each chain of connection legs (route legs ``i`` with ``spray[i]`` False, flight leg
+    ``first_leg + i``) no longer than ``max_m`` the heading of the pass it leads to, in the leg
+    table ``legs`` (its ``LT_PSI``, ``LT_COS``, ``LT_SIN``; the direction ``LT_UX``, ``LT_UY`` stays):
+    the guidance then turns to the pass at the connection's start and flies the connection at that
+    heading, and the pass starts aligned. The chains are planned d_s clear of every surveyed
+    footprint and the shield keeps its clearance from everything remembered; a longer chain (and
+    the first, from the lines' end) faces where it flies. Returns the number of legs changed."""
+    changed, i, n = 0, 1, len(spray)
+    while i < n:
+        if spray[i]:
+            i += 1
+            continue
+        j = i
+        while j < n and not spray[j]:
+            j += 1
+        if j < n and sum(float(legs[first_leg + k, LT_L]) for k in range(i, j)) <= max_m:
+            row = legs[first_leg + j]
+            for k in range(i, j):
+                legs[first_leg + k, LT_PSI], legs[first_leg + k, LT_COS], legs[first_leg + k, LT_SIN] = (
+                    row[LT_PSI], row[LT_COS], row[LT_SIN])
+                changed += 1
+        i = j
+    return changed
 
 
 class SprayTracker:
@@ -213,6 +246,7 @@ class PatchPhase:
         flight.legs = np.ascontiguousarray(leg_table(flight.waypoints))
         tracker.set_patch_flags(plan.spray)
         self.first_leg = n_old - 1  # the leg from the last mission waypoint to the route's first point
+        hold_pass_headings(flight.legs, self.first_leg, plan.spray, CRAB_MAX_M)
         # patch legs are short: start them within 0.25 m and 5° (the lines keep 0.1 m and 2°)
         flight.gp[GP_POS_TOL] = max(float(flight.gp[GP_POS_TOL]), PATCH_POS_TOL_M)
         flight.gp[GP_YAW_TOL] = max(float(flight.gp[GP_YAW_TOL]), math.radians(PATCH_YAW_TOL_DEG))
