@@ -105,7 +105,7 @@ def log_pump(rows, table, phase_a, phase_b, speed_rule, min_speed_mps, on_delay_
         ph = rows[i, L_PHASE]
         k = int(rows[i, L_LEG])
         k = 0 if k < 0 else (last if k > last else k)
-        cmd[i] = (ph == phase_a or ph == phase_b) and table[k]
+        cmd[i] = (ph == phase_a or ph == phase_b) and table[k]  # noqa: SIM109 (compiled: no tuple built per row)
     if speed_rule:
         t = np.empty(n)
         fast = np.empty(n, dtype=np.bool_)
