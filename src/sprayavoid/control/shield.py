@@ -95,19 +95,32 @@ _BOX_SLACK_REL, _BOX_SLACK_ABS = 1e-9, 1e-12
 
 
 @njit(cache=True, inline="always")
-def _path_enters(px, py, x1, y1, xm, ym, x2, y2, x3, y3, cx, cy, R):
-    """:func:`stop_enters` on the path's corners (from :func:`_corners`): a point whose gap to the
-    corners' bounding box already exceeds R (or the vehicle's own distance, inside R) is clear
-    without the four segment distances."""
+def _box(px, py, x1, y1, xm, ym, x2, y2, x3, y3):
+    """Bounding box (x min, x max, y min, y max) of the predicted path's corners."""
+    return min(px, x1, xm, x2, x3), max(px, x1, xm, x2, x3), min(py, y1, ym, y2, y3), max(py, y1, ym, y2, y3)
+
+
+@njit(cache=True, inline="always")
+def _clear_of_box(px, py, box, cx, cy, R):
+    """(clear, lim2): whether (cx, cy) is clear of the path for lack of reaching the corners'
+    bounding box ``box`` (:func:`_box`) — its gap to the box exceeds R, or the vehicle's own
+    distance when it is inside R — and the squared limit the segments are held to."""
     dx, dy = cx - px, cy - py
     d2 = dx * dx + dy * dy
     lim2 = R * R
     if d2 < lim2:
         d = math.sqrt(d2) - 1e-3
         lim2 = d * d if d > 0.0 else 0.0
-    gx = max(min(px, x1, xm, x2, x3) - cx, cx - max(px, x1, xm, x2, x3), 0.0)
-    gy = max(min(py, y1, ym, y2, y3) - cy, cy - max(py, y1, ym, y2, y3), 0.0)
-    if gx * gx + gy * gy > lim2 * (1.0 + _BOX_SLACK_REL) + _BOX_SLACK_ABS:
+    gx = max(box[0] - cx, cx - box[1], 0.0)
+    gy = max(box[2] - cy, cy - box[3], 0.0)
+    return gx * gx + gy * gy > lim2 * (1.0 + _BOX_SLACK_REL) + _BOX_SLACK_ABS, lim2
+
+
+@njit(cache=True, inline="always")
+def _path_enters_box(px, py, x1, y1, xm, ym, x2, y2, x3, y3, box, cx, cy, R):
+    """:func:`_path_enters` with the corners' bounding box already computed (:func:`_box`)."""
+    clear, lim2 = _clear_of_box(px, py, box, cx, cy, R)
+    if clear:
         return False
     return (
         _segment_gap2(px, py, x1, y1, cx, cy) < lim2
@@ -115,6 +128,15 @@ def _path_enters(px, py, x1, y1, xm, ym, x2, y2, x3, y3, cx, cy, R):
         or _segment_gap2(xm, ym, x2, y2, cx, cy) < lim2
         or _segment_gap2(x2, y2, x3, y3, cx, cy) < lim2
     )
+
+
+@njit(cache=True, inline="always")
+def _path_enters(px, py, x1, y1, xm, ym, x2, y2, x3, y3, cx, cy, R):
+    """:func:`stop_enters` on the path's corners (from :func:`_corners`): a point whose gap to the
+    corners' bounding box already exceeds R (or the vehicle's own distance, inside R) is clear
+    without the four segment distances."""
+    box = _box(px, py, x1, y1, xm, ym, x2, y2, x3, y3)
+    return _path_enters_box(px, py, x1, y1, xm, ym, x2, y2, x3, y3, box, cx, cy, R)
 
 
 @njit(cache=True, inline="always")
@@ -166,20 +188,22 @@ def shield_velocity(px, py, vx, vy, cvx, cvy, obs, t_r, a):
     for _ in range(SHIELD_PASSES):
         changed = False
         reach = cur * t_r + stop_distance(speed, t_r, a) + speed * speed / a
-        # the request's path, recomputed only when a slide changes the request
+        # the request's path (and its corners' box), recomputed only when a slide changes the request
         x1, y1, xm, ym, x2, y2, x3, y3 = _corners(px, py, cvx, cvy, vx, vy, t_r, a)
+        box = _box(px, py, x1, y1, xm, ym, x2, y2, x3, y3)
         for i in range(k):
             cx, cy, R = obs[i, 0], obs[i, 1], obs[i, 2]
             dx, dy = cx - px, cy - py
             if _beyond(dx, dy, R, reach):
                 continue
-            if not _path_enters(px, py, x1, y1, xm, ym, x2, y2, x3, y3, cx, cy, R):
+            if not _path_enters_box(px, py, x1, y1, xm, ym, x2, y2, x3, y3, box, cx, cy, R):
                 continue
             dist = math.sqrt(dx * dx + dy * dy)
             if dist < 1e-9:
                 vx, vy = 0.0, 0.0
                 kind, last, changed = SH_SLIDE, i, True
                 x1, y1, xm, ym, x2, y2, x3, y3 = _corners(px, py, cvx, cvy, vx, vy, t_r, a)
+                box = _box(px, py, x1, y1, xm, ym, x2, y2, x3, y3)
                 continue
             nx, ny = dx / dist, dy / dist
             vn = vx * nx + vy * ny
@@ -201,6 +225,7 @@ def shield_velocity(px, py, vx, vy, cvx, cvy, obs, t_r, a):
             kind, last, changed = SH_SLIDE, i, True
             lnx, lny = nx, ny
             x1, y1, xm, ym, x2, y2, x3, y3 = _corners(px, py, cvx, cvy, vx, vy, t_r, a)
+            box = _box(px, py, x1, y1, xm, ym, x2, y2, x3, y3)
         if not changed:
             return vx, vy, kind, last, lnx, lny
     x1, y1, xm, ym, x2, y2, x3, y3 = _corners(px, py, cvx, cvy, vx, vy, t_r, a)
