@@ -471,3 +471,38 @@ def test_carving_leaves_radar_tracks_and_can_be_turned_off():
     mem.update_lasers(LaserFrame(0.2, 1.2, 5.0, 5.0, 5.0, 5.0), (True, False, False, False), _ORIGINS, _DIRS, 0.2)
     assert not mem.carves()
     assert _carve(mem, free, free) == mem.n >= n
+
+
+def test_machine_frame_and_extents_share_one_pass_with_the_same_answers():
+    """With ``view_hints`` the machine frame's pass computes the extents' columns too (the loop's
+    two views per tick, one kernel call): the answers are those of separate passes, the second
+    view reads the kept rows while nothing moved, and a change of the memory, of the position or
+    of the parameters computes them afresh."""
+    import sprayavoid.avoidance.memory_views as mv
+
+    def seen(hints):
+        mem = ObstacleMemory(MemoryConfig(confirm_m=1, confirm_n=1))
+        mem.view_hints = hints
+        frames = [scan(mem, 0.1 * i, [target(8.0 - 0.3 * i, 0.4, 0), target(6.0, -1.5 - 0.1 * i, 1)]) for i in range(4)]
+        return mem, frames[-1]
+
+    calls = []
+    kernel = mv.track_views
+    mv.track_views = lambda *a: calls.append(a) or kernel(*a)
+    try:
+        p = np.array([0.5, 0.1, 3.0])
+        shared, f1 = seen(((0.2, FOV, 30.0), (0.5, 15.0)))
+        alone, f2 = seen(((0.0, 0.0, 0.0), (0.0, 0.0)))
+        calls.clear()
+        a_frame, a_ext = shared.machine_frame(f1, p, 0.05, 0.2, FOV, 30.0), shared.extents(p, 0.05, 0.5, 15.0)
+        assert len(calls) == 1  # one pass for both views
+        b_frame, b_ext = alone.machine_frame(f2, p, 0.05, 0.2, FOV, 30.0), alone.extents(p, 0.05, 0.5, 15.0)
+        assert len(calls) == 3  # without the hints each view is its own pass
+        assert a_frame == b_frame and a_ext == b_ext and len(a_ext) == 2 and len(a_frame.targets) == 2
+        shared.extents(p + 0.1, 0.05, 0.5, 15.0)  # moved: afresh
+        shared.extents(p + 0.1, 0.05, 0.5, 10.0)  # other parameters: afresh
+        scan(shared, 1.0, [target(5.0, 0.4, 0)])
+        shared.extents(p + 0.1, 0.05, 0.5, 10.0)  # the memory changed: afresh
+        assert len(calls) == 6
+    finally:
+        mv.track_views = kernel

@@ -125,6 +125,11 @@ class ObstacleMemory(MemoryViews):
         self._memo_len = np.full(self.MAX_TRACKS, -1, dtype=np.int64)
         self._memo_pts = np.zeros((0, 4))
         self._memo_out = np.zeros((self.MAX_TRACKS, 6))
+        #: the machine frame's and the extents' view parameters, ((mount forward, half field of
+        #: view, range), (behind, reach)): either view's pass computes the other's columns too
+        #: (set by the loop; MemoryViews._views)
+        self.view_hints: tuple[tuple[float, float, float], tuple[float, float]] = ((0.0, 0.0, 0.0), (0.0, 0.0))
+        self._views_memo: tuple | None = None
 
     # --- updates ---------------------------------------------------------------------------
     def update_radar(self, frame: RadarFrame | None, position_m, heading_rad: float, t_s: float) -> None:

@@ -58,7 +58,8 @@ class MemoryViews:
     ``_threat_version``, ``_touched``, ``_scan``), the last scan (``provisional``,
     ``_scan_keys``), ``round_discs``, and the caches it keeps (``_rows_cache``, ``_combined``,
     ``_blob_cache``, ``_discs``, ``_threat_cache``, and the fits' memo ``_memo_start``, ``_memo_len``, ``_memo_pts``,
-    ``_memo_out`` of :func:`~.memory_kernels.disc_rows`; set up by the memory's ``__init__``).
+    ``_memo_out`` of :func:`~.memory_kernels.disc_rows`, ``view_hints`` and ``_views_memo`` of
+    :meth:`_views`; set up by the memory's ``__init__``).
     """
 
     def threat_keys(self) -> set[int]:
@@ -190,12 +191,27 @@ class MemoryViews:
             self._discs = (cache[1], cache[2], cache[3], cache[4])
         return self._discs
 
-    def _views(self, position_m, heading_rad: float, mount_forward_m: float, half_fov_rad: float, range_m: float,
-               behind_m: float, reach_m: float) -> np.ndarray:
-        return track_views(
-            self.x, self.y, self.tix, self.surf, self.n, len(self._index), float(position_m[0]), float(position_m[1]),
-            math.cos(heading_rad), math.sin(heading_rad), mount_forward_m, half_fov_rad, range_m, behind_m, reach_m,
-        )
+    def _views(self, position_m, heading_rad: float, fov: tuple[float, float, float] | None = None,
+               extent: tuple[float, float] | None = None) -> list:
+        """Rows of :func:`~.memory_kernels.track_views` as lists of floats (per-element reads of a
+        small array cost more than the list): the field-of-view columns for ``fov`` = (mount
+        forward, half field of view, range) and the extent columns for ``extent`` = (behind,
+        reach). Each set depends only on its own parameters, so one pass serves both consumers of a
+        tick: a set not given is computed with :attr:`view_hints` (what the other consumer will
+        ask for), and the rows are kept while the memory, the position and the heading are the same."""
+        hint_fov, hint_extent = self.view_hints
+        fov = fov if fov is not None else hint_fov
+        extent = extent if extent is not None else hint_extent
+        key = (self.version, self._touched, self.n, float(position_m[0]), float(position_m[1]), heading_rad)
+        memo = self._views_memo
+        if memo is not None and memo[0] == key and memo[1] == fov and memo[2] == extent:
+            return memo[3]
+        rows = track_views(
+            self.x, self.y, self.tix, self.surf, self.n, len(self._index), key[3], key[4],
+            math.cos(heading_rad), math.sin(heading_rad), *fov, *extent,
+        ).tolist()
+        self._views_memo = (key, fov, extent, rows)
+        return rows
 
     def machine_frame(
         self, frame: RadarFrame | None, position_m, heading_rad: float, mount_forward_m: float,
@@ -210,8 +226,7 @@ class MemoryViews:
         threat = self.threat_keys()
         if not threat:
             return RadarFrame(frame.t_s, (), frame.valid)
-        # rows as Python floats: per-element reads of a small array cost more than the list
-        views = self._views(position_m, heading_rad, mount_forward_m, half_fov_rad, range_m, 0.0, 0.0).tolist()
+        views = self._views(position_m, heading_rad, fov=(mount_forward_m, half_fov_rad, range_m))
         out: list[RadarTarget] = []
         seen: set[int] = set()
         for tg in frame.targets:
@@ -248,7 +263,7 @@ class MemoryViews:
         ``reach_m`` sideways); the points lie on the surface, so their centres are the extent."""
         if self.n == 0:
             return ()
-        views = self._views(position_m, heading_rad, 0.0, 0.0, 0.0, behind_m, reach_m).tolist()
+        views = self._views(position_m, heading_rad, extent=(behind_m, reach_m))
         out = []
         for key in sorted(self.threat_keys()):
             if key < 0:

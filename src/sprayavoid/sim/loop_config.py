@@ -69,7 +69,7 @@ def obstacle_memory(vehicle: Vehicle, avoidance: AvoidanceConfig) -> ObstacleMem
     """The obstacle memory of a run (None when the scenario turns it off)."""
     if not (avoidance.enabled and avoidance.obstacle_memory):
         return None
-    return ObstacleMemory(MemoryConfig(
+    memory = ObstacleMemory(MemoryConfig(
         confirm_m=avoidance.confirm_m,
         confirm_n=avoidance.confirm_n,
         expiry_s=avoidance.memory_expiry_s,
@@ -80,6 +80,12 @@ def obstacle_memory(vehicle: Vehicle, avoidance: AvoidanceConfig) -> ObstacleMem
         body_radius_m=vehicle.frame.arm_length_m + vehicle.body.rotor_radius_m,
         carve_lasers=avoidance.laser_carving,
     ))  # fmt: skip
+    # the loop's machine frame (the radar's field of view from its mount) and extents (an arm
+    # length behind, EXTENT_REACH_M ahead) read one pass of the memory per tick
+    radar = vehicle.sensors.radar
+    memory.view_hints = ((float(radar.position_m[0]), math.radians(radar.half_fov_horizontal_deg), float(radar.range_m)),
+                         (float(vehicle.frame.arm_length_m), EXTENT_REACH_M))
+    return memory
 
 
 def body_bottom_m(vehicle: Vehicle) -> float:
