@@ -14,6 +14,7 @@ from hypothesis import strategies as st
 from scipy import ndimage
 from shapely.geometry import LineString, Point, box
 
+from sprayavoid.control.guidance import GS_LEG
 from sprayavoid.metrics.missed import SPRAY_KEYS, spray_metrics
 from sprayavoid.metrics.trajectory import Trajectory
 from sprayavoid.mission.patch import TRACK_TOL_M, pass_swath, plan_patch, unreachable_region
@@ -407,3 +408,22 @@ def test_short_connections_take_the_heading_of_the_pass_they_lead_to():
     unchanged = [k for k in range(len(legs)) if k not in (first + 2, first + 3)]
     np.testing.assert_array_equal(legs[unchanged], before[unchanged])
     assert hold_pass_headings(legs.copy(), first, spray, 0.0) == 0
+
+
+def test_a_patch_leg_without_progress_is_given_up_not_the_mission():
+    """The progress watchdog on a patch leg (the lines are done): the leg is given up and the
+    route flown on, as for a leg the shield holds — the mission is not ``blocked``. On the lines
+    it still ends the mission (tests/test_watchdog.py, tests/test_loop_safety.py)."""
+    from sprayavoid.app.run import simulator
+
+    sim = simulator(scenario_from_dict(SMALL))
+    while sim.step() and (sim.patch.first_leg < 0 or int(sim.flight.gs[GS_LEG]) <= sim.patch.first_leg):
+        pass
+    assert not sim.stopped and sim.patch.is_patch_leg(int(sim.flight.gs[GS_LEG]))
+    leg = int(sim.flight.gs[GS_LEG])
+    sim.watchdog.stalled = lambda *a: True  # no progress from here on, whatever the vehicle does
+    sim.step()
+    assert not sim.stopped and sim.patch.skipped_legs == 1 and int(sim.flight.gs[GS_LEG]) > leg
+    while sim.step():
+        pass
+    assert sim.status == "completed" and sim.patch.skipped_legs >= 2

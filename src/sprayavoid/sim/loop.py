@@ -22,8 +22,8 @@ Per outer tick (default 10 Hz, the sensors' rate):
 
 Beyond the paper (issue 11, :mod:`sprayavoid.sim.patch_phase`): the pump is stepped along the new dense-log rows (off below
 its minimum speed, with delays) and the sprayed region grows; after the last leg, with ``mission.patch = "end"``, the patch
-route over the missed pieces is appended and flown on (a leg the vehicle is held on is given up; a pass's machine is not
-shown what lies past its end).
+route over the missed pieces is appended and flown on (a leg the vehicle is held on, or makes no progress on, is given up;
+a pass's machine is not shown what lies past its end).
 
 :class:`Simulator` is the loop step by step (``reset()``, ``step()``, the tick's ``observation`` and the policy's ``action``),
 with a pluggable avoidance policy (:mod:`sprayavoid.sim.policy`; the paper's machine by default); :func:`simulate` flies it to
@@ -365,12 +365,13 @@ class Simulator:
         held = int(flight.gs[GS_SH_KIND]) != 0 and math.hypot(nav[3], nav[4]) < HELD_SPEED_MPS
         self.held_s = self.held_s + self.tick_dt if held else 0.0
         stuck = self.held_s >= avoidance.blocked_after_s or self.join.no_path_s >= avoidance.blocked_after_s
-        if stuck and ((self.patch is not None and self.patch.skip_leg(flight, leg)) or (
-                not self.policy.engaged and self.join.give_up_leg_end(flight, leg, flight.shield_obstacles))):
-            self.held_s = 0.0  # a patch leg, or a leg end, the vehicle cannot reach is given up, not the mission
+        stalled = not stuck and self.watchdog.stalled(flight.t, leg, flight.legs[leg], nav)
+        if (stuck or stalled) and ((self.patch is not None and self.patch.skip_leg(flight, leg)) or (stuck and (
+                not self.policy.engaged and self.join.give_up_leg_end(flight, leg, flight.shield_obstacles)))):
+            self.held_s = 0.0  # a patch leg (held or stalled), or a leg end, the vehicle cannot reach is given up
             self.join.no_path_s = 0.0
             return False
-        if stuck or self.watchdog.stalled(flight.t, leg, flight.legs[leg], nav):
+        if stuck or stalled:
             why = "no obstacle-free join to the next leg" if self.join.no_path_s >= avoidance.blocked_after_s else (
                 "the collision shield found no safe motion")
             why, wait = (why, avoidance.blocked_after_s) if stuck else ("no progress along the leg", self.watchdog.stall_after_s)
