@@ -137,7 +137,10 @@ def test_an_interrupted_reproduction_resumes_to_the_same_tables(tmp_path):
 def test_two_runs_into_one_folder_one_refuses(tmp_path):
     """Two real processes: the second is kept out of the folder the first is writing."""
     out = tmp_path / "o"
-    first = start("run", "paper/segment3_gap2", "--out", out, "--liquid", "1.0", "--no-figures", "--quiet")
+    # a long flight (full tank, with the patch route: ≈ 1000 s simulated), so it still holds the
+    # folder while the second starts up, on a fast machine too
+    first = start("run", "paper/segment3_gap2", "--out", out, "--liquid", "1.0", "--set", 'mission.patch="end"',
+                  "--no-figures", "--quiet")
     try:
         wait_for(lambda: (out / ".sprayavoid.lock").exists() or first.poll() is not None)
         assert first.poll() is None
