@@ -383,12 +383,12 @@ def test_a_patch_pass_hides_from_the_machine_only_what_lies_past_where_it_stops(
 
 def test_short_connections_take_the_heading_of_the_pass_they_lead_to():
     """``hold_pass_headings``: a chain of connection legs no longer than the limit gets the heading
-    (and its cosine and sine) of the pass after it, its direction unchanged; a longer chain and
-    the first route leg (from the lines' end) keep facing where they go."""
+    (and its cosine and sine) of the pass after it, its direction unchanged; a longer chain keeps
+    facing where it goes, and the passes keep theirs."""
     from sprayavoid.control.guidance import LT_COS, LT_PSI, LT_SIN, LT_UX, LT_UY, leg_table
     from sprayavoid.sim.patch_phase import hold_pass_headings
 
-    # mission: takeoff and one line; route: to pass 1, pass 1 (east), a 2-leg connection of 4 m
+    # mission: takeoff and one line; route: 3 m north to pass 1 (east), a 2-leg connection of 4 m
     # going north then west, pass 2 (west), a 20 m connection south, pass 3 (east)
     wp = np.array([(0, 0, 0), (0, 0, 3), (10, 0, 3),  # mission (legs 0, 1)
                    (10, 3, 3), (14, 3, 3),  # route leg 0 (connection), leg 1 (pass 1)
@@ -398,14 +398,12 @@ def test_short_connections_take_the_heading_of_the_pass_they_lead_to():
     before = legs.copy()
     first = 2  # flight leg of route leg 0
     spray = [False, True, False, False, True, False, True]
-    assert hold_pass_headings(legs, first, spray, 12.0) == 2
-    for k in (first + 2, first + 3):  # the short chain: pass 2's heading (west), its own direction
-        assert legs[k, LT_PSI] == pytest.approx(math.pi)
-        assert (legs[k, LT_COS], legs[k, LT_SIN]) == pytest.approx((-1.0, 0.0), abs=1e-12)
-        np.testing.assert_array_equal(legs[k, [LT_UX, LT_UY]], before[k, [LT_UX, LT_UY]])
-    for k in (first, first + 5):  # the first route leg and the long chain: unchanged
-        np.testing.assert_array_equal(legs[k], before[k])
-    unchanged = [k for k in range(len(legs)) if k not in (first + 2, first + 3)]
+    assert hold_pass_headings(legs, first, spray, 12.0) == 3
+    for k, (psi, cos, sin) in ((first, (0.0, 1.0, 0.0)), (first + 2, (math.pi, -1.0, 0.0)), (first + 3, (math.pi, -1.0, 0.0))):
+        assert legs[k, LT_PSI] == pytest.approx(psi)  # the heading of the pass after the chain
+        assert (legs[k, LT_COS], legs[k, LT_SIN]) == pytest.approx((cos, sin), abs=1e-12)
+        np.testing.assert_array_equal(legs[k, [LT_UX, LT_UY]], before[k, [LT_UX, LT_UY]])  # its own direction
+    unchanged = [k for k in range(len(legs)) if k not in (first, first + 2, first + 3)]  # passes, the long chain
     np.testing.assert_array_equal(legs[unchanged], before[unchanged])
     assert hold_pass_headings(legs.copy(), first, spray, 0.0) == 0
 

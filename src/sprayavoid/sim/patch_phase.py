@@ -102,9 +102,9 @@ def hold_pass_headings(legs: np.ndarray, first_leg: int, spray, max_m: float) ->
     table ``legs`` (its ``LT_PSI``, ``LT_COS``, ``LT_SIN``; the direction ``LT_UX``, ``LT_UY`` stays):
     the guidance then turns to the pass at the connection's start and flies the connection at that
     heading, and the pass starts aligned. The chains are planned d_s clear of every surveyed
-    footprint and the shield keeps its clearance from everything remembered; a longer chain (and
-    the first, from the lines' end) faces where it flies. Returns the number of legs changed."""
-    changed, i, n = 0, 1, len(spray)
+    footprint and the shield keeps its clearance from everything remembered; a longer chain faces
+    where it flies. Returns the number of legs changed."""
+    changed, i, n = 0, 0, len(spray)
     while i < n:
         if spray[i]:
             i += 1

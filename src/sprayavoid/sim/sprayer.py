@@ -59,16 +59,24 @@ class Sprayer:
         t = np.ascontiguousarray(t, dtype=np.float64)
         fast = np.ascontiguousarray(np.asarray(ground_speed_mps, dtype=float) >= self.min_speed_mps)
         out = np.zeros(len(t), dtype=np.bool_)
-        state = np.array([
+        state = self._state()
+        pump_states(t, fast, np.ascontiguousarray(command), self.on_delay_s, self.off_delay_s, state, out)
+        self._set_state(state)
+        return out
+
+    def _state(self) -> np.ndarray:
+        """The rule's state as the compiled passes carry it: (on 1.0 / 0.0, first fast sample while
+        off, first slow sample while on; NaN: none)."""
+        return np.array([
             1.0 if self.on else 0.0,
             np.nan if self._over_since is None else self._over_since,
             np.nan if self._under_since is None else self._under_since,
         ])  # fmt: skip
-        pump_states(t, fast, np.ascontiguousarray(command), self.on_delay_s, self.off_delay_s, state, out)
+
+    def _set_state(self, state: np.ndarray) -> None:
         self.on = bool(state[0])
         self._over_since = None if np.isnan(state[1]) else float(state[1])
         self._under_since = None if np.isnan(state[2]) else float(state[2])
-        return out
 
     def update_log(self, rows: np.ndarray, table: np.ndarray, spray_phases: tuple[int, int]) -> tuple[np.ndarray, ...]:
         """:meth:`update` on dense-log rows (columns ``sim.core.LOG_COLUMNS``), with the mission's command
@@ -78,19 +86,13 @@ class Sprayer:
         version's dozen array operations cost more than the pass."""
         n = rows.shape[0]
         cmd, out, edges = np.empty(n, dtype=np.bool_), np.empty(n, dtype=np.bool_), np.empty(n, dtype=np.int64)
-        state = np.array([
-            1.0 if self.on else 0.0,
-            np.nan if self._over_since is None else self._over_since,
-            np.nan if self._under_since is None else self._under_since,
-        ])  # fmt: skip
+        state = self._state()
         m = log_pump(np.ascontiguousarray(rows), table, int(spray_phases[0]), int(spray_phases[1]), self.rule == "speed",
                      self.min_speed_mps, self.on_delay_s, self.off_delay_s, state, cmd, out, edges)
         if self.rule == "legs":
             self.on = bool(cmd[-1]) if n else self.on
         else:
-            self.on = bool(state[0])
-            self._over_since = None if np.isnan(state[1]) else float(state[1])
-            self._under_since = None if np.isnan(state[2]) else float(state[2])
+            self._set_state(state)
         return cmd, out, edges[:m]
 
 
