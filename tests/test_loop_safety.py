@@ -190,5 +190,8 @@ def test_a_leg_end_held_off_by_an_assumed_depth_is_given_up_not_the_mission(tmp_
     path = tmp_path / "field.toml"
     path.write_text(field_toml(group_seed(20261244, 0), 553, SPARSE), encoding="utf-8")
     s = run_scenario(load_scenario(path, liquid=0.1, overrides=['mission.boustrophedon.run_up="off"'])).summary
-    assert s["status"] == "completed" and s["collisions"] == 0 and s["leg_ends_given_up"] == 1
+    # since session 14 (the guidance brakes a shield-limited reference at speed along the straight
+    # line to it) this flight is no longer held there and needs no give-up; the give-up itself is
+    # tested in tests/test_join.py. What this pins: the mission completes, untouched
+    assert s["status"] == "completed" and s["collisions"] == 0 and s["leg_ends_given_up"] <= 1
     assert s["min_clearance_m"] >= 0.9

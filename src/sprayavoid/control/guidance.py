@@ -30,7 +30,7 @@ from .phases import (  # noqa: F401 (re-exported: guidance.PH_* is their usual n
     PH_TRACK,
     PHASE_NAMES,
 )
-from .shield import SH_HOVER, SH_NONE, retreat_velocity, shield_velocity
+from .shield import SH_NONE, retreat_velocity, shield_velocity
 
 # guidance parameters
 GP_SPEED = 0  # v_D, m/s
@@ -226,22 +226,25 @@ def guidance_step(t, nav, wp, legs, gp, gs, mode, cmd, g, tan_tilt, dt, sh_obs):
     ox, oy = gs[GS_VX_REF], gs[GS_VY_REF]
     dx, dy = vx - ox, vy - oy
     hover = cmd[0] == 0.0 and cmd[1] == 0.0
-    # no safe motion (shield hover) at speed: the reference changes along the straight line to the
-    # hover, forward and lateral together, as the shield's stop model assumes (the last branch) —
-    # braking along the last limiting row first would keep the velocity across that row and
-    # swerve toward whatever lies beside the path. Slower (below HOVER_BRAKE_MPS) the row's
-    # direction keeps its priority: the slide along it is how a held vehicle works its way out
-    sh_hover = kind == SH_HOVER and ox * ox + oy * oy > HOVER_BRAKE_MPS * HOVER_BRAKE_MPS
-    if limited and not sh_hover and (snx != 0.0 or sny != 0.0):
-        # the shield limited the request: braking toward the obstacle has priority over the
-        # change along it, so the approach speed falls at the full a_max its stop model assumes
+    # the shield limited the request (a slide, or no safe motion: a hover) at speed: the reference
+    # changes along the straight line to it, forward and lateral together, as the shield's stop
+    # model assumes (the last branch). Braking along the last limiting row first keeps the velocity
+    # across that row: the vehicle swerves toward whatever lies beside the path, and past the row
+    # itself, whose closest approach lies across the line of sight (measured, session 14: a
+    # full-tank vehicle back from a slide around a box, passing a pole 0.8 m aside with 0.7 m/s
+    # toward it, kept that lateral speed for 2 s and came 0.65 m from the pole, its boom 1 cm).
+    # Slower (below HOVER_BRAKE_MPS) the row's direction keeps its priority: the slide along it is
+    # how a held vehicle works its way out
+    at_speed = limited and ox * ox + oy * oy > HOVER_BRAKE_MPS * HOVER_BRAKE_MPS
+    if limited and not at_speed and (snx != 0.0 or sny != 0.0):
+        # slow and limited: braking toward the obstacle has priority over the change along it
         dn = dx * snx + dy * sny
         dt_ = -dx * sny + dy * snx
         dn = -lim if dn < -lim else (lim if dn > lim else dn)
         rest = math.sqrt(max(lim * lim - dn * dn, 0.0))
         dt_ = -rest if dt_ < -rest else (rest if dt_ > rest else dt_)
         dx, dy = dn * snx - dt_ * sny, dn * sny + dt_ * snx
-    elif mode == MODE_VELOCITY and not hover and not sh_hover:
+    elif mode == MODE_VELOCITY and not hover and not at_speed:
         # heading frame, braking first: a component that slows down has priority over one that
         # speeds up — stopping a sidestep over speeding up along the leg (so a lateral stop
         # drifts as far as the identified, pure lateral, drift test), and stopping the forward
