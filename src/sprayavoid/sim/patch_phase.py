@@ -47,7 +47,7 @@ from ..control.guidance import (
 from ..messages import RadarFrame
 from ..mission.patch import PatchPlan, plan_patch
 from ..mission.swath import DEFAULT_TOLERANCE_M, swath
-from ..mission.waypoints import SPRAY_PHASES, leg_flag_table, sprayer_on, sprayer_on_log
+from ..mission.waypoints import SPRAY_PHASES, leg_flag_table, sprayer_on
 from .core import L_LEG, L_X, L_Y, RC_OK
 from .run_up import along_track_acceleration, dry_start_m
 from .sprayer import Sprayer
@@ -158,10 +158,6 @@ class SprayTracker:
         """The spray command at a phase and leg (:func:`~sprayavoid.mission.waypoints.sprayer_on`)."""
         flags = self.leg_flags()
         return leg <= len(flags) and sprayer_on(phase, leg, flags)
-
-    def commands(self, phase: np.ndarray, leg: np.ndarray) -> np.ndarray:
-        """:meth:`command` over log columns (the same rule on arrays)."""
-        return sprayer_on_log(phase, leg, self._flags, self._table)
 
     def feed(self, dense: np.ndarray) -> None:
         """Process the dense-log rows written since the last call."""
