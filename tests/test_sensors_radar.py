@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sprayavoid.sensors.kernels import radar_kernel
+from sprayavoid.sensors.kernels import CULL_MARGIN_RAD, VIEW_ATAN2_ERROR_RAD, VIEW_MARGIN_RAD, radar_kernel, view_atan2
 from sprayavoid.sensors.radar import Radar, fov_grid
 from sprayavoid.vehicle.sensor_specs import RadarConfig
 from sprayavoid.world.obstacles import Box, Cylinder
@@ -291,6 +291,18 @@ def test_in_view_prefilter_never_drops_an_obstacle_a_ray_hits(x, y, z, psi, pitc
     args = (radar._dirs_b, radar._az_b, R, p, radar._mount, math.cos(psi), math.sin(psi), radar._range, obs, edges,
             radar._n_el, radar._el_step)
     assert np.array_equal(radar_kernel(*args, True), radar_kernel(*args, False))
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.floats(-1e3, 1e3, allow_nan=False), st.floats(-1e3, 1e3, allow_nan=False))
+def test_view_atan2_is_within_its_bound_and_the_culling_margins_cover_it(y, x):
+    """The radar's culling angles (:func:`view_atan2`) are within their bound of atan2, and the
+    margins the culls widen by are far wider, so a scan's hits never depend on the approximation
+    (the test above checks the scans bit for bit)."""
+    exact = math.atan2(y, x) if (x, y) != (0.0, 0.0) else 0.0
+    err = abs(view_atan2(y, x) - exact)
+    assert min(err, abs(err - 2.0 * math.pi)) <= VIEW_ATAN2_ERROR_RAD  # ±π are the same direction
+    assert CULL_MARGIN_RAD >= 50.0 * VIEW_ATAN2_ERROR_RAD and VIEW_MARGIN_RAD >= 50.0 * VIEW_ATAN2_ERROR_RAD
 
 
 def test_bad_pose_shapes_are_rejected(radar):

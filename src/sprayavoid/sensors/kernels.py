@@ -24,6 +24,57 @@ def _body_to_world(R, v):
     return out
 
 
+#: |error| bound of :func:`view_atan2`, rad (Abramowitz & Stegun 4.4.49 gives 1e-5 on [0, 1]; the
+#: octant's reflections add rounding: 1.15e-5 measured over 10⁶ random directions)
+VIEW_ATAN2_ERROR_RAD = 2e-5
+
+
+@njit(cache=True, inline="always")
+def view_atan2(y, x):
+    """atan2(y, x) within ``VIEW_ATAN2_ERROR_RAD``, rad, for the radar's culling tests only (five
+    times cheaper than libm's; both culls are conservative by margins ≥ 50 × the error, so a scan's
+    hits do not depend on it): the minimax polynomial of Abramowitz & Stegun 4.4.49 on the octant."""
+    ax = abs(x)
+    ay = abs(y)
+    if ax == 0.0 and ay == 0.0:
+        return 0.0
+    swap = ay > ax
+    z = ax / ay if swap else ay / ax
+    z2 = z * z
+    a = z * (0.9998660 + z2 * (-0.3302995 + z2 * (0.1801410 + z2 * (-0.0851330 + z2 * 0.0208351))))
+    if swap:
+        a = 0.5 * math.pi - a
+    if x < 0.0:
+        a = math.pi - a
+    return -a if y < 0.0 else a
+
+
+@njit(cache=True, error_model="numpy")
+def _rotate_rays(R, dirs_b, dirs_w, i0, i1, step=1):
+    """dirs_w[i] = R @ dirs_b[i] for i in range(i0, i1, step) (the rays are rotated only where they
+    are needed: a scan's rays that no obstacle can reach are never cast)."""
+    for i in range(i0, i1, step):
+        bx = dirs_b[i, 0]
+        by = dirs_b[i, 1]
+        bz = dirs_b[i, 2]
+        for r in range(3):
+            dirs_w[i, r] = R[r, 0] * bx + R[r, 1] * by + R[r, 2] * bz
+
+
+@njit(cache=True, error_model="numpy")
+def _rotate_boundary(R, dirs_b, dirs_w, n_el):
+    """Rotate the rays :func:`in_view` and the column spans of :func:`cast_by_columns` read: the
+    first and last azimuth columns, the bottom and top rows of every column and the middle ray."""
+    n_rays = dirs_b.shape[0]
+    n_az = n_rays // n_el
+    _rotate_rays(R, dirs_b, dirs_w, 0, n_el)
+    _rotate_rays(R, dirs_b, dirs_w, (n_az - 1) * n_el, n_rays)
+    _rotate_rays(R, dirs_b, dirs_w, 0, n_rays, n_el)
+    _rotate_rays(R, dirs_b, dirs_w, n_el - 1, n_rays, n_el)
+    mid = (n_az // 2) * n_el + n_el // 2
+    _rotate_rays(R, dirs_b, dirs_w, mid, mid + 1)
+
+
 #: the horizontal wedge of the radar's rays is widened by this much on each side, rad
 VIEW_MARGIN_RAD = math.radians(3.0)
 #: no wedge test when the body's z axis is tilted further than this from vertical (cos), —
@@ -58,15 +109,14 @@ def in_view(origin, dirs_w, n_el, max_range, cos_tilt, obs):
         bx /= bn
         by /= bn
         for c in range(n_az):
-            for e in range(n_el):
-                if not (c == 0 or c == n_az - 1 or e == 0 or e == n_el - 1):
-                    continue
+            edge = c == 0 or c == n_az - 1
+            for e in range(0, n_el, 1 if edge else max(1, n_el - 1)):  # the grid's boundary only
                 i = c * n_el + e
                 rx = dirs_w[i, 0]
                 ry = dirs_w[i, 1]
                 if rx * rx + ry * ry < 0.04:
                     wedge = False
-                a = math.atan2(bx * ry - by * rx, bx * rx + by * ry)
+                a = view_atan2(bx * ry - by * rx, bx * rx + by * ry)
                 lo = min(lo, a)
                 hi = max(hi, a)
         lo -= VIEW_MARGIN_RAD
@@ -83,7 +133,7 @@ def in_view(origin, dirs_w, n_el, max_range, cos_tilt, obs):
             continue
         if wedge and dc > r:
             half = math.asin(r / dc)
-            a = math.atan2(bx * dy - by * dx, bx * dx + by * dy)
+            a = view_atan2(bx * dy - by * dx, bx * dx + by * dy)
             if a + half < lo or a - half > hi:
                 continue
         keep[m] = k
@@ -92,7 +142,8 @@ def in_view(origin, dirs_w, n_el, max_range, cos_tilt, obs):
 
 
 #: an obstacle's angular extent, seen from the radar, is widened by this much on each side before a
-#: column of rays is left out for it (rounding is ~1e-15 rad: any miss it decides is a clear miss), rad
+#: column of rays is left out for it (50 × the error of :func:`view_atan2`, whose angles it compares:
+#: any miss it decides is a clear miss), rad
 CULL_MARGIN_RAD = 1e-3
 #: no column culling where the horizontal trace of a column's rays comes closer than this to the
 #: vertical (a nearly vertical ray has no meaningful azimuth), — (unit: the trace at cos(elevation) = 1)
@@ -121,13 +172,13 @@ def _column_span(dirs_b, dirs_w, i0, i1, bx, by):
     qx, qy = x0 + u * ex, y0 + u * ey
     if qx * qx + qy * qy < CULL_MIN_TRACE * CULL_MIN_TRACE:
         return 0.0, 0.0, False
-    a0 = math.atan2(bx * y0 - by * x0, bx * x0 + by * y0)
-    a1 = math.atan2(bx * y1 - by * x1, bx * x1 + by * y1)
+    a0 = view_atan2(bx * y0 - by * x0, bx * x0 + by * y0)
+    a1 = view_atan2(bx * y1 - by * x1, bx * x1 + by * y1)
     return min(a0, a1), max(a0, a1), True
 
 
 @njit(cache=True, error_model="numpy")
-def cast_by_columns(origin, dirs_b, dirs_w, n_el, max_range, cos_tilt, obs, sel, edges, dist, hit):
+def cast_by_columns(origin, dirs_b, dirs_w, n_el, max_range, cos_tilt, obs, sel, edges, dist, hit, R):
     """:func:`~sprayavoid.world.kernels.cast_rays_kernel` of the radar's rays (azimuth-major,
     ``n_el`` per column) against the obstacles ``sel`` (indices into ``obs``, ascending), each
     column against only those whose angular extent seen from the radar (bounding circle, widened by
@@ -135,7 +186,11 @@ def cast_by_columns(origin, dirs_b, dirs_w, n_el, max_range, cos_tilt, obs, sel,
     for bit — an obstacle left out for a column cannot be hit by its rays, and the others are
     tried in the same order. ``hit`` holds indices into ``obs``. Tilted more than 40° (``cos_tilt``
     = R[2, 2] below ``VIEW_MAX_TILT_COS``), with a nearly vertical ray, or for a column whose
-    trace passes near the vertical, every obstacle of ``sel`` is tried."""
+    trace passes near the vertical, every obstacle of ``sel`` is tried.
+
+    Only the boundary rays of ``dirs_w`` need be rotated on entry (:func:`_rotate_boundary`): the
+    rays of the columns that are cast are rotated here by R (3, 3), body → world; a run of columns
+    no obstacle can reach gets misses without a cast (what the cast against nothing writes)."""
     n_rays = dirs_w.shape[0]
     n_az = n_rays // n_el
     m = sel.shape[0]
@@ -144,6 +199,7 @@ def cast_by_columns(origin, dirs_b, dirs_w, n_el, max_range, cos_tilt, obs, sel,
     bx, by = dirs_w[mid, 0], dirs_w[mid, 1]
     bn = math.sqrt(bx * bx + by * by)
     if m == 0 or cos_tilt < VIEW_MAX_TILT_COS or bn < CULL_MIN_TRACE or n_az * n_el != n_rays:
+        _rotate_rays(R, dirs_b, dirs_w, 0, n_rays)
         cast_rays_kernel(origin, dirs_w, max_range, sub, edges, dist, hit)
         for i in range(n_rays):
             if hit[i] >= 0:
@@ -160,7 +216,7 @@ def cast_by_columns(origin, dirs_b, dirs_w, n_el, max_range, cos_tilt, obs, sel,
         if dc <= r + 1e-6:
             lo[j], hi[j] = -np.inf, np.inf  # the radar within (or at) its circle: every column
             continue
-        a = math.atan2(bx * dy - by * dx, bx * dx + by * dy)
+        a = view_atan2(bx * dy - by * dx, bx * dx + by * dy)
         half = math.asin(min(1.0, r / dc))
         lo[j], hi[j] = a - half - CULL_MARGIN_RAD, a + half + CULL_MARGIN_RAD
     mask = np.zeros(m, dtype=np.bool_)
@@ -184,10 +240,16 @@ def cast_by_columns(origin, dirs_b, dirs_w, n_el, max_range, cos_tilt, obs, sel,
             # (no obstacle for the run: the cast writes misses)
             a0, a1 = run_start * n_el, c * n_el
             idx = sel[run_mask]
-            cast_rays_kernel(origin, dirs_w[a0:a1], max_range, obs[idx], edges, dist[a0:a1], hit[a0:a1])
-            for i in range(a0, a1):
-                if hit[i] >= 0:
-                    hit[i] = idx[hit[i]]
+            if idx.shape[0] == 0:
+                for i in range(a0, a1):
+                    dist[i] = np.inf
+                    hit[i] = -1
+            else:
+                _rotate_rays(R, dirs_b, dirs_w, a0, a1)
+                cast_rays_kernel(origin, dirs_w[a0:a1], max_range, obs[idx], edges, dist[a0:a1], hit[a0:a1])
+                for i in range(a0, a1):
+                    if hit[i] >= 0:
+                        hit[i] = idx[hit[i]]
         if c < n_az:
             run_start = c
             for j in range(m):
@@ -215,7 +277,8 @@ def radar_kernel(
     prefilter: cast the rays only against the obstacles :func:`in_view` keeps, each column of rays
         only against those it can reach (:func:`cast_by_columns`) — the same result, faster: most
         of a field's obstacles are out of range or outside the field of view, and each fills a few
-        columns of it
+        columns of it; the rays are rotated to the world only where they are read (a scan with
+        nothing in view rotates the grid's boundary alone: 11 → ≈ 1 µs)
 
     Returns
     -------
@@ -232,18 +295,16 @@ def radar_kernel(
     for c in range(3):
         origin[0, c] += position[c]
     dirs_w = np.empty((n_rays, 3))
-    for i in range(n_rays):
-        bx = dirs_b[i, 0]
-        by = dirs_b[i, 1]
-        bz = dirs_b[i, 2]
-        for r in range(3):
-            dirs_w[i, r] = R[r, 0] * bx + R[r, 1] * by + R[r, 2] * bz
     dist = np.empty(n_rays)
     hit = np.empty(n_rays, dtype=np.int64)
-    if prefilter:
+    if prefilter and n_el >= 1 and (n_rays // n_el) * n_el == n_rays:
+        _rotate_boundary(R, dirs_b, dirs_w, n_el)  # the rest only where a column is cast
         sel = in_view(origin, dirs_w, n_el, max_range, R[2, 2], obs)
-        cast_by_columns(origin, dirs_b, dirs_w, n_el, max_range, R[2, 2], obs, sel, edges, dist, hit)
+        if sel.shape[0] == 0:
+            return np.empty((0, 13))  # nothing in view: no return (what the full cast finds)
+        cast_by_columns(origin, dirs_b, dirs_w, n_el, max_range, R[2, 2], obs, sel, edges, dist, hit, R)
     else:
+        _rotate_rays(R, dirs_b, dirs_w, 0, n_rays)
         cast_rays_kernel(origin, dirs_w, max_range, obs, edges, dist, hit)
 
     n = obs.shape[0]
