@@ -216,7 +216,9 @@ shapes = st.one_of(
     # a non-convex L shape (split into triangles by pack_footprints)
     st.builds(
         lambda x, y: Polygon([(x, y), (x + 0.8, y), (x + 0.8, y + 0.2), (x + 0.2, y + 0.2), (x + 0.2, y + 0.8), (x, y + 0.8)]),
-        st.floats(-1.2, 0.5), st.floats(-1.2, 0.5),
+        # no subnormal corners: a body point at x = 0 on an edge at x = 1e-308 is "on the boundary"
+        # to the kernel and just outside to shapely (found by Hypothesis, session 15)
+        st.floats(-1.2, 0.5, allow_subnormal=False), st.floats(-1.2, 0.5, allow_subnormal=False),
     ),
 )
 

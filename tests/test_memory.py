@@ -506,3 +506,65 @@ def test_machine_frame_and_extents_share_one_pass_with_the_same_answers():
         assert len(calls) == 6
     finally:
         mv.track_views = kernel
+
+
+def _face_run(faces, face_x, ys):
+    """Fly north along x = 0 past a face ``x = face_x(y)`` on the right, S4 (back-right arm, facing
+    right: +x, east, for heading north) reading it at each y of ``ys``; returns the last beams' tuple
+    (frame, confirmed, origins, directions) — :func:`~sprayavoid.sim.shield_input.laser_walls`'."""
+    lasers = None
+    for k, y in enumerate(ys):
+        origins = np.array([[-0.3, y + 0.3, 3.0], [-0.3, y - 0.3, 3.0], [0.3, y + 0.3, 3.0], [0.3, y - 0.3, 3.0]])
+        dirs = np.array([[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]])
+        frame = LaserFrame(0.1 * k, 5.0, 5.0, 5.0, face_x(y - 0.3) - 0.3, 5.0)
+        confirmed = (False, False, False, True)
+        lasers = (frame, confirmed, origins, dirs)
+        faces.update(0.1 * k, lasers, confirmed)
+    return lasers
+
+
+def test_the_faces_a_side_laser_traces_are_walls_along_them():
+    """sim.shield_input.FaceWalls: the hits of S4 in a row along a face met obliquely (converging
+    with the path at 30°) give a wall whose edge lies on that face line — ahead of the last hit too,
+    where the face goes on unseen — which stops the approach the wall across the beam
+    (side_walls) lets through; a face parallel to the path gives the side wall; a run broken by a
+    reading that does not agree starts again; a fit turned too far from across the beam is dropped."""
+    from sprayavoid.control.shield import SH_NONE, shield_velocity
+    from sprayavoid.sim.shield_input import FaceWalls
+
+    mem = ObstacleMemory(MemoryConfig())
+    slope = math.tan(math.radians(30.0))
+    converging = lambda y: 1.6 - slope * y  # noqa: E731
+    faces = FaceWalls()
+    ys = [0.08 * k for k in range(8)]
+    _face_run(faces, converging, ys)
+    rows = faces.rows(0.9)
+    assert len(rows) == 1
+    cx, cy, big_r = rows[0][:3]
+    edge = lambda x, y: math.hypot(x - cx, y - cy) - (big_r - 0.9)  # noqa: E731
+    for y in (0.0, 0.5, 1.5, 2.5):  # on the face line, behind and ahead of the last hit (y ≈ 0.26)
+        assert abs(edge(converging(y), y)) < 5e-3
+    # the vehicle at the last position, asked to go on north at 0.76 m/s (0.38 m/s of it toward the
+    # face): 1.1 m off the face line, within 0.9 m + its stop (full tank: 0.7 m/s²), the traced wall
+    # takes that part away; the wall across the beam, square to it, does not
+    walls, keys = faces.add_rows(None, None, 0.9, mem)
+    vx, vy, kind, *_ = shield_velocity(0.0, ys[-1], 0.0, 0.76, 0.0, 0.76, walls, 0.5, 0.7)
+    toward = vx * math.cos(math.radians(30.0)) + vy * 0.5
+    assert kind != SH_NONE and toward < 0.05 and keys[0] < 0  # no radar track there: the laser's key
+    square, _ = mem.side_walls(*_face_run(FaceWalls(), converging, ys), 0.9)
+    assert shield_velocity(0.0, ys[-1], 0.0, 0.76, 0.0, 0.76, square, 0.5, 0.7)[2] == SH_NONE
+    # parallel: the traced wall is the side wall (its normal along the beam)
+    par = FaceWalls()
+    _face_run(par, lambda y: 1.2, ys)
+    ((px, py, _, hx, hy),) = par.rows(0.9)
+    assert abs(py - hy) < 1e-9 and px > hx
+    # a run broken (no agreeing reading) starts again: two hits 0.09 m apart are no base
+    broken = FaceWalls()
+    _face_run(broken, converging, ys[:3])
+    broken.update(0.35, None, (False, False, False, False))
+    _face_run(broken, converging, ys[3:5])
+    assert broken.rows(0.9) == []
+    # a fit turned further than FACE_MAX_TURN_RAD from across the beam (a face almost along it)
+    steep = FaceWalls()
+    _face_run(steep, lambda y: 0.5 + 8.0 * y, [0.02 * k for k in range(8)])
+    assert steep.rows(0.9) == []

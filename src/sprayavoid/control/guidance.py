@@ -123,11 +123,6 @@ def new_guidance_state() -> np.ndarray:
     return s
 
 
-#: above this reference speed a shield hover brakes along the velocity itself, m/s (below it, at a
-#: creep, the last limiting row's direction keeps its priority)
-HOVER_BRAKE_MPS = 1.0
-
-
 @njit(cache=True)
 def leg_frame(wp, k):
     """Leg k geometry: start (ax, ay, az), unit direction (ux, uy), length L, heading ψ."""
@@ -208,10 +203,9 @@ def guidance_step(t, nav, wp, legs, gp, gs, mode, cmd, g, tan_tilt, dt, sh_obs):
             vx, vy = retreat_velocity(nav[0], nav[1], sh_obs)
     limited = False
     kind = SH_NONE
-    snx = sny = 0.0
     if gp[GP_SH_ON] > 0.0:
         gs[GS_SH_REQ_X], gs[GS_SH_REQ_Y] = vx, vy
-        vx, vy, kind, row, snx, sny = shield_velocity(
+        vx, vy, kind, row, _, _ = shield_velocity(
             nav[0], nav[1], vx, vy, nav[3], nav[4], sh_obs, gp[GP_SH_LAG], gp[GP_SH_ACC_FRAC] * g * tan_tilt
         )
         if kind != SH_NONE:
@@ -226,25 +220,15 @@ def guidance_step(t, nav, wp, legs, gp, gs, mode, cmd, g, tan_tilt, dt, sh_obs):
     ox, oy = gs[GS_VX_REF], gs[GS_VY_REF]
     dx, dy = vx - ox, vy - oy
     hover = cmd[0] == 0.0 and cmd[1] == 0.0
-    # the shield limited the request (a slide, or no safe motion: a hover) at speed: the reference
-    # changes along the straight line to it, forward and lateral together, as the shield's stop
-    # model assumes (the last branch). Braking along the last limiting row first keeps the velocity
-    # across that row: the vehicle swerves toward whatever lies beside the path, and past the row
-    # itself, whose closest approach lies across the line of sight (measured, session 14: a
-    # full-tank vehicle back from a slide around a box, passing a pole 0.8 m aside with 0.7 m/s
-    # toward it, kept that lateral speed for 2 s and came 0.65 m from the pole, its boom 1 cm).
-    # Slower (below HOVER_BRAKE_MPS) the row's direction keeps its priority: the slide along it is
-    # how a held vehicle works its way out
-    at_speed = limited and ox * ox + oy * oy > HOVER_BRAKE_MPS * HOVER_BRAKE_MPS
-    if limited and not at_speed and (snx != 0.0 or sny != 0.0):
-        # slow and limited: braking toward the obstacle has priority over the change along it
-        dn = dx * snx + dy * sny
-        dt_ = -dx * sny + dy * snx
-        dn = -lim if dn < -lim else (lim if dn > lim else dn)
-        rest = math.sqrt(max(lim * lim - dn * dn, 0.0))
-        dt_ = -rest if dt_ < -rest else (rest if dt_ > rest else dt_)
-        dx, dy = dn * snx - dt_ * sny, dn * sny + dt_ * snx
-    elif mode == MODE_VELOCITY and not hover and not at_speed:
+    # the shield limited the request (a slide, or no safe motion: a hover): the reference changes
+    # along the straight line to it, forward and lateral together, at any speed — the path the
+    # shield's stop model assumes (the last branch). Braking along the last limiting row first
+    # holds the velocity across that row meanwhile, and the vehicle goes on toward whatever lies
+    # that way (measured, session 14: a full-tank vehicle back from a slide around a box kept
+    # 0.7 m/s toward a pole for 2 s, its boom 1 cm from it; session 15, below 1 m/s, where that
+    # priority had been left: a sidestep slid along one box while 0.8 m/s toward another was held
+    # — the normal step even added to it — for 1.5 s, a rotor 2 cm from the box)
+    if mode == MODE_VELOCITY and not hover and not limited:
         # heading frame, braking first: a component that slows down has priority over one that
         # speeds up — stopping a sidestep over speeding up along the leg (so a lateral stop
         # drifts as far as the identified, pure lateral, drift test), and stopping the forward

@@ -5,25 +5,24 @@ Per outer tick (default 10 Hz, the sensors' rate):
 1. read the navigation estimate (drone centre) of the flying vehicle;
 2. sample each sensor whose time has come (radar S0 and lasers S1–S4, at their own rates),
    through the optional seeded noise/fault model;
-3. in every phase of flight, update the obstacle memory (beyond the paper: confirmed radar and laser returns placed
-   in the world with the navigation estimate, M-of-N radar confirmation, the 3-D threat rule, laser free-space carving;
-   :mod:`sprayavoid.avoidance.memory`) and hand the collision shield its obstacle rows (keeping
-   ``shield_clearance_fraction`` · d_s, d_s from the obstacle the machine is avoiding: its own plan keeps d_s);
-   at a leg's alignment, plan the join around what is remembered (:mod:`sprayavoid.mission.join`);
+3. in every phase of flight, update the obstacle memory (beyond the paper: confirmed radar and laser returns placed in the
+   world with the navigation estimate, M-of-N radar confirmation, the 3-D threat rule, laser free-space carving;
+   :mod:`sprayavoid.avoidance.memory`) and hand the collision shield its obstacle rows (keeping ``shield_clearance_fraction``
+   · d_s, d_s from the obstacle the machine is avoiding: its own plan keeps d_s) and the faces its side lasers trace; at a
+   leg's alignment, plan the join around what is remembered (:mod:`sprayavoid.mission.join`);
 4. if the vehicle is on a spray leg (or an avoidance is under way), build the perception (the radar as the memory
    confirms it) and step the pure avoidance machine; its decision selects who commands the vehicle: mission guidance
    (q0) or the machine's heading-frame velocity command (q1–q10). Either way the shield limits the command inside the
    compiled core, at the guidance rate (500 Hz), in every phase;
-5. log one row (the run log) and fly the compiled 1 kHz core (physics + guidance + shield +
-   cascade) until the next tick;
+5. log one row (the run log) and fly the compiled 1 kHz core (physics + guidance + shield + cascade) until the next tick;
 6. check the body of the dense trajectory flown since the last tick against the obstacles; stop with a status: ``completed``,
    ``collision``, ``diverged``, ``blocked`` (a clean stop with a reason: no safe motion or no join for ``blocked_after_s``,
    or no progress along the leg, :mod:`sprayavoid.sim.watchdog`) or ``timeout``. Controllers never see the truth.
 
-Beyond the paper (issue 11, :mod:`sprayavoid.sim.patch_phase`): the pump is stepped along the new dense-log rows (off below
-its minimum speed, with delays) and the sprayed region grows; after the last leg, with ``mission.patch = "end"``, the patch
-route over the missed pieces is appended and flown on (a leg the vehicle is held on, or makes no progress on, is given up;
-a pass's machine is not shown what lies past its end).
+Beyond the paper (issue 11, :mod:`sprayavoid.sim.patch_phase`): the pump is stepped along the new dense-log rows (off below its
+minimum speed, with delays) and the sprayed region grows; after the last leg, with ``mission.patch = "end"``, the patch route
+over the missed pieces is appended and flown on (a leg the vehicle is held on, or makes no progress on, is given up; a pass's
+machine is not shown what lies past its end).
 
 :class:`Simulator` is the loop step by step (``reset()``, ``step()``, the tick's ``observation`` and the policy's ``action``),
 with a pluggable avoidance policy (:mod:`sprayavoid.sim.policy`; the paper's machine by default); :func:`simulate` flies it to
@@ -87,7 +86,7 @@ from .loop_config import (
 from .patch_phase import PatchPhase, SprayTracker
 from .policy import AvoidancePolicy, Observation, PaperMachine, PolicyStep
 from .result import RunResult, gather, goal_note, nearest_name
-from .shield_input import laser_confirmation, laser_walls, set_yaw_hold, shield_input, yaw_hold_reach_m
+from .shield_input import FaceWalls, laser_confirmation, laser_walls, set_yaw_hold, shield_input, yaw_hold_reach_m
 from .sprayer import Sprayer
 from .watchdog import ProgressWatchdog
 
@@ -144,16 +143,13 @@ class Simulator:
         self._relaxed_until = -math.inf  # d_s only (no margin) until then, s (MARGIN_RELAX_AFTER_S)
         self._prev_laser, self._prev_pose = None, None  # the previous laser frame and pose (confirmation, carving)
         self._walls = None  # the last laser frame, its confirmed hits, beam origins and directions (world)
-        self.join = JoinPhase()
-        self.held_s = 0.0
+        self.faces = FaceWalls()  # the faces the side lasers trace (walls for the shield)
+        self.join, self.held_s = JoinPhase(), 0.0
         self.watchdog = ProgressWatchdog()
         self.level = settings.liquid_level
-        self.rows: list[tuple] = []
-        self.transitions: list[dict] = []
-        self.shield_rows: list[tuple] = []
+        self.rows, self.transitions, self.shield_rows = [], [], []  # tick rows, machine transitions, shield interventions
         self.status, self.reason = "timeout", f"time limit {settings.time_limit_s:g} s reached"
-        self.stopped = False
-        self._dense_checked = 0
+        self.stopped, self._dense_checked = False, 0
         self.timing = [0.0, 0.0, 0.0]  # sensing, avoidance, physics, s
         self._last_pos: tuple[float, float] | None = None
         self._disc_keys = np.zeros(0, dtype=np.int64)
@@ -178,9 +174,9 @@ class Simulator:
             return False
         self.ticks_done += 1
         c0 = time.perf_counter()
-        nav, R, leg, phase, machine_radar = self._sense()
+        nav, leg, phase, heading = self._sense()
         c1 = time.perf_counter()
-        cmd_f, cmd_l = self._act(nav, leg, phase, machine_radar)
+        cmd_f, cmd_l = self._act(nav, leg, phase, heading)
         c2 = time.perf_counter()
         self._log(nav, leg, phase, cmd_f, cmd_l)
         rc = self.flight.advance(self.tick_dt)
@@ -192,10 +188,9 @@ class Simulator:
             self.stopped = True
         return not self.stopped
 
-    def _sense(self) -> tuple[np.ndarray, np.ndarray, int, int, RadarFrame | None]:
+    def _sense(self) -> tuple[np.ndarray, int, int, float]:
         """Steps 1–3: the navigation estimate, the sensors at their rates, the obstacle memory,
-        the shield's rows and the join plan. Returns (nav, R, leg, phase, the radar frame the
-        policy sees)."""
+        the shield's rows and the join plan. Returns (nav, leg, phase, heading ψ, rad)."""
         flight, omem, t = self.flight, self.omem, self.flight.t
         nav, R = flight.nav_and_attitude()
         leg = int(flight.gs[GS_LEG])
@@ -211,15 +206,16 @@ class Simulator:
             self._next_laser += self._laser_dt
             new_laser = True
         phase = int(flight.gs[GS_PHASE])
-        if omem is None:
-            return nav, R, leg, phase, self.radar_frame
         heading = psi if psi is not None else math.atan2(R[1, 0], R[0, 0])
+        if omem is None:
+            return nav, leg, phase, heading
         if new_radar:
             omem.update_radar(self.radar_frame, nav[:3], heading, t)
         if new_laser and self.laser_frame is not None:
             moved = math.hypot(nav[3], nav[4]) * self._laser_dt
             confirmed, agreed = laser_confirmation(self.laser_frame, self._prev_laser, moved)
             self._walls = laser_walls(self.laser_frame, confirmed, nav, R, self.lasers)
+            self.faces.update(t, self._walls, agreed)  # its side lasers' hits that agree trace faces
             if self._walls is not None and any(agreed):  # remembered only when two readings agree
                 omem.update_lasers(self._walls[0], agreed, *self._walls[2:], t)
             if self._prev_pose is not None:  # what two readings in a row see through is free
@@ -229,10 +225,6 @@ class Simulator:
         omem.expire(t, nav)
         # the 3-D rule at the lower of the current and the planned altitude (a climb may overshoot)
         omem.classify(min(float(nav[2]), float(flight.waypoints[min(leg + 1, len(flight.waypoints) - 1), 2])))
-        machine_radar = omem.machine_frame(self.radar_frame, nav[:3], heading, self._mount_f, self._half_fov,
-                                           self._radar_range)
-        if self.patch is not None and not self.policy.engaged:  # a patch pass stops short of what lies past its end
-            machine_radar = self.patch.pass_view(machine_radar, flight, leg, nav, self._mount_f, self.d_s)
         if self.held_s >= MARGIN_RELAX_AFTER_S:
             self._relaxed_until = t + MARGIN_RELAX_FOR_S
         keep = self._d_shield if t >= self._relaxed_until else min(self.d_s, self._d_shield)
@@ -240,16 +232,25 @@ class Simulator:
         shielded = self.avoidance.shield
         reach = min(flight.shield_reach_m(self.tick_dt), SHIELD_REACH_M) if shielded else math.inf
         discs, self._disc_keys, near = shield_input(omem, nav, keep, self.d_s, self.policy, self._walls, reach,
-                                                    yaw_hold_reach_m(omem))
+                                                    yaw_hold_reach_m(omem), self.faces)
         if shielded:
             flight.shield_obstacles = discs
             set_yaw_hold(flight.gs, nav, near)
         if self.avoidance.plan_joins and phase == PH_ALIGN and leg >= 1:
             rows = omem.shield_obstacles(nav[:3], SHIELD_REACH_M, self.d_s, blobs=True)[0]
             self.join.update(flight, leg, nav, rows)
-        return nav, R, leg, phase, machine_radar
+        return nav, leg, phase, heading
 
-    def _act(self, nav: np.ndarray, leg: int, phase: int, machine_radar: RadarFrame | None) -> tuple[float, float]:
+    def _machine_radar(self, nav: np.ndarray, leg: int, heading: float) -> RadarFrame | None:
+        """The radar frame the policy sees, on the ticks it runs: the scan as the memory confirms it (to a patch pass's end)."""
+        if self.omem is None:
+            return self.radar_frame
+        frame = self.omem.machine_frame(self.radar_frame, nav[:3], heading, self._mount_f, self._half_fov, self._radar_range)
+        if self.patch is not None and not self.policy.engaged:
+            frame = self.patch.pass_view(frame, self.flight, leg, nav, self._mount_f, self.d_s)
+        return frame
+
+    def _act(self, nav: np.ndarray, leg: int, phase: int, heading: float) -> tuple[float, float]:
         """Step 4: the policy on spray legs (and while engaged) selects who commands the vehicle.
         Returns the heading-frame command (forward, lateral) for the log, m/s."""
         flight, avoidance, t = self.flight, self.avoidance, self.flight.t
@@ -270,10 +271,8 @@ class Simulator:
             omem = self.omem
             remembered = (omem.extents(nav[:3], psi, self.vehicle.frame.arm_length_m, EXTENT_REACH_M)
                           if omem is not None else ())
-            perception = Perception(
-                t, machine_radar, self.laser_frame, v_along, self.level, self.settings.speed_mps, cross, v_lat,
-                remembered, self.held_s,
-            )
+            perception = Perception(t, self._machine_radar(nav, leg, heading), self.laser_frame, v_along, self.level,
+                                    self.settings.speed_mps, cross, v_lat, remembered, self.held_s)
             self.action = action = self.policy.act(perception)
             if action.transition is not None:
                 self.transitions.append(action.transition)

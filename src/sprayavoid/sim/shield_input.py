@@ -16,6 +16,8 @@ import math
 
 import numpy as np
 
+from ..avoidance.memory_config import WALL_RADIUS_M
+from ..avoidance.memory_views import laser_hits
 from ..avoidance.table_spec import RETURN_STATES
 from ..control.guidance import GS_YAW_HOLD, GS_YAW_HOLD_ON
 from ..control.shield import any_row_within
@@ -65,22 +67,104 @@ def laser_walls(frame, confirmed: tuple[bool, ...], nav: np.ndarray, R: np.ndarr
 
 
 def shield_input(omem, nav: np.ndarray, keep_m: float, d_s: float, policy, lasers, reach_m: float = math.inf,
-                 near_m: float = 0.0) -> tuple[np.ndarray, np.ndarray, bool]:
+                 near_m: float = 0.0, faces: FaceWalls | None = None) -> tuple[np.ndarray, np.ndarray, bool]:
     """(rows (K, 3): x, y, radius + clearance, m; their track keys (K,); near) for the shield at ``nav``.
 
     ``lasers``: the last laser frame, its confirmed flags, the beams' world origins and
-    directions — (frame, confirmed, origins (4, 3), directions (4, 3)) — or None. Only the rows
-    whose edge lies within ``reach_m`` of the centre are returned (all by default). ``near``:
-    whether a remembered threat (not the depth prior) comes closer than ``near_m`` to the centre
+    directions — (frame, confirmed, origins (4, 3), directions (4, 3)) — or None; ``faces``: the
+    faces the side lasers traced (:class:`FaceWalls`), walls too. Only the rows whose edge lies
+    within ``reach_m`` of the centre are returned (all by default). ``near``: whether a
+    remembered threat (not the depth prior) comes closer than ``near_m`` to the centre
     (:func:`hold_yaw`).
     """
     # the depth prior outside manoeuvres and on the way back to the line (behind the obstacle
     # passed: its unseen side), not while sidestepping and passing by what was seen
     prior = not policy.engaged or policy.state in RETURN_STATES
     walls, wall_keys = omem.side_walls(*lasers, keep_m) if lasers is not None else (None, None)
+    if faces is not None:
+        walls, wall_keys = faces.add_rows(walls, wall_keys, keep_m, omem)
     avoided = policy.avoided()
     relax_key = avoided[3] if avoided is not None else -1
     return omem.tick_rows(nav[:3], keep_m, prior, walls, wall_keys, relax_key, keep_m - min(d_s, keep_m), reach_m, near_m)
+
+
+#: a side laser's hits are kept this long while they come in a row (each confirmed and agreeing
+#: with the one before: one face), s
+FACE_HISTORY_S = 1.5
+#: the two hits a face's direction is taken from lie at least this far apart, m (laser noise
+#: σ = 2 cm turns it by ≈ 5°)
+FACE_BASE_M = 0.3
+#: a traced face turned further than this from across the beam is not believed, rad
+FACE_MAX_TURN_RAD = math.radians(75.0)
+#: the side lasers (S2, S4), indices into a laser frame's readings
+SIDE_LASERS = (1, 3)
+
+
+class FaceWalls:
+    """Walls along the faces the side lasers trace (beyond the paper).
+
+    A side laser's wall (:meth:`~sprayavoid.avoidance.memory_views.MemoryViews.side_walls`) stands
+    across the beam, as a face seen head-on does. A face met obliquely — a rotated box beside
+    the pass — runs toward the path ahead, where neither the radar (±25°) nor the forward lasers
+    look: sliding along the wall across the beam, the vehicle closes on the face (measured,
+    campaign seed 20261250, cluster field 130 at full tank: the right laser reading 1.7 → 0.6 m
+    along a box face converging with the pass, the centre 0.73 m from it and a rotor 6 cm). The
+    hits of one side laser that come in a row (each confirmed and agreeing with the one before)
+    trace the face: the line through the newest hit and the latest one at least
+    ``FACE_BASE_M`` before it is the face's direction, and the half-plane beyond that line is a
+    wall too (a disc of ``WALL_RADIUS_M``, like the side walls), so the slide keeps off where the
+    face goes on. A fit turned further than ``FACE_MAX_TURN_RAD`` from across the beam is
+    dropped."""
+
+    def __init__(self) -> None:
+        self._runs: dict[int, list[tuple[float, float, float, float, float]]] = {i: [] for i in SIDE_LASERS}
+
+    def update(self, t_s: float, lasers, agreed: tuple[bool, ...]) -> None:
+        """Take the last laser frame's beams (``laser_walls``' tuple, or None) and agreed flags."""
+        for i in SIDE_LASERS:
+            run = self._runs[i]
+            hit = next(laser_hits(*lasers[:4], (i,)), None) if lasers is not None and agreed[i] else None
+            if hit is None:
+                run.clear()
+                continue
+            run.append((t_s, hit[1], hit[2], float(lasers[3][i, 0]), float(lasers[3][i, 1])))
+            while run[0][0] < t_s - FACE_HISTORY_S:
+                run.pop(0)
+
+    def rows(self, clearance_m: float) -> list[tuple[float, float, float, float, float]]:
+        """(x, y, R) of each traced face's wall (radius + clearance) and its newest hit (x, y)."""
+        out = []
+        for i in SIDE_LASERS:
+            run = self._runs[i]
+            if len(run) < 2:
+                continue
+            _, hx, hy, ux, uy = run[-1]
+            base = next(((ax, ay) for _, ax, ay, _, _ in reversed(run[:-1])
+                         if math.hypot(hx - ax, hy - ay) >= FACE_BASE_M), None)
+            if base is None:
+                continue
+            fx, fy = hx - base[0], hy - base[1]
+            fn = math.hypot(fx, fy)
+            nx, ny = fy / fn, -fx / fn
+            if nx * ux + ny * uy < 0.0:
+                nx, ny = -nx, -ny  # the face's normal away from the vehicle (along the beam)
+            un = math.hypot(ux, uy)
+            if un < 1e-6 or (nx * ux + ny * uy) < math.cos(FACE_MAX_TURN_RAD) * un:
+                continue
+            out.append((hx + WALL_RADIUS_M * nx, hy + WALL_RADIUS_M * ny, WALL_RADIUS_M + clearance_m, hx, hy))
+        return out
+
+    def add_rows(self, walls, wall_keys, clearance_m: float, omem):
+        """``walls``, ``wall_keys`` (or None) with the traced faces' walls appended (keys: the
+        track of the point nearest each newest hit, as for the side walls)."""
+        rows = self.rows(clearance_m)
+        if not rows:
+            return walls, wall_keys
+        extra = np.array([r[:3] for r in rows], dtype=np.float64)
+        keys = np.array([omem._nearest_key(r[3], r[4], 0.5) for r in rows], dtype=np.int64)
+        if walls is None or not len(walls):
+            return extra, keys
+        return np.vstack((walls, extra)), np.concatenate((wall_keys, keys))
 
 
 #: a remembered obstacle closer to the centre than the body's reach plus this holds the heading, m
