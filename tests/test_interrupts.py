@@ -16,6 +16,12 @@ import pyarrow.parquet as pq
 import pytest
 
 CLI = [sys.executable, "-c", "from sprayavoid.cli.main import main; main()"]
+
+#: a test process started with SIGINT ignored (a background job of a shell without job control)
+#: hands that to its children: Ctrl-C cannot reach them, and these tests cannot run there
+pytestmark = pytest.mark.skipif(
+    signal.getsignal(signal.SIGINT) == signal.SIG_IGN, reason="SIGINT is ignored in this process (and so in its children)"
+)
 SWEEP = 'scenario = "demo"\nrepeats = 2\n[grid]\nliquid_level = [0.1, 0.25, 0.5, 0.75, 0.9, 1.0]\n'
 
 
