@@ -538,9 +538,9 @@ def test_the_faces_a_side_laser_traces_are_walls_along_them():
     faces = FaceWalls()
     ys = [0.08 * k for k in range(8)]
     _face_run(faces, converging, ys)
-    rows = faces.rows(0.9)
+    rows, _ = mem.walls_through(faces.walls(), 0.9)
     assert len(rows) == 1
-    cx, cy, big_r = rows[0][:3]
+    cx, cy, big_r = rows[0]
     edge = lambda x, y: math.hypot(x - cx, y - cy) - (big_r - 0.9)  # noqa: E731
     for y in (0.0, 0.5, 1.5, 2.5):  # on the face line, behind and ahead of the last hit (y ≈ 0.26)
         assert abs(edge(converging(y), y)) < 5e-3
@@ -556,15 +556,16 @@ def test_the_faces_a_side_laser_traces_are_walls_along_them():
     # parallel: the traced wall is the side wall (its normal along the beam)
     par = FaceWalls()
     _face_run(par, lambda y: 1.2, ys)
-    ((px, py, _, hx, hy),) = par.rows(0.9)
+    ((hx, hy, _, _),) = par.walls()
+    ((px, py, _),) = mem.walls_through(par.walls(), 0.9)[0]
     assert abs(py - hy) < 1e-9 and px > hx
     # a run broken (no agreeing reading) starts again: two hits 0.09 m apart are no base
     broken = FaceWalls()
     _face_run(broken, converging, ys[:3])
     broken.update(0.35, None, (False, False, False, False))
     _face_run(broken, converging, ys[3:5])
-    assert broken.rows(0.9) == []
+    assert broken.walls() == []
     # a fit turned further than FACE_MAX_TURN_RAD from across the beam (a face almost along it)
     steep = FaceWalls()
     _face_run(steep, lambda y: 0.5 + 8.0 * y, [0.02 * k for k in range(8)])
-    assert steep.rows(0.9) == []
+    assert steep.walls() == []

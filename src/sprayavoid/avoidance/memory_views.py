@@ -157,15 +157,21 @@ class MemoryViews:
         had seen only behind the vehicle, into its corner)."""
         if not any(confirmed[i] for i in lasers):
             return _NO_ROWS, _NO_KEYS
-        rows, keys = [], []
+        walls = []
         for i, hx, hy in laser_hits(frame, confirmed, origins_w, directions_w, lasers):
             ux, uy = float(directions_w[i, 0]), float(directions_w[i, 1])
             n = math.hypot(ux, uy)
-            if n < 1e-6:
-                continue
-            ux, uy = ux / n, uy / n
-            rows.append((hx + WALL_RADIUS_M * ux, hy + WALL_RADIUS_M * uy, WALL_RADIUS_M + clearance_m))
-            keys.append(self._nearest_key(hx, hy, 0.5))
+            if n >= 1e-6:
+                walls.append((hx, hy, ux / n, uy / n))
+        return self.walls_through(walls, clearance_m)
+
+    def walls_through(self, walls, clearance_m: float) -> tuple[np.ndarray, np.ndarray]:
+        """Disc rows (x, y, R) of the flat walls through the points (x, y) with the unit normals
+        (nx, ny) pointing away from the vehicle — ``walls``: (x, y, nx, ny) each — radius
+        ``WALL_RADIUS_M`` + ``clearance_m``, the edge through the point; and their track keys (the
+        track of the point's nearest remembered point; ``LASER_KEY`` when none is within 0.5 m)."""
+        rows = [(x + WALL_RADIUS_M * nx, y + WALL_RADIUS_M * ny, WALL_RADIUS_M + clearance_m) for x, y, nx, ny in walls]
+        keys = [self._nearest_key(x, y, 0.5) for x, y, _, _ in walls]
         return np.array(rows, dtype=np.float64).reshape(-1, 3), np.array(keys, dtype=np.int64)
 
     def _track_discs(self, keys: set[int]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

@@ -16,7 +16,6 @@ import math
 
 import numpy as np
 
-from ..avoidance.memory_config import WALL_RADIUS_M
 from ..avoidance.memory_views import laser_hits
 from ..avoidance.table_spec import RETURN_STATES
 from ..control.guidance import GS_YAW_HOLD, GS_YAW_HOLD_ON
@@ -131,8 +130,10 @@ class FaceWalls:
             while run[0][0] < t_s - FACE_HISTORY_S:
                 run.pop(0)
 
-    def rows(self, clearance_m: float) -> list[tuple[float, float, float, float, float]]:
-        """(x, y, R) of each traced face's wall (radius + clearance) and its newest hit (x, y)."""
+    def walls(self) -> list[tuple[float, float, float, float]]:
+        """(x, y, nx, ny) of each traced face: its newest hit and its unit normal away from the
+        vehicle (:meth:`~sprayavoid.avoidance.memory_views.MemoryViews.walls_through` makes the
+        shield's rows of them)."""
         out = []
         for i in SIDE_LASERS:
             run = self._runs[i]
@@ -151,17 +152,15 @@ class FaceWalls:
             un = math.hypot(ux, uy)
             if un < 1e-6 or (nx * ux + ny * uy) < math.cos(FACE_MAX_TURN_RAD) * un:
                 continue
-            out.append((hx + WALL_RADIUS_M * nx, hy + WALL_RADIUS_M * ny, WALL_RADIUS_M + clearance_m, hx, hy))
+            out.append((hx, hy, nx, ny))
         return out
 
     def add_rows(self, walls, wall_keys, clearance_m: float, omem):
-        """``walls``, ``wall_keys`` (or None) with the traced faces' walls appended (keys: the
-        track of the point nearest each newest hit, as for the side walls)."""
-        rows = self.rows(clearance_m)
-        if not rows:
+        """``walls``, ``wall_keys`` (or None) with the traced faces' walls appended."""
+        faces = self.walls()
+        if not faces:
             return walls, wall_keys
-        extra = np.array([r[:3] for r in rows], dtype=np.float64)
-        keys = np.array([omem._nearest_key(r[3], r[4], 0.5) for r in rows], dtype=np.int64)
+        extra, keys = omem.walls_through(faces, clearance_m)
         if walls is None or not len(walls):
             return extra, keys
         return np.vstack((walls, extra)), np.concatenate((wall_keys, keys))
