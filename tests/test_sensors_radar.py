@@ -9,8 +9,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sprayavoid.sensors.kernels import CULL_MARGIN_RAD, VIEW_ATAN2_ERROR_RAD, VIEW_MARGIN_RAD, radar_kernel, view_atan2
+from sprayavoid.sensors.kernels import CULL_MARGIN_RAD, radar_kernel
 from sprayavoid.sensors.radar import Radar, fov_grid
+from sprayavoid.sensors.ray_geometry import VIEW_ATAN2_ERROR_RAD, VIEW_MARGIN_RAD, view_atan2
 from sprayavoid.vehicle.sensor_specs import RadarConfig
 from sprayavoid.world.obstacles import Box, Cylinder
 from sprayavoid.world.specs import BoxSpec, CylinderSpec

@@ -13,133 +13,7 @@ import numpy as np
 from numba import njit
 
 from ..world.kernels import cast_rays_kernel
-
-
-@njit(cache=True, error_model="numpy")
-def _body_to_world(R, v):
-    """R @ v for a (3,) vector, as a (1, 3) array."""
-    out = np.empty((1, 3))
-    for r in range(3):
-        out[0, r] = R[r, 0] * v[0] + R[r, 1] * v[1] + R[r, 2] * v[2]
-    return out
-
-
-#: |error| bound of :func:`view_atan2`, rad (Abramowitz & Stegun 4.4.49 gives 1e-5 on [0, 1]; the
-#: octant's reflections add rounding: 1.15e-5 measured over 10⁶ random directions)
-VIEW_ATAN2_ERROR_RAD = 2e-5
-
-
-@njit(cache=True, inline="always")
-def view_atan2(y, x):
-    """atan2(y, x) within ``VIEW_ATAN2_ERROR_RAD``, rad, for the radar's culling tests only (five
-    times cheaper than libm's; both culls are conservative by margins ≥ 50 × the error, so a scan's
-    hits do not depend on it): the minimax polynomial of Abramowitz & Stegun 4.4.49 on the octant."""
-    ax = abs(x)
-    ay = abs(y)
-    if ax == 0.0 and ay == 0.0:
-        return 0.0
-    swap = ay > ax
-    z = ax / ay if swap else ay / ax
-    z2 = z * z
-    a = z * (0.9998660 + z2 * (-0.3302995 + z2 * (0.1801410 + z2 * (-0.0851330 + z2 * 0.0208351))))
-    if swap:
-        a = 0.5 * math.pi - a
-    if x < 0.0:
-        a = math.pi - a
-    return -a if y < 0.0 else a
-
-
-@njit(cache=True, error_model="numpy")
-def _rotate_rays(R, dirs_b, dirs_w, i0, i1, step=1):
-    """dirs_w[i] = R @ dirs_b[i] for i in range(i0, i1, step) (the rays are rotated only where they
-    are needed: a scan's rays that no obstacle can reach are never cast)."""
-    for i in range(i0, i1, step):
-        bx = dirs_b[i, 0]
-        by = dirs_b[i, 1]
-        bz = dirs_b[i, 2]
-        for r in range(3):
-            dirs_w[i, r] = R[r, 0] * bx + R[r, 1] * by + R[r, 2] * bz
-
-
-@njit(cache=True, error_model="numpy")
-def _rotate_boundary(R, dirs_b, dirs_w, n_el):
-    """Rotate the rays :func:`in_view` and the column spans of :func:`cast_by_columns` read: the
-    first and last azimuth columns, the bottom and top rows of every column and the middle ray."""
-    n_rays = dirs_b.shape[0]
-    n_az = n_rays // n_el
-    _rotate_rays(R, dirs_b, dirs_w, 0, n_el)
-    _rotate_rays(R, dirs_b, dirs_w, (n_az - 1) * n_el, n_rays)
-    _rotate_rays(R, dirs_b, dirs_w, 0, n_rays, n_el)
-    _rotate_rays(R, dirs_b, dirs_w, n_el - 1, n_rays, n_el)
-    mid = (n_az // 2) * n_el + n_el // 2
-    _rotate_rays(R, dirs_b, dirs_w, mid, mid + 1)
-
-
-#: the horizontal wedge of the radar's rays is widened by this much on each side, rad
-VIEW_MARGIN_RAD = math.radians(3.0)
-#: no wedge test when the body's z axis is tilted further than this from vertical (cos), —
-VIEW_MAX_TILT_COS = math.cos(math.radians(40.0))
-
-
-@njit(cache=True, error_model="numpy")
-def in_view(origin, dirs_w, n_el, max_range, cos_tilt, obs):
-    """Indices (ascending) of the obstacles a scan's rays can reach: those whose bounding circle
-    comes within ``max_range`` of the radar and overlaps the horizontal wedge of the rays.
-
-    The wedge is measured on the ray grid's boundary (first and last azimuth columns, bottom
-    and top rows; ``dirs_w`` (K, 3) world directions, azimuth-major with ``n_el`` rays per
-    column) around the horizontal projection of the middle ray, widened by ``VIEW_MARGIN_RAD``:
-    for a vehicle tilted less than 40° the horizontal azimuth grows monotonically across the
-    grid, so its extremes lie on the boundary. Tilted more (``cos_tilt`` = R[2, 2] below
-    ``VIEW_MAX_TILT_COS``), or with a ray nearly vertical, only the range test is applied.
-    An obstacle whose circle contains the radar is always kept.
-    """
-    n_rays = dirs_w.shape[0]
-    n_az = n_rays // n_el
-    ox = origin[0, 0]
-    oy = origin[0, 1]
-    mid = (n_az // 2) * n_el + n_el // 2
-    bx = dirs_w[mid, 0]
-    by = dirs_w[mid, 1]
-    bn = math.sqrt(bx * bx + by * by)
-    wedge = cos_tilt >= VIEW_MAX_TILT_COS and bn > 0.2
-    lo = np.inf
-    hi = -np.inf
-    if wedge:
-        bx /= bn
-        by /= bn
-        for c in range(n_az):
-            edge = c == 0 or c == n_az - 1
-            for e in range(0, n_el, 1 if edge else max(1, n_el - 1)):  # the grid's boundary only
-                i = c * n_el + e
-                rx = dirs_w[i, 0]
-                ry = dirs_w[i, 1]
-                if rx * rx + ry * ry < 0.04:
-                    wedge = False
-                a = view_atan2(bx * ry - by * rx, bx * rx + by * ry)
-                lo = min(lo, a)
-                hi = max(hi, a)
-        lo -= VIEW_MARGIN_RAD
-        hi += VIEW_MARGIN_RAD
-        wedge = wedge and hi - lo < math.pi
-    keep = np.empty(obs.shape[0], dtype=np.int64)
-    m = 0
-    for k in range(obs.shape[0]):
-        dx = obs[k, 1] - ox
-        dy = obs[k, 2] - oy
-        r = obs[k, 3]
-        dc = math.sqrt(dx * dx + dy * dy)
-        if dc - r > max_range:
-            continue
-        if wedge and dc > r:
-            half = math.asin(r / dc)
-            a = view_atan2(bx * dy - by * dx, bx * dx + by * dy)
-            if a + half < lo or a - half > hi:
-                continue
-        keep[m] = k
-        m += 1
-    return keep[:m]
-
+from .ray_geometry import VIEW_MAX_TILT_COS, body_to_world, in_view, rotate_boundary, rotate_rays, view_atan2
 
 #: an obstacle's angular extent, seen from the radar, is widened by this much on each side before a
 #: column of rays is left out for it (50 × the error of :func:`view_atan2`, whose angles it compares:
@@ -188,7 +62,7 @@ def cast_by_columns(origin, dirs_b, dirs_w, n_el, max_range, cos_tilt, obs, sel,
     = R[2, 2] below ``VIEW_MAX_TILT_COS``), with a nearly vertical ray, or for a column whose
     trace passes near the vertical, every obstacle of ``sel`` is tried.
 
-    Only the boundary rays of ``dirs_w`` need be rotated on entry (:func:`_rotate_boundary`): the
+    Only the boundary rays of ``dirs_w`` need be rotated on entry (:func:`rotate_boundary`): the
     rays of the columns that are cast are rotated here by R (3, 3), body → world; a run of columns
     no obstacle can reach gets misses without a cast (what the cast against nothing writes)."""
     n_rays = dirs_w.shape[0]
@@ -199,7 +73,7 @@ def cast_by_columns(origin, dirs_b, dirs_w, n_el, max_range, cos_tilt, obs, sel,
     bx, by = dirs_w[mid, 0], dirs_w[mid, 1]
     bn = math.sqrt(bx * bx + by * by)
     if m == 0 or cos_tilt < VIEW_MAX_TILT_COS or bn < CULL_MIN_TRACE or n_az * n_el != n_rays:
-        _rotate_rays(R, dirs_b, dirs_w, 0, n_rays)
+        rotate_rays(R, dirs_b, dirs_w, 0, n_rays)
         cast_rays_kernel(origin, dirs_w, max_range, sub, edges, dist, hit)
         for i in range(n_rays):
             if hit[i] >= 0:
@@ -245,7 +119,7 @@ def cast_by_columns(origin, dirs_b, dirs_w, n_el, max_range, cos_tilt, obs, sel,
                     dist[i] = np.inf
                     hit[i] = -1
             else:
-                _rotate_rays(R, dirs_b, dirs_w, a0, a1)
+                rotate_rays(R, dirs_b, dirs_w, a0, a1)
                 cast_rays_kernel(origin, dirs_w[a0:a1], max_range, obs[idx], edges, dist[a0:a1], hit[a0:a1])
                 for i in range(a0, a1):
                     if hit[i] >= 0:
@@ -291,20 +165,20 @@ def radar_kernel(
     plus one row spacing at its range (inf when the top row still hits: the top is not seen).
     """
     n_rays = dirs_b.shape[0]
-    origin = _body_to_world(R, mount)
+    origin = body_to_world(R, mount)
     for c in range(3):
         origin[0, c] += position[c]
     dirs_w = np.empty((n_rays, 3))
     dist = np.empty(n_rays)
     hit = np.empty(n_rays, dtype=np.int64)
     if prefilter and n_el >= 1 and (n_rays // n_el) * n_el == n_rays:
-        _rotate_boundary(R, dirs_b, dirs_w, n_el)  # the rest only where a column is cast
+        rotate_boundary(R, dirs_b, dirs_w, n_el)  # the rest only where a column is cast
         sel = in_view(origin, dirs_w, n_el, max_range, R[2, 2], obs)
         if sel.shape[0] == 0:
             return np.empty((0, 13))  # nothing in view: no return (what the full cast finds)
         cast_by_columns(origin, dirs_b, dirs_w, n_el, max_range, R[2, 2], obs, sel, edges, dist, hit, R)
     else:
-        _rotate_rays(R, dirs_b, dirs_w, 0, n_rays)
+        rotate_rays(R, dirs_b, dirs_w, 0, n_rays)
         cast_rays_kernel(origin, dirs_w, max_range, obs, edges, dist, hit)
 
     n = obs.shape[0]
