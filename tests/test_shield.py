@@ -32,26 +32,25 @@ def test_stop_distance_is_lag_plus_braking():
 
 
 def test_no_obstacle_leaves_the_request_alone():
-    vx, vy, kind, row, _, _ = shield_velocity(0.0, 0.0, 3.0, 0.5, 3.0, 0.5, np.zeros((0, 3)), T_R, A)
+    vx, vy, kind, row = shield_velocity(0.0, 0.0, 3.0, 0.5, 3.0, 0.5, np.zeros((0, 3)), T_R, A)
     assert (vx, vy, kind, row) == (3.0, 0.5, SH_NONE, -1)
 
 
 def test_far_obstacle_leaves_the_request_alone():
-    vx, vy, kind, _, _, _ = shield_velocity(0.0, 0.0, 3.0, 0.0, 3.0, 0.0, disc(30.0, 0.0, 1.0), T_R, A)
+    vx, vy, kind, _ = shield_velocity(0.0, 0.0, 3.0, 0.0, 3.0, 0.0, disc(30.0, 0.0, 1.0), T_R, A)
     assert (vx, vy, kind) == (3.0, 0.0, SH_NONE)
 
 
 def test_head_on_obstacle_within_the_stop_is_slowed_not_steered():
     # 3 m/s toward a disc whose edge is 2 m ahead: the stop needs 1.5 + 1.5 = 3 m
-    vx, vy, kind, row, nx, ny = shield_velocity(0.0, 0.0, 3.0, 0.0, 3.0, 0.0, disc(3.0, 0.0, 1.0), T_R, A)
+    vx, vy, kind, row = shield_velocity(0.0, 0.0, 3.0, 0.0, 3.0, 0.0, disc(3.0, 0.0, 1.0), T_R, A)
     assert kind != SH_NONE and row == 0
     assert vx < 3.0 and abs(vy) < 1e-9  # head on: no sideways component is invented
-    assert (nx, ny) == pytest.approx((1.0, 0.0))
 
 
 def test_tangent_pass_outside_the_disc_is_untouched():
     # flying along y = 1.5 past a disc of R = 1.2 at the origin
-    vx, vy, kind, _, _, _ = shield_velocity(-3.0, 1.5, 1.0, 0.0, 1.0, 0.0, disc(0.0, 0.0, 1.2), T_R, A)
+    vx, vy, kind, _ = shield_velocity(-3.0, 1.5, 1.0, 0.0, 1.0, 0.0, disc(0.0, 0.0, 1.2), T_R, A)
     assert (vx, vy, kind) == (1.0, 0.0, SH_NONE)
 
 
@@ -59,8 +58,8 @@ def test_slide_keeps_the_component_along_the_obstacle():
     # request diagonally toward a disc just ahead-left: the approach is cut, the pass goes on
     p = (0.0, 0.0)
     assert stop_enters(*p, 1.0, 1.0, 1.0, 1.0, 0.0, 1.4, 1.0, T_R, A)  # unlimited, it would enter
-    vx, vy, kind, _, nx, ny = shield_velocity(*p, 1.0, 1.0, 1.0, 1.0, disc(0.0, 1.4, 1.0), T_R, A)
-    assert kind == SH_SLIDE and (nx, ny) == pytest.approx((0.0, 1.0))
+    vx, vy, kind, row = shield_velocity(*p, 1.0, 1.0, 1.0, 1.0, disc(0.0, 1.4, 1.0), T_R, A)
+    assert kind == SH_SLIDE and row == 0
     assert vx == pytest.approx(1.0)  # the component along the obstacle (x) is kept
     assert vy < 1.0
     assert not stop_enters(*p, 1.0, 1.0, vx, vy, 0.0, 1.4, 1.0, T_R, A)
@@ -68,26 +67,26 @@ def test_slide_keeps_the_component_along_the_obstacle():
 
 def test_inside_the_disc_it_may_slide_out_but_never_in():
     # already 0.6 m from the centre of a disc of R = 1: moving toward it is removed
-    vx, vy, kind, _, _, _ = shield_velocity(0.0, 0.0, 0.0, 1.0, 0.0, 0.0, disc(0.0, 0.6, 1.0), T_R, A)
+    vx, vy, kind, _ = shield_velocity(0.0, 0.0, 0.0, 1.0, 0.0, 0.0, disc(0.0, 0.6, 1.0), T_R, A)
     assert kind == SH_SLIDE and vy < 0.1  # what is left moves it less than a millimetre closer
     end = predicted_path(0.0, 0.0, 0.0, 0.0, vx, vy, T_R, A)[4]
     assert 0.6 - math.hypot(end[0], end[1] - 0.6) < 1e-3
     # moving away is left alone
-    vx, vy, kind, _, _, _ = shield_velocity(0.0, 0.0, 0.0, -1.0, 0.0, -1.0, disc(0.0, 0.6, 1.0), T_R, A)
+    vx, vy, kind, _ = shield_velocity(0.0, 0.0, 0.0, -1.0, 0.0, -1.0, disc(0.0, 0.6, 1.0), T_R, A)
     assert kind == SH_NONE and vy == -1.0
 
 
 def test_boxed_in_it_hovers():
     # discs all around, the vehicle moving fast: no request keeps clear
     ring = np.array([[1.6 * math.cos(a), 1.6 * math.sin(a), 1.0] for a in np.linspace(0, 2 * math.pi, 12, endpoint=False)])
-    vx, vy, kind, _, _, _ = shield_velocity(0.0, 0.0, 2.0, 0.0, 2.0, 0.0, ring, T_R, A)
+    vx, vy, kind, _ = shield_velocity(0.0, 0.0, 2.0, 0.0, 2.0, 0.0, ring, T_R, A)
     assert kind == SH_HOVER and (vx, vy) == (0.0, 0.0)  # outside every disc: a plain hover
 
 
 def test_hover_inside_a_disc_retreats_slowly():
     # inside one disc, boxed in by others: the hover pushes away from the one it is inside
     obs = np.array([[0.0, 0.8, 1.0], [2.0, 0.0, 1.0], [-2.0, 0.0, 1.0], [0.0, -2.2, 1.0]])
-    vx, vy, kind, _, _, _ = shield_velocity(0.0, 0.0, 2.0, 2.0, 2.0, 2.0, obs, T_R, A)
+    vx, vy, kind, _ = shield_velocity(0.0, 0.0, 2.0, 2.0, 2.0, 2.0, obs, T_R, A)
     assert kind == SH_HOVER
     assert vy < 0.0 and abs(vx) < 1e-9 and math.hypot(vx, vy) <= 0.15 + 1e-12
 
@@ -126,7 +125,7 @@ def test_a_limited_request_keeps_every_path_clear(vx, vy, cvx, cvy, discs):
     d = np.hypot(obs[:, 0], obs[:, 1]) - obs[:, 2]
     if (d < 0.05).any():
         return  # starting inside or on a disc: covered by the inside test
-    ox, oy, kind, _, _, _ = shield_velocity(0.0, 0.0, vx, vy, cvx, cvy, obs, T_R, A)
+    ox, oy, kind, _ = shield_velocity(0.0, 0.0, vx, vy, cvx, cvy, obs, T_R, A)
     assert math.isfinite(ox) and math.isfinite(oy)
     if kind == SH_HOVER:
         assert math.hypot(ox, oy) <= 0.15 + 1e-12  # at most the slow retreat

@@ -205,7 +205,7 @@ def guidance_step(t, nav, wp, legs, gp, gs, mode, cmd, g, tan_tilt, dt, sh_obs):
     kind = SH_NONE
     if gp[GP_SH_ON] > 0.0:
         gs[GS_SH_REQ_X], gs[GS_SH_REQ_Y] = vx, vy
-        vx, vy, kind, row, _, _ = shield_velocity(
+        vx, vy, kind, row = shield_velocity(
             nav[0], nav[1], vx, vy, nav[3], nav[4], sh_obs, gp[GP_SH_LAG], gp[GP_SH_ACC_FRAC] * g * tan_tilt
         )
         if kind != SH_NONE:

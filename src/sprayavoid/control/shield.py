@@ -173,16 +173,14 @@ def shield_velocity(px, py, vx, vy, cvx, cvy, obs, t_r, a):
     over the rows is repeated, so a slide past one cannot push the path into another; if a path
     still enters after that, the shield commands a hover.
 
-    Returns ``(vx, vy, kind, index, nx, ny)``: the limited velocity, ``SH_NONE`` / ``SH_SLIDE`` /
-    ``SH_HOVER``, the row that limited it last (−1: none) and the unit direction toward that row
-    (the guidance brakes along it first).
+    Returns ``(vx, vy, kind, index)``: the limited velocity, ``SH_NONE`` / ``SH_SLIDE`` /
+    ``SH_HOVER`` and the row that limited it last (−1: none).
     """
     k = obs.shape[0]
     if k == 0 or a <= 0.0:
-        return vx, vy, SH_NONE, -1, 0.0, 0.0
+        return vx, vy, SH_NONE, -1
     kind = SH_NONE
     last = -1
-    lnx = lny = 0.0
     cur = math.sqrt(cvx * cvx + cvy * cvy)
     speed = max(math.sqrt(vx * vx + vy * vy), cur, 0.5)
     for _ in range(SHIELD_PASSES):
@@ -223,17 +221,16 @@ def shield_velocity(px, py, vx, vy, cvx, cvy, obs, t_r, a):
                 b = lo
             vx, vy = tx + b * nx, ty + b * ny
             kind, last, changed = SH_SLIDE, i, True
-            lnx, lny = nx, ny
             x1, y1, xm, ym, x2, y2, x3, y3 = _corners(px, py, cvx, cvy, vx, vy, t_r, a)
             box = _box(px, py, x1, y1, xm, ym, x2, y2, x3, y3)
         if not changed:
-            return vx, vy, kind, last, lnx, lny
+            return vx, vy, kind, last
     x1, y1, xm, ym, x2, y2, x3, y3 = _corners(px, py, cvx, cvy, vx, vy, t_r, a)
     for i in range(k):
         if _path_enters(px, py, x1, y1, xm, ym, x2, y2, x3, y3, obs[i, 0], obs[i, 1], obs[i, 2]):
             hx, hy = retreat_velocity(px, py, obs)
-            return hx, hy, SH_HOVER, i, lnx, lny
-    return vx, vy, kind, last, lnx, lny
+            return hx, hy, SH_HOVER, i
+    return vx, vy, kind, last
 
 
 #: a velocity request stays this far below the larger of the mission speed and the current speed
