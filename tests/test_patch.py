@@ -425,3 +425,41 @@ def test_a_patch_leg_without_progress_is_given_up_not_the_mission():
     while sim.step():
         pass
     assert sim.status == "completed" and sim.patch.skipped_legs >= 2
+
+
+def test_a_connection_held_short_of_its_pass_ends_there_and_the_pass_is_flown():
+    """sim.patch_phase.PatchPhase.end_held_connection: the shield holds the vehicle on a patch
+    connection, its end (the pass start) inside a kept disc — after PATCH_END_HELD_S the
+    connection ends where the vehicle is and the pass it leads to comes next (its alignment),
+    instead of both being given up after blocked_after_s (skip_leg, which goes on past the pass).
+    Not before that time, not on a pass, not with the end reachable."""
+    from types import SimpleNamespace
+
+    from sprayavoid.control.guidance import GS_PHASE, PH_ALIGN, PH_TRACK
+    from sprayavoid.sim.flight import Flight
+    from sprayavoid.sim.join_phase import JoinPhase
+    from sprayavoid.sim.patch_phase import PATCH_END_HELD_S, PatchPhase, PatchSettings
+    from sprayavoid.vehicle.params import default_vehicle
+
+    # legs 1 (the mission's line), 2 (a connection), 3 (a pass), 4 (a connection), 5 (a pass)
+    wp = np.array([[0, 0, 0], [0, 0, 3], [10, 0, 3], [10, 3, 3], [0, 3, 3], [0, 6, 3], [10, 6, 3]], dtype=float)
+    phase = PatchPhase(PatchSettings("end", 0.5, box(0, -1, 10, 7), (), 1.0, 3.0))
+    phase.first_leg, phase.plan = 2, SimpleNamespace(spray=[False, True, False, True])
+    over = np.array([[10.3, 3.4, 1.0]])  # covers the connection's end (10, 3): out of reach
+
+    def held_on(leg: int, discs: np.ndarray):
+        f = Flight(default_vehicle(), 0.1, wp, 3.5)
+        f.gs[GS_PHASE], f.gs[GS_LEG] = PH_TRACK, leg
+        f.shield_obstacles = discs
+        return f
+
+    f, join = held_on(2, over), JoinPhase()
+    assert not phase.end_held_connection(f, 2, 0.5 * PATCH_END_HELD_S, join)  # not held long enough yet
+    assert not phase.end_held_connection(f, 3, PATCH_END_HELD_S, join)  # a pass is no connection
+    reachable = held_on(2, np.array([[11.6, 3.0, 1.4]]))  # its edge 0.2 m past the end
+    assert not phase.end_held_connection(reachable, 2, PATCH_END_HELD_S, join)
+    assert (f.gs[GS_PHASE], f.gs[GS_LEG]) == (PH_TRACK, 2) and join.ends_given_up == 0
+    assert phase.end_held_connection(f, 2, PATCH_END_HELD_S, join)
+    assert (f.gs[GS_PHASE], f.gs[GS_LEG]) == (PH_ALIGN, 3) and join.ends_given_up == 1  # on to its pass
+    g = held_on(2, over)
+    assert phase.skip_leg(g, 2) and int(g.gs[GS_LEG]) == 4  # what the blocked wait used to do: the pass lost

@@ -365,10 +365,11 @@ class Simulator:
         self.held_s = self.held_s + self.tick_dt if held else 0.0
         stuck = self.held_s >= avoidance.blocked_after_s or self.join.no_path_s >= avoidance.blocked_after_s
         stalled = not stuck and self.watchdog.stalled(flight.t, leg, flight.legs[leg], nav)
-        if (stuck or stalled) and ((self.patch is not None and self.patch.skip_leg(flight, leg)) or (stuck and (
-                not self.policy.engaged and self.join.give_up_leg_end(flight, leg, flight.shield_obstacles)))):
-            self.held_s = 0.0  # a patch leg (held or stalled), or a leg end, the vehicle cannot reach is given up
-            self.join.no_path_s = 0.0
+        patch = self.patch
+        ends = patch is not None and not self.policy.engaged and patch.end_held_connection(flight, leg, self.held_s, self.join)
+        if ends or ((stuck or stalled) and ((patch is not None and patch.skip_leg(flight, leg)) or (stuck and (
+                not self.policy.engaged and self.join.give_up_leg_end(flight, leg, flight.shield_obstacles))))):
+            self.held_s = self.join.no_path_s = 0.0  # a leg (end) the vehicle cannot reach is given up
             return False
         if stuck or stalled:
             why = "no obstacle-free join to the next leg" if self.join.no_path_s >= avoidance.blocked_after_s else (

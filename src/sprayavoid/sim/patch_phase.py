@@ -62,6 +62,9 @@ PATCH_SHIELD_LAG_S = 0.8
 #: to (sideways or backwards), m: the turn to the pass is made once, at the connection's start,
 #: instead of a turn to face the connection and another to the pass at its end
 CRAB_MAX_M = 12.0
+#: a patch connection held this long with its end within the shield's discs ends where the
+#: vehicle is, and its pass is flown from there (:meth:`PatchPhase.end_held_connection`), s
+PATCH_END_HELD_S = 2.0
 #: the patch legs' speed limit, m/s (the passes rarely reach it; the connections end near obstacles)
 PATCH_SPEED_MPS = 2.5
 # dense-log columns used here (sprayavoid.sim.core.LOG_COLUMNS)
@@ -256,6 +259,19 @@ class PatchPhase:
         gs[GS_TGT_ON] = 0.0
         flight.status_code = RC_OK
         return True
+
+    def end_held_connection(self, flight, leg: int, held_s: float, join) -> bool:
+        """End a patch connection the shield has held ``PATCH_END_HELD_S`` short of its end, the end
+        within what the shield keeps clear (a remembered obstacle, grown by its points' radii, reaches
+        over the pass start planned d_s + margin from the true footprint): the connection ends where
+        the vehicle is and the pass it leads to is flown, its start moved along it out of the discs
+        (:meth:`~sprayavoid.sim.join_phase.JoinPhase.give_up_leg_end`), instead of both being given
+        up after ``blocked_after_s`` (:meth:`skip_leg`). Measured (Segment 3, 3 m gap, re-flown):
+        every skipped patch leg was such a connection, held 0.12–0.36 m short of its end for the
+        10 s, and its pass was lost with it (five at 100 % liquid, one at 10 % and at 75 %)."""
+        if held_s < PATCH_END_HELD_S or not self.is_connection(leg):
+            return False
+        return join.give_up_leg_end(flight, leg, flight.shield_obstacles)
 
     def skip_leg(self, flight, leg: int) -> bool:
         """Give up a patch leg the vehicle is held on (the shield or the join planner found no
