@@ -68,7 +68,8 @@ class RadarFrame:
         return len(self.targets) == 0
 
     def nearest(self) -> RadarTarget | None:
-        return min(self.targets, key=_RANGE) if self.targets else None
+        t = self.targets
+        return (t[0] if len(t) == 1 else min(t, key=_RANGE)) if t else None
 
 
 @fast_init

@@ -137,7 +137,7 @@ class MemoryViews:
         rounds, round_keys = (discs[2], discs[3]) if discs is not None else (_KERNEL_NO_ROWS, _KERNEL_NO_KEYS)
         if walls is None or not len(walls):
             walls, wall_keys = _KERNEL_NO_ROWS, _KERNEL_NO_KEYS
-        prov = np.array(self.provisional, dtype=np.float64).reshape(-1, 3)
+        prov = np.array(self.provisional, dtype=np.float64).reshape(-1, 3) if self.provisional else _KERNEL_NO_ROWS
         return tick_rows(
             self.x, self.y, self.r, self.tix, self.surf, self.n, self._threat, self._keys, rounds, round_keys, prov,
             PROVISIONAL_KEY, walls, wall_keys, float(position_m[0]), float(position_m[1]), float(clearance_m), bool(prior),

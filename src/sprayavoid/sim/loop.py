@@ -21,8 +21,8 @@ Per outer tick (default 10 Hz, the sensors' rate):
 
 Beyond the paper (issue 11, :mod:`sprayavoid.sim.patch_phase`): the pump is stepped along the new dense-log rows (off below its
 minimum speed, with delays) and the sprayed region grows; after the last leg, with ``mission.patch = "end"``, the patch route
-over the missed pieces is appended and flown on (a leg the vehicle is held on, or makes no progress on, is given up; a pass's
-machine is not shown what lies past its end).
+over the missed pieces is appended and flown on (a leg the vehicle is held on, or makes no progress on, is given up — a
+connection held short of its pass only ends there; a pass's machine is not shown what lies past its end).
 
 :class:`Simulator` is the loop step by step (``reset()``, ``step()``, the tick's ``observation`` and the policy's ``action``),
 with a pluggable avoidance policy (:mod:`sprayavoid.sim.policy`; the paper's machine by default); :func:`simulate` flies it to
