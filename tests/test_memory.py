@@ -362,7 +362,7 @@ def test_the_ticks_compiled_rows_are_the_views_composed(seed):
         seen = [target(f - 0.5 * i, lat + rng.normal(0.0, 0.05), tid) for f, lat, tid in poles]
         seen.append(target(rng.uniform(1.0, 9.0), rng.uniform(-3.0, 3.0), tid=-1))  # unconfirmed
         scan(mem, 0.1 * i, seen, pos=(0.5 * i, 0.0, 3.0))
-    assert mem.provisional and len(mem.threat_keys()) == 4
+    assert len(mem.provisional) > 0 and len(mem.threat_keys()) == 4
     walls = np.array([[1003.0, 0.5, 1001.2], [-990.0, 2.0, 1001.2]])
     wall_keys = np.array([1, -1], dtype=np.int64)
     for _ in range(20):
@@ -386,7 +386,7 @@ def test_the_fits_memo_gives_the_fresh_answers():
     points are the same): along a memory that grows, merges and expires, every answer equals
     the one computed with an empty memo, and a track whose points did not change is not fitted
     again (its memo row is the one left from before)."""
-    from sprayavoid.avoidance.memory_kernels import disc_rows
+    from sprayavoid.avoidance.memory_discs import disc_rows
 
     rng = np.random.default_rng(11)
     mem = ObstacleMemory(MemoryConfig(expiry_s=1.5))

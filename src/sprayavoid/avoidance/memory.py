@@ -78,8 +78,8 @@ from .memory_outline import (
     LASER_CARVE_RADIUS_M,
     carve_beams,
     clear_prior_around,
-    insert_outline,
 )
+from .memory_tracks import TABLE_FULL, TrackColumns, classify_tracks, radar_update, target_rows
 from .memory_views import MemoryViews, laser_hits
 
 
@@ -101,14 +101,16 @@ class ObstacleMemory(MemoryViews):
         self.tix = np.zeros(cap, dtype=np.int64)  # track index of each point
         self.surf = np.zeros(cap, dtype=np.int8)  # each point's kind: SHADOW, CHORD or RETURN
         self.n = 0
-        self.tracks: dict[int, Track] = {}
+        # the tracks as arrays (memory_tracks.TrackColumns), their key → index map
+        self.cols = TrackColumns.empty(self.MAX_TRACKS, max(self.config.confirm_n, self.config.confirm_m + 1))
         self._index: dict[int, int] = {}  # track key → track index
-        self._keys = np.zeros(self.MAX_TRACKS, dtype=np.int64)  # track index → key
-        self._threat = np.zeros(self.MAX_TRACKS, dtype=np.bool_)  # track index → confirmed threat
+        self._keys = self.cols.keys  # track index → key
+        self._threat = self.cols.threat  # track index → confirmed threat
         self._scan = 0
         self._next_anon = _FIRST_ANON_KEY
-        self.provisional: list[tuple[float, float, float]] = []  # unconfirmed returns of the last scan
-        self._scan_keys: dict[int, int] = {}  # id(target) → track key, for the last scan
+        self._prov = np.zeros((16, 3))
+        self.provisional = self._prov[:0]  # unconfirmed returns of the last scan, (K, 3): x, y, radius, m
+        self._scan_keys: list = []  # the track key of each target of the last scan (NO_KEY: skipped)
         self._scan_frame: RadarFrame | None = None
         self.version = 0  # bumped whenever the points' geometry or the threat flags change (not their times)
         self._threat_version = 0  # bumped whenever threat flags change
@@ -132,75 +134,63 @@ class ObstacleMemory(MemoryViews):
         self._views_memo: tuple | None = None
 
     # --- updates ---------------------------------------------------------------------------
-    def update_radar(self, frame: RadarFrame | None, position_m, heading_rad: float, t_s: float) -> None:
-        """Take one radar scan, placed with the navigation estimate (drone centre, heading)."""
-        self.provisional = []
-        self._scan_keys = {}
+    def update_radar(self, frame: RadarFrame | None, position_m, heading_rad: float, t_s: float,
+                     scan_rows: tuple[np.ndarray, bool] | None = None) -> None:
+        """Take one radar scan, placed with the navigation estimate (drone centre, heading).
+        ``scan_rows``: the radar kernel's rows of ``frame`` and whether their top bounds hold
+        (:meth:`~sprayavoid.sensors.radar.Radar.kernel_rows`), when the frame is the radar's own
+        unaltered scan; else its targets are read (:func:`~.memory_tracks.target_rows`)."""
+        self.provisional = self._prov[:0]
+        self._scan_keys = []
         self._scan_frame = frame
         if frame is None or not frame.valid:
             return
-        cfg = self.config
         self._scan += 1
-        c, s = math.cos(heading_rad), math.sin(heading_rad)
-        px, py = float(position_m[0]), float(position_m[1])
-        for tg in frame.targets:
-            if not (math.isfinite(tg.range_m) and math.isfinite(tg.forward_m) and math.isfinite(tg.lateral_m)):
-                continue
-            outline = tg.outline_m or ((tg.forward_m, tg.lateral_m),)
-            f0, l0 = outline[0]
-            wx, wy = px + f0 * c - l0 * s, py + f0 * s + l0 * c
-            track = self._track_for(tg.track_id, wx, wy)
-            self._scan_keys[id(tg)] = track.key
-            # a return without a radar track id confirms only with one more sighting in a gate half
-            # as wide (anything spurious, a false echo, is far less likely to repeat in place)
-            anon = track.key < PROVISIONAL_KEY
-            need = cfg.confirm_m + 1 if anon else cfg.confirm_m
-            if track.confirmed:
-                track.seen = [self._scan]  # confirmed for good: only the last sighting is read
-            else:
-                gate = cfg.gate_m / 2.0 if anon else cfg.gate_m
-                if track.seen and math.hypot(wx - track.last_xy[0], wy - track.last_xy[1]) > gate:
-                    track.seen = []  # inconsistent position: the count starts again
-                track.seen = [i for i in track.seen if i > self._scan - max(cfg.confirm_n, need)] + [self._scan]
-            track.last_xy = (wx, wy)
-            if tg.top_m < track.top_hi_m:
-                track.top_hi_m = tg.top_m
-                self._classify_band = _RECLASSIFY
-            if not track.confirmed and len(track.seen) >= need:
-                track.confirmed = True
-                self._classify_band = _RECLASSIFY
-            radius = max(cfg.min_radius_m, tg.range_m * self._tan_half_beam)
-            if not track.confirmed:
-                self.provisional.append((wx, wy, radius))
-                continue
-            # the outline, the chords between its returns and the shadow of its unseen depth
-            self._set_threat(track)
-            self.n, changed = insert_outline(
-                self.x, self.y, self.r, self.t, self.tix, self.surf, self.n, np.array(outline, dtype=np.float64),
-                px, py, c, s, radius, track.index, t_s, cfg.merge_m, cfg.shadow_depth_m,
-                cfg.prior_depth_max_m,
-            )
-            self.version += changed
-            self._touched += 1
+        if not frame.targets:
+            return
+        cfg, cols = self.config, self.cols
+        rows, level = scan_rows if scan_rows is not None else (target_rows(frame), False)
+        k = rows.shape[0]
+        if k > len(self._prov):
+            self._prov = np.zeros((2 * k, 3))
+        out_keys = np.empty(k, dtype=np.int64)
+        nt0 = len(self._index)
+        self.n, nt, self._next_anon, n_threat, n_changed, n_touched, reclassify, n_prov = radar_update(
+            rows, scan_rows is not None, level, float(position_m[0]), float(position_m[1]), math.cos(heading_rad),
+            math.sin(heading_rad), self._scan, t_s, cfg.confirm_m, cfg.confirm_n, cfg.gate_m, cfg.min_radius_m,
+            self._tan_half_beam, cfg.merge_m, cfg.shadow_depth_m, cfg.prior_depth_max_m, PROVISIONAL_KEY,
+            self.x, self.y, self.r, self.t, self.tix, self.surf, self.n, *cols[:4], cols.top_hi, cols.last_xy,
+            cols.seen, cols.seen_n, nt0, self._next_anon, out_keys, self._prov,
+        )
+        if nt == TABLE_FULL:
+            raise RuntimeError(f"obstacle memory: more than {self.MAX_TRACKS} tracks")
+        for i in range(nt0, nt):
+            self._index[int(cols.keys[i])] = i
+        self._scan_keys = out_keys.tolist()
+        self.provisional = self._prov[:n_prov]
+        self.version += n_threat + n_changed
+        self._threat_version += n_threat
+        self._touched += n_touched
+        if reclassify:
+            self._classify_band = _RECLASSIFY
 
     def update_lasers(
         self, frame: LaserFrame | None, confirmed: tuple[bool, bool, bool, bool], origins_w: np.ndarray,
         directions_w: np.ndarray, t_s: float,
     ) -> None:
         """Add the confirmed laser returns (S1..S4) as points: origin + reading · direction (world)."""
+        cols = self.cols
         for _, hx, hy in laser_hits(frame, confirmed, origins_w, directions_w):
             key = self._nearest_key(hx, hy, 0.5)
-            track = self.tracks.get(key)
-            if track is None:
-                track = self._new_track(key)
-                track.confirmed = True
-            if not track.laser_seen:
-                track.laser_seen = True
+            i = self._index.get(key)
+            if i is None:
+                i = self._new_track(key)
+                cols.confirmed[i] = True
+            if not cols.laser_seen[i]:
+                cols.laser_seen[i] = True
                 self._classify_band = _RECLASSIFY
-            if not track.threat:
-                track.threat = True
-            self._set_threat(track)
-            self._insert(np.array([hx]), np.array([hy]), self.config.min_radius_m, track, t_s)
+            cols.threat_rule[i] = True
+            self._insert(np.array([hx]), np.array([hy]), self.config.min_radius_m, i, t_s)
 
     def carves(self) -> bool:
         """Whether :meth:`carve_lasers` has anything to do: carving on and a laser-only point remembered."""
@@ -247,64 +237,38 @@ class ObstacleMemory(MemoryViews):
         lo, hi = self._classify_band
         if lo < altitude_m < hi:
             return  # no track's answer can change (no new bound, no new track, altitude in band)
-        cfg = self.config
+        cfg, cols = self.config, self.cols
         depth = max(cfg.body_bottom_m, cfg.keep_above_m) + cfg.vertical_margin_m
-        threshold = altitude_m - depth
-        lo, hi = -math.inf, math.inf
-        for track in self.tracks.values():
-            if not track.laser_seen:
-                top = track.top_hi_m
-                if not track.classified:
-                    # the first bound on the top decides alone; the hysteresis then keeps the answer
-                    # while the vehicle's altitude (and so the threshold) moves a little
-                    if math.isfinite(top):
-                        track.threat = top >= threshold
-                        track.classified = True
-                else:
-                    # a threat stops being one only clearly below the threshold; anything reaching
-                    # it is one at once (the hysteresis never eats into the vertical margin)
-                    track.threat = top >= threshold - (cfg.hysteresis_m if track.threat else 0.0)
-                if track.classified:
-                    # the answer holds while the altitude stays on its side of the hysteresis edge
-                    if track.threat:
-                        hi = min(hi, top + depth + cfg.hysteresis_m)
-                    else:
-                        lo = max(lo, top + depth)
-            self._set_threat(track)
-        self._classify_band = (lo + 1e-9, hi - 1e-9)
+        lo, hi, changed = classify_tracks(len(self._index), altitude_m, depth, cfg.hysteresis_m, cols.confirmed,
+                                          cols.threat_rule, cols.laser_seen, cols.classified, cols.top_hi, cols.threat)
+        self.version += changed
+        self._threat_version += changed
+        self._classify_band = (lo, hi)
 
     # --- internals -------------------------------------------------------------------------
-    def _new_track(self, key: int) -> Track:
-        if len(self._index) >= self.MAX_TRACKS:
+    def _new_track(self, key: int) -> int:
+        """File a new track of ``key`` (the defaults of :meth:`TrackColumns.empty`); its index."""
+        i = len(self._index)
+        if i >= self.MAX_TRACKS:
             raise RuntimeError(f"obstacle memory: more than {self.MAX_TRACKS} tracks")
-        tr = self.tracks[key] = Track(key)
         self._classify_band = _RECLASSIFY
-        i = self._index[key] = tr.index = len(self._index)
+        self._index[key] = i
         self._keys[i] = key
-        return tr
+        return i
 
-    def _set_threat(self, track: Track) -> None:
-        i = track.index
-        flag = bool(track.confirmed and track.threat)
-        if bool(self._threat[i]) != flag:  # Python bools: numpy's bool_ != bool costs ≈ 1.5 µs
+    def _set_threat(self, i: int) -> None:
+        flag = bool(self.cols.confirmed[i] and self.cols.threat_rule[i])
+        if bool(self._threat[i]) != flag:
             self._threat[i] = flag
             self.version += 1
             self._threat_version += 1
 
-    def _track_for(self, track_id: int, wx: float, wy: float) -> Track:
-        if track_id >= 0:
-            tr = self.tracks.get(track_id)
-            return tr if tr is not None else self._new_track(track_id)
-        best, best_d = None, self.config.gate_m / 2.0
-        for key, tr in self.tracks.items():
-            if key < PROVISIONAL_KEY and tr.seen and tr.seen[-1] < self._scan:
-                d = math.hypot(wx - tr.last_xy[0], wy - tr.last_xy[1])
-                if d <= best_d:
-                    best, best_d = tr, d
-        if best is None:
-            best = self._new_track(self._next_anon)
-            self._next_anon -= 1
-        return best
+    def track(self, key: int) -> Track:
+        """What the memory knows of the track ``key`` (a snapshot, :class:`Track`)."""
+        i, c = self._index[key], self.cols
+        n = int(c.seen_n[i])
+        return Track(key, c.seen[i, :n].tolist(), (float(c.last_xy[i, 0]), float(c.last_xy[i, 1])), bool(c.confirmed[i]),
+                     float(c.top_hi[i]), bool(c.threat_rule[i]), bool(c.laser_seen[i]), bool(c.classified[i]), i)
 
     def _nearest_key(self, x: float, y: float, within_m: float) -> int:
         i, d = nearest_row(self.x, self.y, self.r, self.n, x, y)
@@ -313,16 +277,16 @@ class ObstacleMemory(MemoryViews):
         return LASER_KEY
 
     def _insert(
-        self, xs: np.ndarray, ys: np.ndarray, r: float, track: Track, t_s: float, surface: np.ndarray | None = None
+        self, xs: np.ndarray, ys: np.ndarray, r: float, ti: int, t_s: float, surface: np.ndarray | None = None
     ) -> None:
-        """Merge points of ``track`` (``surface``: their kinds, ``SHADOW`` / ``CHORD`` / ``RETURN``;
-        all returns by default)."""
-        self._set_threat(track)
+        """Merge points of the track of index ``ti`` (``surface``: their kinds, ``SHADOW`` / ``CHORD``
+        / ``RETURN``; all returns by default)."""
+        self._set_threat(ti)
         if surface is None:
             surface = np.full(len(xs), RETURN, dtype=np.int8)
         self.n, changed = insert_points(
             self.x, self.y, self.r, self.t, self.tix, self.surf, self.n, np.ascontiguousarray(xs, dtype=np.float64),
-            np.ascontiguousarray(ys, dtype=np.float64), r, track.index, t_s, self.config.merge_m, surface,
+            np.ascontiguousarray(ys, dtype=np.float64), r, ti, t_s, self.config.merge_m, surface,
         )
         self.version += changed
         self._touched += 1

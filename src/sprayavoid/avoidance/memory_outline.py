@@ -11,7 +11,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .memory_kernels import CHORD, PRIOR, RETURN, SHADOW, insert_points, take_row
+from .memory_kernels import CHORD, PRIOR, RETURN, SHADOW, file_row, insert_points, take_row, track_rows
 
 #: a carved shadow point must lie this much nearer than the target's nearest return, m
 CARVE_MARGIN_M = 0.1
@@ -181,22 +181,25 @@ def insert_shadows(x, y, r, t, tix, surf, n, new_x, new_y, radius, ti, t_s, kind
     m2 = PRIOR_SPACING_M * PRIOR_SPACING_M
     s2 = SHADOW_ON_SURFACE_M * SHADOW_ON_SURFACE_M
     changed = 0
+    rows, m = track_rows(tix, n0, ti, new_x.shape[0])  # the track's own rows among the first n0
     for j in range(new_x.shape[0]):
         qx, qy = new_x[j], new_y[j]
         best = -1
         best_d = math.inf
-        for i in range(n0):
-            if tix[i] == ti:
-                dx, dy = x[i] - qx, y[i] - qy
-                d = dx * dx + dy * dy
-                if d < (m2 if surf[i] == PRIOR else s2) and d < best_d:
-                    best, best_d = i, d
+        for q in range(m):
+            i = rows[q]
+            dx, dy = x[i] - qx, y[i] - qy
+            d = dx * dx + dy * dy
+            if d < (m2 if surf[i] == PRIOR else s2) and d < best_d:
+                best, best_d = i, d
         if best >= 0:
             if t[best] > -math.inf:  # a point seen through (carved) stays carved
                 t[best] = t_s
             continue
         best, n = take_row(t, n, cap)
         x[best], y[best], r[best], t[best], tix[best], surf[best] = qx, qy, radius, t_s, ti, kind
+        if best < n0:  # an old row taken over (the arrays full) is now one of the track's first n0
+            m = file_row(rows, m, best)
         changed = 1
     return n, changed
 

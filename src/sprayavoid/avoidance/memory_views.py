@@ -27,7 +27,9 @@ from .memory_config import (
     WALL_RADIUS_M,
     Track,
 )
-from .memory_kernels import disc_rows, shield_rows, tick_rows, track_views
+from .memory_discs import disc_rows
+from .memory_kernels import shield_rows, tick_rows, track_views
+from .memory_tracks import NO_KEY
 
 
 def laser_hits(frame, confirmed, origins_w: np.ndarray, directions_w: np.ndarray, lasers=(0, 1, 2, 3)):
@@ -54,11 +56,12 @@ class MemoryViews:
     """The views of :class:`~sprayavoid.avoidance.memory.ObstacleMemory` (see the module docstring).
 
     Reads the memory's point arrays (``x``, ``y``, ``r``, ``tix``, ``surf``, ``n``), its tracks
-    (``tracks``, ``_index``, ``_keys``, ``_threat``), its counters (``version``,
-    ``_threat_version``, ``_touched``, ``_scan``), the last scan (``provisional``,
-    ``_scan_keys``), ``round_discs``, and the caches it keeps (``_rows_cache``, ``_combined``,
+    (``cols``: :class:`~.memory_tracks.TrackColumns`, ``_index``, ``_keys``, ``_threat``), its
+    counters (``version``, ``_threat_version``, ``_touched``, ``_scan``), the last scan
+    (``provisional``, an array of unconfirmed returns, and ``_scan_frame`` with ``_scan_keys``, the
+    key each of its targets was filed under), ``round_discs``, and the caches it keeps (``_rows_cache``, ``_combined``,
     ``_blob_cache``, ``_discs``, ``_threat_cache``, and the fits' memo ``_memo_start``, ``_memo_len``, ``_memo_pts``,
-    ``_memo_out`` of :func:`~.memory_kernels.disc_rows`, ``view_hints`` and ``_views_memo`` of
+    ``_memo_out`` of :func:`~.memory_discs.disc_rows`, ``view_hints`` and ``_views_memo`` of
     :meth:`_views`; set up by the memory's ``__init__``).
     """
 
@@ -72,7 +75,8 @@ class MemoryViews:
 
     def flown_over(self) -> list[Track]:
         """Confirmed tracks judged lower than the body (flown over on purpose)."""
-        return [tr for tr in self.tracks.values() if tr.confirmed and not tr.threat]
+        c = self.cols
+        return [self.track(int(c.keys[i])) for i in range(len(self._index)) if c.confirmed[i] and not c.threat_rule[i]]
 
     def shield_obstacles(
         self, position_m, reach_m: float, clearance_m: float, blobs: bool = False, prior: bool = True
@@ -80,9 +84,9 @@ class MemoryViews:
         """The discs the shield must keep ``clearance_m`` from: (K, 3) rows (x, y, radius +
         clearance) within ``reach_m`` of the vehicle, threats only — every remembered point; the
         circle of each round obstacle (unless ``round_discs`` is off): a pole or tree seen from one
-        side, whose radar returns lie on one (:func:`~.memory_kernels.round_of`), stands for
+        side, whose radar returns lie on one (:func:`~.memory_discs.round_of`), stands for
         the whole obstacle, its unseen side included; with ``blobs`` also one disc per obstacle
-        over its points (:func:`~.memory_kernels.blob_of`: centred on their centroid, reaching
+        over its points (:func:`~.memory_discs.blob_of`: centred on their centroid, reaching
         the farthest of them, or the circle fitted to them when they lie on an arc — for a round
         or squat obstacle it covers the side not yet seen, a tree seen from one line and passed on
         the next; the join planner keeps off those); and the last scan's unconfirmed returns. And
@@ -117,8 +121,8 @@ class MemoryViews:
                     keys = np.concatenate((keys, e_keys))
             both = self._combined[blobs] = (cache, discs, np.ascontiguousarray(rows, dtype=np.float64), keys)
         rows, keys = both[2], both[3]
-        if self.provisional:
-            prov = np.array([(x, y, r + clearance_m) for x, y, r in self.provisional])
+        if len(self.provisional):
+            prov = self.provisional + np.array([0.0, 0.0, clearance_m])
             rows = np.ascontiguousarray(np.vstack((rows, prov)))
             keys = np.concatenate((keys, np.full(len(prov), PROVISIONAL_KEY, dtype=np.int64)))
         return rows, keys
@@ -137,7 +141,7 @@ class MemoryViews:
         rounds, round_keys = (discs[2], discs[3]) if discs is not None else (_KERNEL_NO_ROWS, _KERNEL_NO_KEYS)
         if walls is None or not len(walls):
             walls, wall_keys = _KERNEL_NO_ROWS, _KERNEL_NO_KEYS
-        prov = np.array(self.provisional, dtype=np.float64).reshape(-1, 3) if self.provisional else _KERNEL_NO_ROWS
+        prov = self.provisional if len(self.provisional) else _KERNEL_NO_ROWS
         return tick_rows(
             self.x, self.y, self.r, self.tix, self.surf, self.n, self._threat, self._keys, rounds, round_keys, prov,
             PROVISIONAL_KEY, walls, wall_keys, float(position_m[0]), float(position_m[1]), float(clearance_m), bool(prior),
@@ -235,9 +239,8 @@ class MemoryViews:
         views = self._views(position_m, heading_rad, fov=(mount_forward_m, half_fov_rad, range_m))
         out: list[RadarTarget] = []
         seen: set[int] = set()
-        for tg in frame.targets:
-            key = self._key_of(tg)
-            if key is None or key not in threat:
+        for tg, key in zip(frame.targets, self._keys_of(frame), strict=True):
+            if key not in threat:
                 continue
             seen.add(key)
             v = views[self._index[key]]
@@ -258,7 +261,7 @@ class MemoryViews:
             d0, phi = v[5], v[6]
             out.append(RadarTarget(
                 d0, phi, d0 * math.sin(phi), d0 * math.cos(phi), v[7],
-                key if key >= 0 else -1, (), self.tracks[key].top_hi_m, v[0],
+                key if key >= 0 else -1, (), float(self.cols.top_hi[self._index[key]]), v[0],
             ))  # fmt: skip
         out.sort(key=lambda tg: tg.range_m)
         return RadarFrame(frame.t_s, tuple(out), frame.valid)
@@ -279,6 +282,10 @@ class MemoryViews:
                 out.append(RememberedObstacle(key, v[1], v[2], v[3], v[4]))
         return tuple(out)
 
-    def _key_of(self, tg: RadarTarget) -> int | None:
-        """The track a target of the last scan was filed under (None: not from that scan)."""
-        return self._scan_keys.get(id(tg))
+    def _keys_of(self, frame: RadarFrame) -> list:
+        """The track key each target of ``frame`` was filed under at the last scan (``NO_KEY``: not
+        filed — skipped, or not a target of that scan)."""
+        if frame is self._scan_frame:
+            return self._scan_keys
+        filed = dict(zip(map(id, self._scan_frame.targets), self._scan_keys, strict=True)) if self._scan_frame is not None else {}
+        return [filed.get(id(tg), NO_KEY) for tg in frame.targets]

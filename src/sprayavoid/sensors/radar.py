@@ -82,6 +82,7 @@ class Radar:
         self._range = float(self.config.range_m)
         self._half_fov = math.radians(self.config.half_fov_horizontal_deg)
         self.faults = SensorFaults()
+        self._last_scan: tuple[RadarFrame, np.ndarray, bool] | None = None  # (frame, kernel rows, level)
 
     @classmethod
     def from_vehicle(cls, vehicle: Vehicle) -> Radar:
@@ -101,6 +102,14 @@ class Radar:
     def period_s(self) -> float:
         """Time between scans, 1 / rate, s."""
         return 1.0 / self.config.rate_hz
+
+    def kernel_rows(self, frame: RadarFrame | None) -> tuple[np.ndarray, bool] | None:
+        """The compiled scan's rows of ``frame`` (:func:`~sprayavoid.sensors.kernels.radar_kernel`'s
+        layout, one per target in the frame's order) and whether their top bounds hold (the vehicle
+        nearly level), when ``frame`` is this radar's last scan as the kernel made it; None for any
+        other frame (one the noise and faults changed, or an older one)."""
+        last = self._last_scan
+        return (last[1], last[2]) if last is not None and frame is last[0] else None
 
     def mount_world(self, position_m: Sequence[float], R_wb: np.ndarray) -> np.ndarray:
         """World position of the radar for a drone centre and attitude, m."""
@@ -156,6 +165,7 @@ class Radar:
             for r in rows.tolist()
         )
         frame = RadarFrame(t_s, targets)
+        self._last_scan = (frame, rows, level)
         if noise is None:
             return frame
         return self.faults.radar(frame, noise, rng, half_fov_rad=self._half_fov, range_m=self._range)

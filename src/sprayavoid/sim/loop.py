@@ -210,7 +210,7 @@ class Simulator:
         if omem is None:
             return nav, leg, phase, heading
         if new_radar:
-            omem.update_radar(self.radar_frame, nav[:3], heading, t)
+            omem.update_radar(self.radar_frame, nav[:3], heading, t, self.radar.kernel_rows(self.radar_frame))
         if new_laser and self.laser_frame is not None:
             moved = math.hypot(nav[3], nav[4]) * self._laser_dt
             confirmed, agreed = laser_confirmation(self.laser_frame, self._prev_laser, moved)
