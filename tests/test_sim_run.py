@@ -256,3 +256,28 @@ def test_an_obstacle_on_the_last_waypoint_is_said_in_the_reason(tmp_path):
     assert s["status"] == "completed" and s["collisions"] == 0
     assert "the last waypoint lies inside 'pole'" in s["reason"] and "ended" in s["reason"]
     assert "last waypoint" not in run_scenario(load_scenario(DEMO)).summary["reason"]
+
+
+def test_tick_columns_read_as_the_dict_of_arrays_they_stand_for():
+    """The result's tick log converts a column when it is read: the same arrays (values and
+    dtypes) as converting every column at once, in the same order; unknown names and ragged
+    rows are refused."""
+    import numpy as np
+    import pytest
+
+    from sprayavoid.sim.result import TickColumns
+
+    rows = [(0.1, "q0", 1, True, float("nan")), (0.2, "q3", 2, False, 1.5)]
+    names = ("t", "state", "leg", "spraying", "d_m")
+    cols = TickColumns(names, rows)
+    eager = {n: np.array(c) for n, c in zip(names, zip(*rows, strict=True), strict=True)}
+    assert list(cols) == list(names) and len(cols) == 5 and "state" in cols and "x" not in cols
+    for n in names:
+        assert cols[n].dtype == eager[n].dtype and np.array_equal(cols[n], eager[n], equal_nan=cols[n].dtype.kind == "f")
+    assert cols["t"] is cols["t"]  # converted once
+    assert dict(cols).keys() == eager.keys()
+    assert TickColumns(names, [])["t"].shape == (0,)
+    with pytest.raises(KeyError):
+        cols["x"]
+    with pytest.raises(ValueError, match="5 values"):
+        TickColumns(names, [(0.1, "q0")])

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -24,7 +25,7 @@ class RunResult:
 
     status: str
     reason: str
-    ticks: dict[str, np.ndarray]
+    ticks: Mapping[str, np.ndarray]
     dense: np.ndarray
     dense_columns: tuple[str, ...]
     transitions: list[dict] = field(default_factory=list)
@@ -87,12 +88,45 @@ def goal_note(world: World, goal, nav: np.ndarray, d_s: float) -> str:
     return f"; the last waypoint lies {where} {name!r} (within d_s = {d_s:g} m): the vehicle ended {off:.2f} m from it"
 
 
+class TickColumns(Mapping):
+    """The tick log's rows as named columns, each made into an array when it is first read (a
+    batch run that keeps no tick log reads one or two of its forty columns; converting all of
+    them cost ≈ 15 ms a mission, more than its coverage). Reads like the dict of arrays it
+    stands for."""
+
+    def __init__(self, names: Sequence[str], rows: Sequence[tuple]):
+        self._names = tuple(names)
+        self._index = {name: j for j, name in enumerate(self._names)}
+        if len(self._index) != len(self._names):
+            raise ValueError("tick column names must be unique")
+        if any(len(r) != len(self._names) for r in rows):
+            raise ValueError(f"every tick row must have {len(self._names)} values")
+        self._rows = rows
+        self._arrays: dict[str, np.ndarray] = {}
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        col = self._arrays.get(name)
+        if col is None:
+            j = self._index[name]  # KeyError for an unknown name, as a dict
+            col = self._arrays[name] = np.array([r[j] for r in self._rows]) if self._rows else np.array(())
+        return col
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._names)
+
+    def __len__(self) -> int:
+        return len(self._names)
+
+    def __repr__(self) -> str:
+        return f"TickColumns({len(self._rows)} rows: {', '.join(self._names)})"
+
+
 def gather(sim, tick_columns: tuple[str, ...]) -> RunResult:
     """The :class:`RunResult` of a :class:`~sprayavoid.sim.loop.Simulator`'s flight so far: its
     tick rows as named columns, the dense log, the transitions, timings and the reports."""
     flight, join = sim.flight, sim.join
-    columns = list(zip(*sim.rows, strict=True)) if sim.rows else [()] * len(tick_columns)
-    ticks = {name: np.array(col) for name, col in zip(tick_columns, columns, strict=True)}
+    # a flight that may go on appends rows: its columns are those of the rows so far
+    ticks = TickColumns(tick_columns, sim.rows if sim.stopped else list(sim.rows))
     mission_time = flight.t if sim.status == "completed" else float("nan")
     sensing, avoiding, physics = sim.timing
     # a stopped flight writes no more rows: its log is handed over as it is (a copy of a long
