@@ -71,13 +71,13 @@ from .memory_config import (  # noqa: F401 (re-exported: the memory's public nam
     MemoryConfig,
     Track,
 )
-from .memory_kernels import RETURN, expire_points, insert_points, nearest_row
+from .memory_kernels import RETURN, insert_points, nearest_row
 from .memory_outline import (
     LASER_CARVE_MARGIN_M,
     LASER_CARVE_MAX_SLOPE,
     LASER_CARVE_RADIUS_M,
     carve_beams,
-    clear_prior_around,
+    expire_tick,
 )
 from .memory_tracks import TABLE_FULL, TrackColumns, classify_tracks, radar_update, target_rows
 from .memory_views import MemoryViews, laser_hits
@@ -122,6 +122,7 @@ class ObstacleMemory(MemoryViews):
         self._blob_cache: tuple | None = None
         self._discs: tuple = ()  # the last (blobs, blob keys, round circles, round keys) of _track_discs
         self._threat_cache: tuple | None = None
+        self._radar_threat_cache: tuple | None = None
         # the blob and circle fits per track index, kept while its surface points stay the same
         self._memo_start = np.zeros(self.MAX_TRACKS, dtype=np.int64)
         self._memo_len = np.full(self.MAX_TRACKS, -1, dtype=np.int64)
@@ -132,6 +133,7 @@ class ObstacleMemory(MemoryViews):
         #: (set by the loop; MemoryViews._views)
         self.view_hints: tuple[tuple[float, float, float], tuple[float, float]] = ((0.0, 0.0, 0.0), (0.0, 0.0))
         self._views_memo: tuple | None = None
+        self._views_out = np.empty((self.MAX_TRACKS, 8))  # track_views' rows (read as lists at once)
 
     # --- updates ---------------------------------------------------------------------------
     def update_radar(self, frame: RadarFrame | None, position_m, heading_rad: float, t_s: float,
@@ -222,10 +224,12 @@ class ObstacleMemory(MemoryViews):
         depth prior within ``body_radius_m`` of it: where the vehicle flies is free space)."""
         if self.n == 0:
             return
-        if position_m is not None and self.config.body_radius_m > 0.0:
-            clear_prior_around(self.x, self.y, self.t, self.surf, self.n, float(position_m[0]), float(position_m[1]),
-                               self.config.body_radius_m)
-        m = expire_points(self.x, self.y, self.r, self.t, self.tix, self.surf, self.n, t_s - self.config.expiry_s)
+        cfg = self.config
+        if position_m is not None and cfg.body_radius_m > 0.0:
+            px, py, radius = float(position_m[0]), float(position_m[1]), cfg.body_radius_m
+        else:
+            px = py = radius = 0.0  # no prior cleared
+        m = expire_tick(self.x, self.y, self.r, self.t, self.tix, self.surf, self.n, px, py, radius, t_s - cfg.expiry_s)
         if m != self.n:
             self.n = m
             self.version += 1

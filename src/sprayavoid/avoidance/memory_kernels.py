@@ -220,10 +220,11 @@ def tick_rows(x, y, r, tix, surf, n, threat, track_keys, discs, disc_keys, prov,
 
 
 @njit(cache=True)
-def track_views(x, y, tix, surf, n, n_tracks, px, py, c, s, mount_f, half_fov, max_range, behind_m, reach_m):
+def track_views(x, y, tix, surf, n, n_tracks, px, py, c, s, mount_f, half_fov, max_range, behind_m, reach_m, out):
     """Per-track reductions of the points in the heading frame (forward f, lateral l from the
-    drone centre) — one row per track index (points of the depth prior, kind ``PRIOR``, left out:
-    the machine plans with what was seen):
+    drone centre), written into the first ``n_tracks`` rows of ``out`` (≥ n_tracks, 8; an array
+    the caller keeps: a returned array costs numba ≈ 0.8 µs to box) — one row per track index
+    (points of the depth prior, kind ``PRIOR``, left out: the machine plans with what was seen):
 
     0 farthest forward f of all its points (−inf: none)
     1–4 extent over the points with −behind ≤ f ≤ reach and |l| ≤ reach: f min, f max, l min,
@@ -232,7 +233,6 @@ def track_views(x, y, tix, surf, n, n_tracks, px, py, c, s, mount_f, half_fov, m
       ``mount_f`` ahead of the centre, within ``max_range``): range, azimuth (nan: none), and
       the smallest |l| of the points in view
     """
-    out = np.empty((n_tracks, 8))
     for k in range(n_tracks):
         out[k, 0] = -np.inf
         out[k, 1] = np.nan
@@ -270,7 +270,6 @@ def track_views(x, y, tix, surf, n, n_tracks, px, py, c, s, mount_f, half_fov, m
                     out[k, 6] = az
                 if abs(lat) < out[k, 7]:
                     out[k, 7] = abs(lat)
-    return out
 
 
 @njit(cache=True)

@@ -11,7 +11,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .memory_kernels import CHORD, PRIOR, RETURN, SHADOW, file_row, insert_points, take_row, track_rows
+from .memory_kernels import CHORD, PRIOR, RETURN, SHADOW, expire_points, file_row, insert_points, take_row, track_rows
 
 #: a carved shadow point must lie this much nearer than the target's nearest return, m
 CARVE_MARGIN_M = 0.1
@@ -218,6 +218,15 @@ def clear_prior_around(x, y, t, surf, n, px, py, radius_m):
                 t[i] = -math.inf
                 dropped = 1
     return dropped
+
+
+@njit(cache=True)
+def expire_tick(x, y, r, t, tix, surf, n, px, py, radius_m, t_min):
+    """A tick's expiry in one call: :func:`clear_prior_around` (when ``radius_m`` > 0), then
+    :func:`~.memory_kernels.expire_points`. Returns the new row count."""
+    if radius_m > 0.0:
+        clear_prior_around(x, y, t, surf, n, px, py, radius_m)
+    return expire_points(x, y, r, t, tix, surf, n, t_min)
 
 
 @njit(cache=True, inline="always")

@@ -59,10 +59,11 @@ class MemoryViews:
     (``cols``: :class:`~.memory_tracks.TrackColumns`, ``_index``, ``_keys``, ``_threat``), its
     counters (``version``, ``_threat_version``, ``_touched``, ``_scan``), the last scan
     (``provisional``, an array of unconfirmed returns, and ``_scan_frame`` with ``_scan_keys``, the
-    key each of its targets was filed under), ``round_discs``, and the caches it keeps (``_rows_cache``, ``_combined``,
-    ``_blob_cache``, ``_discs``, ``_threat_cache``, and the fits' memo ``_memo_start``, ``_memo_len``, ``_memo_pts``,
-    ``_memo_out`` of :func:`~.memory_discs.disc_rows`, ``view_hints`` and ``_views_memo`` of
-    :meth:`_views`; set up by the memory's ``__init__``).
+    key each of its targets was filed under), ``round_discs``, and the caches it keeps
+    (``_rows_cache``, ``_combined``, ``_blob_cache``, ``_discs``, ``_threat_cache``,
+    ``_radar_threat_cache``, and the fits' memo ``_memo_start``, ``_memo_len``, ``_memo_pts``,
+    ``_memo_out`` of :func:`~.memory_discs.disc_rows`, ``view_hints``, ``_views_memo`` and the kernel's
+    output ``_views_out`` of :meth:`_views`; set up by the memory's ``__init__``).
     """
 
     def threat_keys(self) -> set[int]:
@@ -71,6 +72,17 @@ class MemoryViews:
         if cache is None or cache[0] != self._threat_version:
             keys = {int(self._keys[i]) for i in np.flatnonzero(self._threat[: len(self._index)])}
             self._threat_cache = cache = (self._threat_version, keys)
+        return cache[1]
+
+    def _radar_threats(self) -> list[tuple[int, int]]:
+        """(key, track index) of the confirmed threat tracks with a radar id, by key (cached per
+        threat version)."""
+        cache = self._radar_threat_cache
+        if cache is None or cache[0] != self._threat_version:
+            index = self._index
+            cache = self._radar_threat_cache = (
+                self._threat_version, [(k, index[k]) for k in sorted(self.threat_keys()) if k >= 0]
+            )
         return cache[1]
 
     def flown_over(self) -> list[Track]:
@@ -216,10 +228,12 @@ class MemoryViews:
         memo = self._views_memo
         if memo is not None and memo[0] == key and memo[1] == fov and memo[2] == extent:
             return memo[3]
-        rows = track_views(
-            self.x, self.y, self.tix, self.surf, self.n, len(self._index), key[3], key[4],
-            math.cos(heading_rad), math.sin(heading_rad), *fov, *extent,
-        ).tolist()
+        nt, out = len(self._index), self._views_out
+        track_views(
+            self.x, self.y, self.tix, self.surf, self.n, nt, key[3], key[4],
+            math.cos(heading_rad), math.sin(heading_rad), *fov, *extent, out,
+        )
+        rows = out[:nt].tolist()
         self._views_memo = (key, fov, extent, rows)
         return rows
 
@@ -274,10 +288,8 @@ class MemoryViews:
             return ()
         views = self._views(position_m, heading_rad, extent=(behind_m, reach_m))
         out = []
-        for key in sorted(self.threat_keys()):
-            if key < 0:
-                continue
-            v = views[self._index[key]]
+        for key, i in self._radar_threats():
+            v = views[i]
             if math.isfinite(v[1]):
                 out.append(RememberedObstacle(key, v[1], v[2], v[3], v[4]))
         return tuple(out)

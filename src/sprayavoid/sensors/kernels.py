@@ -260,10 +260,11 @@ def radar_kernel(
 
 
 @njit(cache=True, error_model="numpy")
-def laser_kernel(pos_b, dirs_b, R, position, max_range, obs, edges):
-    """Readings (L,) of L single-point lasers at body points ``pos_b`` (L, 3) facing unit body
-    directions ``dirs_b`` (L, 3): the first hit distance, or exactly ``max_range`` without a
-    return within range, m."""
+def laser_kernel(pos_b, dirs_b, R, position, max_range, obs, edges, dist):
+    """Readings of L single-point lasers at body points ``pos_b`` (L, 3) facing unit body
+    directions ``dirs_b`` (L, 3), written into ``dist`` (L,): the first hit distance, or exactly
+    ``max_range`` without a return within range, m. (Written into an array the caller keeps: a
+    returned array costs numba ≈ 0.8 µs to box, a quarter of the call.)"""
     n = pos_b.shape[0]
     origins = np.empty((n, 3))
     dirs_w = np.empty((n, 3))
@@ -271,10 +272,8 @@ def laser_kernel(pos_b, dirs_b, R, position, max_range, obs, edges):
         for r in range(3):
             origins[i, r] = position[r] + R[r, 0] * pos_b[i, 0] + R[r, 1] * pos_b[i, 1] + R[r, 2] * pos_b[i, 2]
             dirs_w[i, r] = R[r, 0] * dirs_b[i, 0] + R[r, 1] * dirs_b[i, 1] + R[r, 2] * dirs_b[i, 2]
-    dist = np.empty(n)
     hit = np.empty(n, dtype=np.int64)
     cast_rays_kernel(origins, dirs_w, max_range, obs, edges, dist, hit)
     for i in range(n):
         if hit[i] < 0 or dist[i] > max_range:
             dist[i] = max_range
-    return dist

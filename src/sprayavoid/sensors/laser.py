@@ -64,6 +64,7 @@ class Lasers:
         self.positions_body_m = pos
         self.directions_body = dirs
         self._range = float(self.config.range_m)
+        self._dist = np.empty(len(pos))  # the kernel's readings, one per laser, m
         self.faults = SensorFaults()
 
     @classmethod
@@ -104,7 +105,9 @@ class Lasers:
         if p.shape != (3,) or R.shape != (3, 3):
             raise ValueError(f"position_m must be (3,) and R_wb (3, 3), got {p.shape} and {R.shape}")
         obs, edges = world.packed
-        d1, d2, d3, d4 = laser_kernel(self.positions_body_m, self.directions_body, R, p, self._range, obs, edges).tolist()
+        dist = self._dist
+        laser_kernel(self.positions_body_m, self.directions_body, R, p, self._range, obs, edges, dist)
+        d1, d2, d3, d4 = dist.tolist()
         frame = LaserFrame(t_s, d1, d2, d3, d4, self._range)
         if noise is None:
             return frame

@@ -157,6 +157,9 @@ class FaceWalls:
 
     def add_rows(self, walls, wall_keys, clearance_m: float, omem):
         """``walls``, ``wall_keys`` (or None) with the traced faces' walls appended."""
+        runs = self._runs
+        if len(runs[SIDE_LASERS[0]]) < 2 and len(runs[SIDE_LASERS[1]]) < 2:
+            return walls, wall_keys  # no face traced (the usual tick): nothing to fit
         faces = self.walls()
         if not faces:
             return walls, wall_keys
