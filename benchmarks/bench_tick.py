@@ -6,9 +6,12 @@ Flies a few of the safety campaign's random fields (``experiments.campaign.SPARS
 updates and views, the shield's rows, the avoidance machine, the log, the checks and the compiled
 flight — and prints the microseconds per tick of each (inclusive; the timers add ≈ 0.3 µs a call,
 so the parts are a little high). This is the map of what a faster per-tick pipeline must take on
-(docs/campaign.md, session 11): figures, no targets.
+(docs/campaign.md, session 11): figures, no targets. ``--repeats N`` flies the missions N times
+and prints each part's smallest figure over the repeats (the least disturbed: on a shared VM
+whose speed swings by 10–25 % between minutes, a single pass cannot resolve a change of a few
+per cent).
 
-    python benchmarks/bench_tick.py [--fields 3] [--json]
+    python benchmarks/bench_tick.py [--fields 3] [--repeats 1] [--json]
 """
 
 from __future__ import annotations
@@ -68,6 +71,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--fields", type=int, default=3, help="fields of each kind (sparse, clusters)")
     ap.add_argument("--seed", type=int, default=4242)
+    ap.add_argument("--repeats", type=int, default=1, help="fly the missions this many times, keep each part's least")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
@@ -82,17 +86,25 @@ def main() -> None:
         acc: Counter = Counter()
         for owner, name, label in PARTS:
             setattr(owner, name, _timed(getattr(owner, name), label, acc))
-        ticks, sim_s = 0, 0.0
-        for sc in missions:
-            out = run_scenario(sc, overlap=False)
-            ticks += len(out.result.ticks["t"])
-            sim_s += out.result.sim_time_s
-    per_tick = {label: 1e6 * acc[label] / ticks for _, _, label in PARTS}
-    report = {"missions": len(missions), "ticks": ticks, "sim_seconds": sim_s, "us_per_tick": per_tick}
+        best: dict[str, float] = {}
+        for _ in range(max(1, args.repeats)):
+            acc.clear()
+            ticks, sim_s = 0, 0.0
+            for sc in missions:
+                out = run_scenario(sc, overlap=False)
+                ticks += len(out.result.ticks["t"])
+                sim_s += out.result.sim_time_s
+            for _, _, label in PARTS:
+                us = 1e6 * acc[label] / ticks
+                best[label] = min(best.get(label, us), us)
+    per_tick = {label: best[label] for _, _, label in PARTS}
+    report = {"missions": len(missions), "ticks": ticks, "sim_seconds": sim_s, "repeats": max(1, args.repeats),
+              "us_per_tick": per_tick}
     if args.json:
         print(json.dumps(report, indent=2))
         return
-    print(f"{len(missions)} campaign missions, {ticks} ticks ({sim_s:.0f} s simulated); µs per 10 Hz tick:")
+    least = f", least of {report['repeats']} passes" if report["repeats"] > 1 else ""
+    print(f"{len(missions)} campaign missions, {ticks} ticks ({sim_s:.0f} s simulated); µs per 10 Hz tick{least}:")
     for label, us in per_tick.items():
         print(f"  {label:30s} {us:7.1f}")
 
