@@ -46,8 +46,10 @@ Everything is deterministic; the memory holds no clock of its own (times come wi
 The thresholds, the track record and the keys are in :mod:`~sprayavoid.avoidance.memory_config`,
 the views its consumers read (the machine's frame, the extents, the shield's rows) in the mixin
 :mod:`~sprayavoid.avoidance.memory_views`, the compiled array kernels in
-:mod:`~sprayavoid.avoidance.memory_kernels`; this module keeps the updates and re-exports the
-names of the first two.
+:mod:`~sprayavoid.avoidance.memory_kernels`, :mod:`~sprayavoid.avoidance.memory_outline` and
+:mod:`~sprayavoid.avoidance.memory_discs`, and the tracks — columns of arrays, a radar scan's
+confirmation and the 3-D rule compiled — in :mod:`~sprayavoid.avoidance.memory_tracks`; this
+module keeps the updates and re-exports the names of the first two.
 """
 
 from __future__ import annotations

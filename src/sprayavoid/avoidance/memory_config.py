@@ -69,7 +69,10 @@ class MemoryConfig:
 
 @dataclass
 class Track:
-    """One remembered obstacle as the sensors know it.
+    """One remembered obstacle as the sensors know it: a snapshot of its row of the memory's track
+    columns (:class:`~sprayavoid.avoidance.memory_tracks.TrackColumns`), made by
+    :meth:`ObstacleMemory.track <sprayavoid.avoidance.memory.ObstacleMemory.track>` and
+    :meth:`~sprayavoid.avoidance.memory_views.MemoryViews.flown_over`; the memory itself keeps the columns.
 
     Attributes
     ----------
@@ -82,7 +85,7 @@ class Track:
     threat: the 3-D threat rule's current answer (with hysteresis)
     laser_seen: a laser in the rotor plane has returned from it
     classified: the rule has had a finite bound on its top (until then it is a threat)
-    index: its row in the memory's per-track arrays (set when the memory files it)
+    index: its row in the memory's track columns
     """
 
     key: int
