@@ -103,11 +103,9 @@ class ObstacleMemory(MemoryViews):
         self.tix = np.zeros(cap, dtype=np.int64)  # track index of each point
         self.surf = np.zeros(cap, dtype=np.int8)  # each point's kind: SHADOW, CHORD or RETURN
         self.n = 0
-        # the tracks as arrays (memory_tracks.TrackColumns), their key → index map
+        # the tracks as arrays (memory_tracks.TrackColumns: index → key, confirmed threat, …), their key → index map
         self.cols = TrackColumns.empty(self.MAX_TRACKS, max(self.config.confirm_n, self.config.confirm_m + 1))
         self._index: dict[int, int] = {}  # track key → track index
-        self._keys = self.cols.keys  # track index → key
-        self._threat = self.cols.threat  # track index → confirmed threat
         self._scan = 0
         self._next_anon = _FIRST_ANON_KEY
         self._prov = np.zeros((16, 3))
@@ -259,13 +257,14 @@ class ObstacleMemory(MemoryViews):
             raise RuntimeError(f"obstacle memory: more than {self.MAX_TRACKS} tracks")
         self._classify_band = _RECLASSIFY
         self._index[key] = i
-        self._keys[i] = key
+        self.cols.keys[i] = key
         return i
 
     def _set_threat(self, i: int) -> None:
-        flag = bool(self.cols.confirmed[i] and self.cols.threat_rule[i])
-        if bool(self._threat[i]) != flag:
-            self._threat[i] = flag
+        cols = self.cols
+        flag = bool(cols.confirmed[i] and cols.threat_rule[i])
+        if bool(cols.threat[i]) != flag:
+            cols.threat[i] = flag
             self.version += 1
             self._threat_version += 1
 
@@ -279,7 +278,7 @@ class ObstacleMemory(MemoryViews):
     def _nearest_key(self, x: float, y: float, within_m: float) -> int:
         i, d = nearest_row(self.x, self.y, self.r, self.n, x, y)
         if i >= 0 and d <= within_m:
-            return int(self._keys[self.tix[i]])
+            return int(self.cols.keys[self.tix[i]])
         return LASER_KEY
 
     def _insert(

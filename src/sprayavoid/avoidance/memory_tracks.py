@@ -117,6 +117,17 @@ def _see(seen, seen_n, i, confirmed, scan, moved, gate, window):
     seen_n[i] = k + 1
 
 
+@njit(cache=True, inline="always")
+def _refresh_threat(confirmed, threat_rule, threat, i):
+    """Track ``i``'s combined flag (the views read it): confirmed and a threat by the rule; 1 if it
+    changed, else 0."""
+    flag = confirmed[i] and threat_rule[i]
+    if threat[i] != flag:
+        threat[i] = flag
+        return 1
+    return 0
+
+
 @njit(cache=True)
 def radar_update(rows, from_scan, level, px, py, c, s, scan, t_s, confirm_m, confirm_n, gate_m, min_radius_m,
                  tan_half_beam, merge_m, shadow_depth_m, prior_depth_max_m, provisional_key, x, y, r, t, tix, surf, n,
@@ -183,10 +194,7 @@ def radar_update(rows, from_scan, level, px, py, c, s, scan, t_s, confirm_m, con
             n_prov += 1
             continue
         # the outline, the chords between its returns and the shadow of its unseen depth
-        flag = confirmed[i] and threat_rule[i]
-        if threat[i] != flag:
-            threat[i] = flag
-            n_threat += 1
+        n_threat += _refresh_threat(confirmed, threat_rule, threat, i)
         n, changed = insert_outline(x, y, r, t, tix, surf, n, outline[:n_out], px, py, c, s, radius, i, t_s, merge_m,
                                     shadow_depth_m, prior_depth_max_m)
         n_changed += changed
@@ -223,8 +231,5 @@ def classify_tracks(n_tracks, altitude_m, depth_m, hysteresis_m, confirmed, thre
                     hi = min(hi, top + depth_m + hysteresis_m)
                 else:
                     lo = max(lo, top + depth_m)
-        flag = confirmed[i] and threat_rule[i]
-        if threat[i] != flag:
-            threat[i] = flag
-            changed += 1
+        changed += _refresh_threat(confirmed, threat_rule, threat, i)
     return lo + 1e-9, hi - 1e-9, changed

@@ -56,7 +56,7 @@ class MemoryViews:
     """The views of :class:`~sprayavoid.avoidance.memory.ObstacleMemory` (see the module docstring).
 
     Reads the memory's point arrays (``x``, ``y``, ``r``, ``tix``, ``surf``, ``n``), its tracks
-    (``cols``: :class:`~.memory_tracks.TrackColumns`, ``_index``, ``_keys``, ``_threat``), its
+    (``cols``: :class:`~.memory_tracks.TrackColumns`, ``_index``; ``track``, a snapshot of one), its
     counters (``version``, ``_threat_version``, ``_touched``, ``_scan``), the last scan
     (``provisional``, an array of unconfirmed returns, and ``_scan_frame`` with ``_scan_keys``, the
     key each of its targets was filed under), ``round_discs``, and the caches it keeps
@@ -70,7 +70,7 @@ class MemoryViews:
         """Keys of the confirmed threat tracks (cached per memory version)."""
         cache = self._threat_cache
         if cache is None or cache[0] != self._threat_version:
-            keys = {int(self._keys[i]) for i in np.flatnonzero(self._threat[: len(self._index)])}
+            keys = {int(self.cols.keys[i]) for i in np.flatnonzero(self.cols.threat[: len(self._index)])}
             self._threat_cache = cache = (self._threat_version, keys)
         return cache[1]
 
@@ -114,9 +114,9 @@ class MemoryViews:
         px, py = float(position_m[0]), float(position_m[1])
         cache = self._rows_cache.get((reach_m, clearance_m, prior))
         if cache is None or cache[0] != self.version or math.hypot(px - cache[1], py - cache[2]) > REFILTER_M:
-            rows, idx = shield_rows(self.x, self.y, self.r, self.tix, self.surf, self.n, self._threat, px, py,
+            rows, idx = shield_rows(self.x, self.y, self.r, self.tix, self.surf, self.n, self.cols.threat, px, py,
                                     reach_m + REFILTER_M, clearance_m, prior)
-            cache = self._rows_cache[(reach_m, clearance_m, prior)] = (self.version, px, py, rows, self._keys[idx])
+            cache = self._rows_cache[(reach_m, clearance_m, prior)] = (self.version, px, py, rows, self.cols.keys[idx])
         rows, keys = cache[3], cache[4]
         # the points, the round circles (and with ``blobs`` the blobs), all selected around where
         # the point rows were (reach + REFILTER_M), kept while none of them changes
@@ -155,7 +155,7 @@ class MemoryViews:
             walls, wall_keys = _KERNEL_NO_ROWS, _KERNEL_NO_KEYS
         prov = self.provisional if len(self.provisional) else _KERNEL_NO_ROWS
         return tick_rows(
-            self.x, self.y, self.r, self.tix, self.surf, self.n, self._threat, self._keys, rounds, round_keys, prov,
+            self.x, self.y, self.r, self.tix, self.surf, self.n, self.cols.threat, self.cols.keys, rounds, round_keys, prov,
             PROVISIONAL_KEY, walls, wall_keys, float(position_m[0]), float(position_m[1]), float(clearance_m), bool(prior),
             int(relax_key), float(relax_by_m), float(reach_m), float(near_m),
         )
