@@ -17,7 +17,7 @@ SEG3 = "scenarios/paper/segment3_gap3.toml"
 STRICT = (
     "avoidance.steady_sidestep=false", "avoidance.braking_gate=false", "avoidance.edge_trigger=false",
     "avoidance.safety_layer=false", "avoidance.obstacle_memory=false", "avoidance.shield=false",
-    "avoidance.plan_joins=false", "avoidance.reaction_time_s=0",
+    "avoidance.plan_joins=false", "avoidance.leg_end_view=false", "avoidance.reaction_time_s=0",
 )
 
 

@@ -281,3 +281,21 @@ def test_tick_columns_read_as_the_dict_of_arrays_they_stand_for():
         cols["x"]
     with pytest.raises(ValueError, match="5 values"):
         TickColumns(names, [(0.1, "q0")])
+
+
+@pytest.mark.parametrize("drain", [False, True])
+def test_a_run_that_keeps_no_tick_log_flies_and_scores_the_same(drain):
+    """``tick_log=False`` (a batch run writing no log, experiments.runner): the tick log keeps only
+    the time and the machine's state, and the flight and every summary figure are the same."""
+    overrides = ["sim.tank_drain=true"] if drain else []
+    sc = load_scenario(shipped_scenario_path("paper/segment3_gap3"), overrides=overrides)
+    full, lean = run_scenario(sc, overlap=False), run_scenario(sc, overlap=False, tick_log=False)
+    assert list(lean.result.ticks) == ["t", "state"]
+    for name in ("t", "state"):
+        assert np.array_equal(full.result.ticks[name], lean.result.ticks[name])
+    assert np.array_equal(full.result.dense, lean.result.dense)
+    skip = {"wall_time_s", "rtf", "timing_s"}
+    assert {k: v for k, v in full.summary.items() if k not in skip} == {k: v for k, v in lean.summary.items() if k not in skip}
+    assert full.summary["avoidances"] >= 1
+    if drain:
+        assert full.result.ticks["liquid_level"][-1] < full.result.ticks["liquid_level"][0]

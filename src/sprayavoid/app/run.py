@@ -90,8 +90,9 @@ def resolve_profile(scenario: Scenario) -> Profile:
     return profile
 
 
-def loop_settings(scenario: Scenario) -> LoopSettings:
-    """The loop settings of a scenario (rates, limits, wind, tank drain)."""
+def loop_settings(scenario: Scenario, tick_log: bool = True) -> LoopSettings:
+    """The loop settings of a scenario (rates, limits, wind, tank drain; ``tick_log`` False: the run
+    keeps only the time and the machine's state of each tick, for a batch run that writes no log)."""
     m = scenario.mission()
     sim = scenario.sim
     drain_kg_per_m = drain_kg_per_s = 0.0
@@ -123,6 +124,7 @@ def loop_settings(scenario: Scenario) -> LoopSettings:
         sprayer=Sprayer.from_spec(scenario.sprayer),
         swath_width_m=m.path_gap_m,
         patch=patch_settings(scenario),
+        tick_log=tick_log,
     )
 
 
@@ -183,27 +185,28 @@ def trajectory_of(result: RunResult, mission: Mission) -> Trajectory:
     return Trajectory(t=d[:, L_T], pos=d[:, L_POS], euler=euler_from_quat(d[:, L_QUAT]), spraying=spraying, leg=leg)
 
 
-def simulator(scenario: Scenario, policy: AvoidancePolicy | None = None) -> Simulator:
+def simulator(scenario: Scenario, policy: AvoidancePolicy | None = None, tick_log: bool = True) -> Simulator:
     """The step-wise closed loop of ``scenario`` (:class:`~sprayavoid.sim.loop.Simulator`), with
     an avoidance ``policy`` of your own (default: the paper's machine). Fly it with ``step()``;
-    :func:`outcome` computes the summary of what it flew."""
+    :func:`outcome` computes the summary of what it flew (``tick_log``: :func:`loop_settings`)."""
     vehicle = flight_vehicle(scenario)
     velocity = resolve_profile(scenario).velocity()
     log.info("flying %s: vehicle %s, liquid %.2f, %d obstacles, v_A from %s", scenario.name, vehicle.name,
              scenario.liquid_level, len(scenario.obstacles), velocity.source)
     world = World.from_specs(scenario.obstacles, scenario.field)
     avoidance = AvoidanceConfig.from_vehicle(vehicle, scenario.avoidance, velocity)
-    sim = Simulator(vehicle, world, avoidance, loop_settings(scenario), noise=scenario.sensor_noise, policy=policy)
+    sim = Simulator(vehicle, world, avoidance, loop_settings(scenario, tick_log), noise=scenario.sensor_noise, policy=policy)
     sim.scenario = scenario
     return sim
 
 
 def run_scenario(
-    scenario: Scenario, progress=None, policy: AvoidancePolicy | None = None, overlap: bool = True
+    scenario: Scenario, progress=None, policy: AvoidancePolicy | None = None, overlap: bool = True, tick_log: bool = True
 ) -> RunOutcome:
     """Fly ``scenario`` to the end and compute its summary (nothing is written; ``overlap``:
-    compute ``overlap_m2``, else it is None)."""
-    sim = simulator(scenario, policy)
+    compute ``overlap_m2``, else it is None; ``tick_log`` False: the result's tick log holds only
+    the time and the machine's state — the summary is the same)."""
+    sim = simulator(scenario, policy, tick_log)
     sim.fly(progress)
     return outcome(scenario, sim, overlap=overlap)
 

@@ -64,6 +64,8 @@ class AvoidanceConfig:
         obstacle memory (beyond the paper): M-of-N radar confirmation, expiry, s, free-space carving
         of laser-only points, and the 3-D threat rule's vertical margin, m
     plan_joins: plan leg joins around remembered obstacles (beyond the paper)
+    leg_end_view: until an avoidance begins, the machine is not shown radar targets beyond where the
+        leg's flight stops plus the shield's clearance and d_s (beyond the paper, :mod:`sprayavoid.sim.leg_end`)
     blocked_after_s: the run ends ``blocked`` after the shield has held the vehicle this long, s
     corridor_hysteresis_m: [safety] in q1 a threat stays one within this much beyond the corridor's
         edge while slowing down (its smallest lateral offset moves with the ray grid), m
@@ -120,6 +122,7 @@ class AvoidanceConfig:
     laser_carving: bool = True
     vertical_margin_m: float = 0.25
     plan_joins: bool = False
+    leg_end_view: bool = False
     blocked_after_s: float = 10.0
     corridor_hysteresis_m: float = 0.1
     fov_edge_margin_rad: float = math.radians(2.0)
@@ -204,6 +207,7 @@ class AvoidanceConfig:
             laser_carving=opts.laser_carving,
             vertical_margin_m=0.25 * d_s if opts.vertical_margin_m is None else opts.vertical_margin_m,
             plan_joins=opts.plan_joins,
+            leg_end_view=opts.leg_end_view,
             blocked_after_s=opts.blocked_after_s,
         )
 

@@ -86,6 +86,12 @@ class AvoidanceOptions(StrictModel):
         description="plan the join to the next leg around remembered obstacles, and move a leg start out of an obstacle's d_s "
         "(beyond the paper)",
     )
+    leg_end_view: StrictBool = Field(
+        True,
+        description="until an avoidance begins, do not show the machine radar targets beyond where the leg's flight stops "
+        "(its end, or the stop from the current speed) plus 1.1 d_s + d_s: the guidance stops there and the next leg's join "
+        "is planned around them (beyond the paper; False: the machine avoids what lies past a leg's end)",
+    )
     blocked_after_s: float = Field(
         10.0, gt=0.0, le=600.0, description="end the run as `blocked` when the shield has held the vehicle still this long, s"
     )

@@ -163,7 +163,7 @@ def _main_flight_start(outcome: RunOutcome) -> float | None:
 def execute(spec: RunSpec, out_dir: Path) -> dict[str, Any]:
     """Fly one run, write its files into its folder and return its record."""
     scenario = load_scenario(spec.scenario_path(), overrides=list(spec.overrides), liquid=spec.liquid_level)
-    outcome = run_scenario(scenario, overlap=spec.overlap)
+    outcome = run_scenario(scenario, overlap=spec.overlap, tick_log=spec.save_ticks)  # a log not written is not kept
     run_dir = spec.run_dir(out_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
     files: dict[str, str] = {}

@@ -1,19 +1,16 @@
 """The multi-rate closed loop of a mission, written down in one place.
 
-Per outer tick (default 10 Hz, the sensors' rate):
-
-1. read the navigation estimate (drone centre) of the flying vehicle;
-2. sample each sensor whose time has come (radar S0 and lasers S1–S4, at their own rates),
-   through the optional seeded noise/fault model;
+Per outer tick (default 10 Hz, the sensors' rate): 1. read the navigation estimate (drone centre); 2. sample each sensor
+whose time has come (radar S0 and lasers S1–S4, at their own rates), through the optional seeded noise/fault model;
 3. in every phase of flight, update the obstacle memory (beyond the paper: confirmed radar and laser returns placed in the
    world with the navigation estimate, M-of-N radar confirmation, the 3-D threat rule, laser free-space carving;
    :mod:`sprayavoid.avoidance.memory`) and hand the collision shield its obstacle rows (keeping ``shield_clearance_fraction``
    · d_s, d_s from the obstacle the machine is avoiding: its own plan keeps d_s) and the faces its side lasers trace; at a
    leg's alignment, plan the join around what is remembered (:mod:`sprayavoid.mission.join`);
-4. if the vehicle is on a spray leg (or an avoidance is under way), build the perception (the radar as the memory
-   confirms it) and step the pure avoidance machine; its decision selects who commands the vehicle: mission guidance
-   (q0) or the machine's heading-frame velocity command (q1–q10). Either way the shield limits the command inside the
-   compiled core, at the guidance rate (500 Hz), in every phase;
+4. on a leg's track (or while an avoidance is under way), build the perception (the radar as the memory confirms it, before
+   an avoidance without what lies past where the leg's flight stops, :mod:`sprayavoid.sim.leg_end`) and step the pure
+   avoidance machine; its decision selects who commands the vehicle: mission guidance (q0) or the machine's heading-frame
+   velocity command (q1–q10). Either way the shield limits the command inside the compiled core (500 Hz), in every phase;
 5. log one row (the run log) and fly the compiled 1 kHz core (physics + guidance + shield + cascade) until the next tick;
 6. check the body of the dense trajectory flown since the last tick against the obstacles; stop with a status: ``completed``,
    ``collision``, ``diverged``, ``blocked`` (a clean stop with a reason: no safe motion or no join for ``blocked_after_s``,
@@ -22,7 +19,7 @@ Per outer tick (default 10 Hz, the sensors' rate):
 Beyond the paper (issue 11, :mod:`sprayavoid.sim.patch_phase`): the pump is stepped along the new dense-log rows (off below its
 minimum speed, with delays) and the sprayed region grows; after the last leg, with ``mission.patch = "end"``, the patch route
 over the missed pieces is appended and flown on (a leg the vehicle is held on, or makes no progress on, is given up — a
-connection held short of its pass only ends there; a pass's machine is not shown what lies past its end).
+connection held short of its pass only ends there).
 
 :class:`Simulator` is the loop step by step (``reset()``, ``step()``, the tick's ``observation`` and the policy's ``action``),
 with a pluggable avoidance policy (:mod:`sprayavoid.sim.policy`; the paper's machine by default); :func:`simulate` flies it to
@@ -69,6 +66,7 @@ from ..world.world import World
 from .core import RC_DONE, RC_OK
 from .flight import Flight
 from .join_phase import JoinPhase
+from .leg_end import leg_end_view
 from .loop_config import (
     DIVERGED,
     EXTENT_REACH_M,
@@ -78,6 +76,7 @@ from .loop_config import (
     MARGIN_RELAX_FOR_S,
     SHIELD_REACH_M,
     SHIELD_STATES,
+    STATE_COLUMNS,
     TICK_COLUMNS,
     LoopSettings,
     body_bottom_m,
@@ -183,9 +182,7 @@ class Simulator:
         c3 = time.perf_counter()
         t = self.timing
         t[0], t[1], t[2] = t[0] + c1 - c0, t[1] + c2 - c1, t[2] + c3 - c2
-        self.stopped = self._check(rc, nav, leg)
-        if self.ticks_done >= self.n_ticks:
-            self.stopped = True
+        self.stopped = self._check(rc, nav, leg) or self.ticks_done >= self.n_ticks
         return not self.stopped
 
     def _sense(self) -> tuple[np.ndarray, int, int, float]:
@@ -242,12 +239,17 @@ class Simulator:
         return nav, leg, phase, heading
 
     def _machine_radar(self, nav: np.ndarray, leg: int, heading: float) -> RadarFrame | None:
-        """The radar frame the policy sees, on the ticks it runs: the scan as the memory confirms it (to a patch pass's end)."""
-        if self.omem is None:
-            return self.radar_frame
-        frame = self.omem.machine_frame(self.radar_frame, nav[:3], heading, self._mount_f, self._half_fov, self._radar_range)
-        if self.patch is not None and not self.policy.engaged:
-            frame = self.patch.pass_view(frame, self.flight, leg, nav, self._mount_f, self.d_s)
+        """The radar frame the policy sees, on the ticks it runs: the scan as the memory confirms it, before an avoidance
+        without what lies past where the leg's (or the patch pass's) flight stops (:mod:`sprayavoid.sim.leg_end`)."""
+        omem, frame = self.omem, self.radar_frame
+        if omem is not None:
+            frame = omem.machine_frame(frame, nav[:3], heading, self._mount_f, self._half_fov, self._radar_range)
+        if self.policy.engaged:
+            return frame
+        if self.patch is not None and self.patch.is_patch_leg(leg):
+            return self.patch.pass_view(frame, self.flight, leg, nav, self._mount_f, self.d_s)
+        if self.avoidance.leg_end_view:
+            return leg_end_view(frame, self.flight, leg, nav, self._mount_f, self._d_shield + self.d_s)
         return frame
 
     def _act(self, nav: np.ndarray, leg: int, phase: int, heading: float) -> tuple[float, float]:
@@ -293,44 +295,42 @@ class Simulator:
         return cmd_f, cmd_l
 
     def _log(self, nav: np.ndarray, leg: int, phase: int, cmd_f: float, cmd_l: float) -> None:
-        """Step 5, first half: one row of the tick log, the shield's intervention row and the
-        tank drain (optional: liquid used in proportion to the distance flown while spraying)."""
+        """Step 5, first half: the tick log's row, the shield's intervention row, the tank drain (if the scenario has one)."""
         flight, omem, tracker, settings, t = self.flight, self.omem, self.tracker, self.settings, self.flight.t
         spraying = tracker.command(phase, leg)
-        nt = self.radar_frame.nearest() if self.radar_frame is not None else None
-        e = euler_scalar(*(nv := nav.tolist())[6:10])  # Python floats: cheaper than numpy scalars
         gs = flight.gs
-        sh_kind = int(gs[GS_SH_KIND])
-        sh_row = int(gs[GS_SH_ROW])
+        sh_kind, sh_row = int(gs[GS_SH_KIND]), int(gs[GS_SH_ROW])
         keys = self._disc_keys
         sh_key = int(keys[sh_row]) if (omem is not None and sh_kind and 0 <= sh_row < len(keys)) else -99
-        av = self.policy.avoided()
-        lf = self.laser_frame
-        self.rows.append((
-            t, nv[0], nv[1], nv[2], nv[3], nv[4], nv[5],
-            math.degrees(e[0]), math.degrees(e[1]), math.degrees(e[2]), self.policy.state, cmd_f, cmd_l,
-            nt.range_m if nt else math.nan, math.degrees(nt.azimuth_rad) if nt else math.nan,
-            nt.lateral_m if nt else math.nan, nt.forward_m if nt else math.nan,
-            lf.d1_m, lf.d2_m, lf.d3_m, lf.d4_m,
-            self.level, spraying, leg,
-            *(av if av is not None else (math.nan, math.nan, math.nan, -1)),
-            SHIELD_STATES[sh_kind], sh_key, gs[GS_SH_REQ_X], gs[GS_SH_REQ_Y], gs[GS_SH_OUT_X], gs[GS_SH_OUT_Y],
-            omem.n if omem is not None else 0, len(omem.threat_keys()) if omem is not None else 0,
-            tracker.sprayer.on, self.patch is not None and self.patch.is_patch_leg(leg),
-        ))  # fmt: skip
+        if settings.tick_log:
+            nt = self.radar_frame.nearest() if self.radar_frame is not None else None
+            e = euler_scalar(*(nv := nav.tolist())[6:10])  # Python floats: cheaper than numpy scalars
+            av, lf = self.policy.avoided(), self.laser_frame
+            self.rows.append((
+                t, nv[0], nv[1], nv[2], nv[3], nv[4], nv[5],
+                math.degrees(e[0]), math.degrees(e[1]), math.degrees(e[2]), self.policy.state, cmd_f, cmd_l,
+                nt.range_m if nt else math.nan, math.degrees(nt.azimuth_rad) if nt else math.nan,
+                nt.lateral_m if nt else math.nan, nt.forward_m if nt else math.nan,
+                lf.d1_m, lf.d2_m, lf.d3_m, lf.d4_m,
+                self.level, spraying, leg,
+                *(av if av is not None else (math.nan, math.nan, math.nan, -1)),
+                SHIELD_STATES[sh_kind], sh_key, gs[GS_SH_REQ_X], gs[GS_SH_REQ_Y], gs[GS_SH_OUT_X], gs[GS_SH_OUT_Y],
+                omem.n if omem is not None else 0, len(omem.threat_keys()) if omem is not None else 0,
+                tracker.sprayer.on, self.patch is not None and self.patch.is_patch_leg(leg),
+            ))  # fmt: skip
+        else:  # a batch run that keeps no run log: the time and the machine's state (what the summary reads)
+            self.rows.append((t, self.policy.state))
         if sh_kind:
             self.shield_rows.append(
                 (t, SHIELD_STATES[sh_kind], sh_key, gs[GS_SH_REQ_X], gs[GS_SH_REQ_Y], gs[GS_SH_OUT_X], gs[GS_SH_OUT_Y])
             )
         pump_on = tracker.sprayer.on if settings.swath_width_m > 0.0 else spraying  # the pump, not the command
         last = self._last_pos
-        drains = settings.drain_kg_per_m > 0.0 or settings.drain_kg_per_s > 0.0
-        if pump_on and last is not None and self.level > 0.0 and drains:
+        if pump_on and last is not None and self.level > 0.0 and settings.drains:
             dist = float(np.hypot(nav[0] - last[0], nav[1] - last[1]))
-            used = settings.drain_kg_per_m * dist + settings.drain_kg_per_s * self.tick_dt
-            self.level = max(0.0, self.level - used / self.vehicle.tank.capacity_kg)
+            self.level = settings.level_after(self.level, dist, self.tick_dt, self.vehicle.tank.capacity_kg)
             flight.set_level(self.level)
-        self._last_pos = (nv[0], nv[1])
+        self._last_pos = (float(nav[0]), float(nav[1]))
 
     def _check(self, rc: int, nav: np.ndarray, leg: int) -> bool:
         """Step 6: the sprayer along the new rows, the body against the obstacles, and the stop
@@ -389,7 +389,7 @@ class Simulator:
     # --- the end -------------------------------------------------------------------------
     def result(self) -> RunResult:
         """The logs of the flight so far (metrics are computed separately)."""
-        return gather(self, TICK_COLUMNS)
+        return gather(self, TICK_COLUMNS if self.settings.tick_log else STATE_COLUMNS)
 
 
 def simulate(vehicle: Vehicle, world: World, avoidance: AvoidanceConfig, settings: LoopSettings, noise=None,

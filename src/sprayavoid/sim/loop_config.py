@@ -24,6 +24,8 @@ TICK_COLUMNS = (
     "shield", "shield_obstacle", "shield_req_vx", "shield_req_vy", "shield_out_vx", "shield_out_vy",
     "memory_points", "memory_threats", "pump", "patch",
 )
+#: the tick log's columns when the run keeps none (``LoopSettings.tick_log`` False): what the summary reads
+STATE_COLUMNS = ("t", "state")
 #: shield column values: none, slide (the component toward an obstacle removed), hover
 SHIELD_STATES = ("none", "slide", "hover")
 #: reach of the shield's obstacle rows around the vehicle, m (beyond any stop at 30 m/s... the
@@ -63,6 +65,18 @@ class LoopSettings:
     sprayer: Sprayer | None = None  # the pump model (issue 11); None: the paper's rule (along the legs)
     swath_width_m: float = 0.0  # L_SP, for the live sprayed region (0: not tracked)
     patch: PatchSettings | None = None  # the patch phase (issue 11); None: off
+    tick_log: bool = True  # keep every tick's row (the run log); False: only ``STATE_COLUMNS`` (a batch run keeping no log)
+
+    @property
+    def drains(self) -> bool:
+        """Whether the tank drains while spraying."""
+        return self.drain_kg_per_m > 0.0 or self.drain_kg_per_s > 0.0
+
+    def level_after(self, level: float, dist_m: float, dt_s: float, capacity_kg: float) -> float:
+        """Liquid level (0–1) after spraying ``dist_m`` metres in ``dt_s`` seconds from ``level``,
+        with a tank of ``capacity_kg``."""
+        used = self.drain_kg_per_m * dist_m + self.drain_kg_per_s * dt_s
+        return max(0.0, level - used / capacity_kg)
 
 
 def obstacle_memory(vehicle: Vehicle, avoidance: AvoidanceConfig) -> ObstacleMemory | None:

@@ -32,23 +32,19 @@ from ..control.guidance import (
     GS_LEG,
     GS_PHASE,
     GS_TGT_ON,
-    LT_AX,
-    LT_AY,
     LT_COS,
     LT_L,
     LT_PSI,
     LT_SIN,
-    LT_UX,
-    LT_UY,
     PH_ALIGN,
     PH_DONE,
     leg_table,
 )
-from ..messages import RadarFrame
 from ..mission.patch import PatchPlan, plan_patch
 from ..mission.swath import DEFAULT_TOLERANCE_M, swath
 from ..mission.waypoints import SPRAY_PHASES, leg_flag_table, sprayer_on
 from .core import L_LEG, L_X, L_Y, RC_OK
+from .leg_end import frame_within, leg_progress
 from .run_up import along_track_acceleration, dry_start_m
 from .sprayer import Sprayer
 
@@ -309,15 +305,12 @@ class PatchPhase:
         everything remembered in every case. Other legs (and connections): the frame unchanged."""
         if frame is None or not frame.targets or not self.is_patch_leg(leg) or self.is_connection(leg):
             return frame
-        lg = flight.legs[leg]
-        along = (float(nav[0]) - lg[LT_AX]) * lg[LT_UX] + (float(nav[1]) - lg[LT_AY]) * lg[LT_UY]
-        v = max(0.0, float(nav[3]) * lg[LT_UX] + float(nav[4]) * lg[LT_UY])
-        acc = track_acceleration(flight)
-        if not acc > 0.0:
+        p = leg_progress(flight, leg, nav)
+        if not p.accel_mps2 > 0.0:
             return frame
-        reach = max(0.0, lg[LT_L] - along) + v * float(flight.gp[GP_SH_LAG]) + v * v / (2.0 * acc) + clearance_m
-        keep = tuple(tg for tg in frame.targets if tg.forward_m + mount_forward_m <= reach)
-        return frame if len(keep) == len(frame.targets) else RadarFrame(frame.t_s, keep, frame.valid)
+        v = p.speed_mps
+        reach = p.remaining_m + v * p.lag_s + v * v / (2.0 * p.accel_mps2) + clearance_m
+        return frame_within(frame, reach, mount_forward_m)
 
     def is_connection(self, leg: int) -> bool:
         """A patch leg that does not spray (a connection between passes)."""
