@@ -72,6 +72,7 @@ def main() -> None:
     ap.add_argument("--fields", type=int, default=3, help="fields of each kind (sparse, clusters)")
     ap.add_argument("--seed", type=int, default=4242)
     ap.add_argument("--repeats", type=int, default=1, help="fly the missions this many times, keep each part's least")
+    ap.add_argument("--full-log", action="store_true", help="keep every tick-log column (default: the campaign's lean log)")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
@@ -82,7 +83,7 @@ def main() -> None:
                 path.write_text(field_toml(args.seed + k, i, options), encoding="utf-8")
                 paths.append(path)
         missions = [load_scenario(p, liquid=level) for p in paths for level in (0.1, 1.0)]
-        run_scenario(missions[0], overlap=False)  # JIT warm-up
+        run_scenario(missions[0], overlap=False, tick_log=args.full_log)  # JIT warm-up
         acc: Counter = Counter()
         for owner, name, label in PARTS:
             setattr(owner, name, _timed(getattr(owner, name), label, acc))
@@ -91,7 +92,7 @@ def main() -> None:
             acc.clear()
             ticks, sim_s = 0, 0.0
             for sc in missions:
-                out = run_scenario(sc, overlap=False)
+                out = run_scenario(sc, overlap=False, tick_log=args.full_log)
                 ticks += len(out.result.ticks["t"])
                 sim_s += out.result.sim_time_s
             for _, _, label in PARTS:
@@ -99,6 +100,7 @@ def main() -> None:
                 best[label] = min(best.get(label, us), us)
     per_tick = {label: best[label] for _, _, label in PARTS}
     report = {"missions": len(missions), "ticks": ticks, "sim_seconds": sim_s, "repeats": max(1, args.repeats),
+              "tick_log": "full" if args.full_log else "lean",
               "us_per_tick": per_tick}
     if args.json:
         print(json.dumps(report, indent=2))
