@@ -299,3 +299,23 @@ def test_a_run_that_keeps_no_tick_log_flies_and_scores_the_same(drain):
     assert full.summary["avoidances"] >= 1
     if drain:
         assert full.result.ticks["liquid_level"][-1] < full.result.ticks["liquid_level"][0]
+
+
+def test_a_runner_run_keeps_the_full_tick_log_only_when_it_writes_it(tmp_path):
+    """experiments.runner.execute: ``save_ticks`` writes every tick column; without it the run
+    keeps the lean log (the campaign's), and the record's metrics are the same."""
+    import pyarrow.parquet as pq
+
+    from sprayavoid.experiments.runner import RunSpec, execute
+
+    spec = RunSpec(segment=1, run_id="full", scenario="paper/segment1", liquid_level=0.5, save_trajectory=False)
+    full = execute(spec, tmp_path)
+    lean = execute(RunSpec(segment=1, run_id="lean", scenario="paper/segment1", liquid_level=0.5, save_ticks=False,
+                           save_trajectory=False), tmp_path)
+    columns = pq.read_table(spec.run_dir(tmp_path) / full["files"]["ticks"]).column_names
+    assert tuple(columns) == TICK_COLUMNS
+    assert "ticks" not in lean["files"]
+    skip = {"wall_time_s", "rtf"}
+    assert {k: v for k, v in full["metrics"].items() if k not in skip} == {
+        k: v for k, v in lean["metrics"].items() if k not in skip}
+    assert full["transitions"] == lean["transitions"] and full["metrics"]["avoidances"] == 1
