@@ -308,9 +308,7 @@ class PatchPhase:
         p = leg_progress(flight, leg, nav)
         if not p.accel_mps2 > 0.0:
             return frame
-        v = p.speed_mps
-        reach = p.remaining_m + v * p.lag_s + v * v / (2.0 * p.accel_mps2) + clearance_m
-        return frame_within(frame, reach, mount_forward_m)
+        return frame_within(frame, p.remaining_m + p.stop_m() + clearance_m, mount_forward_m)
 
     def is_connection(self, leg: int) -> bool:
         """A patch leg that does not spray (a connection between passes)."""
